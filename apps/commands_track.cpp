@@ -1,3 +1,4 @@
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -21,13 +22,14 @@ ControllerKind controller_from(const std::string& name, const char* option) {
 }
 
 struct TrackOptions {
-  std::string scenario, controller, gains, out;
+  std::string scenario, controller, gains, master, out;
 };
 
 struct StepOptions {
   std::string scenario = "paper-linear", target, start, controller = "both", out;
   int config = 1;
-  int master = 0;  // 0: the scenario's
+  std::string master;  // empty: the scenario's, or auto where that joint does not move
+  std::string shape = "ramp";
   double duration_s = 3.0;
 };
 
@@ -53,6 +55,15 @@ void print_track_line(const nlohmann::json& j, const std::filesystem::path& out)
             << micro(m["ec_max_m"].get<double>()) << ", ec_mean "
             << micro(m["ec_mean_m"].get<double>()) << ", IAE " << m["iae"].get<double>()
             << " m s -> " << out.string() << "\n";
+}
+
+// --master auto|N as kAutoMaster or a 0-based joint
+int master_from(const std::string& text) {
+  if (text == "auto") return kAutoMaster;
+  const auto v = parse_number_list("--master", text, 1);
+  if (v[0] != std::floor(v[0]) || v[0] < 1 || v[0] > 6)
+    throw_bad_input("--master: \"auto\" or a joint number 1-6, got '" + text + "'");
+  return static_cast<int>(v[0]) - 1;
 }
 
 Joints degrees_from(const char* option, const std::string& text) {
@@ -82,10 +93,13 @@ void add_track_commands(CLI::App& app) {
   tr->add_option("scenario", t->scenario, "built-in name or TOML file")->required();
   tr->add_option("--controller", t->controller, "pdc or tdc (default: the scenario's)");
   tr->add_option("--gains", t->gains, "TOML file with kp, kd, ki (six values each)");
+  tr->add_option("--master", t->master,
+                 "PDC master: auto or a joint 1-6 (default: the scenario's)");
   tr->add_option("--out", t->out, "run directory to write log.csv and summary.json into")
       ->required();
   tr->callback([t] {
-    const Scenario s = load_scenario(t->scenario);
+    Scenario s = load_scenario(t->scenario);
+    if (!t->master.empty()) s.master_joint = master_from(t->master);
     const ControllerKind kind =
         t->controller.empty() ? s.controller : controller_from(t->controller, "--controller");
     // feasibility first: an unreachable contour is the error a user needs, gains or not
@@ -107,42 +121,57 @@ void add_track_commands(CLI::App& app) {
   sp->add_option("--target", st->target, "target q1,...,q6 [deg] instead of --config");
   sp->add_option("--start", st->start, "start q1,...,q6 [deg] (default 0,-90,0,-90,0,0)");
   sp->add_option("--controller", st->controller, "pdc, tdc or both")->capture_default_str();
-  sp->add_option("--master", st->master, "PDC master joint 1-6 (default: the scenario's)");
+  sp->add_option("--master", st->master,
+                 "PDC master: auto (the joint that moves most) or a joint 1-6 (default: the "
+                 "scenario's, auto where that joint does not move)");
+  sp->add_option("--shape", st->shape,
+                 "ramp (every joint arrives together, the slowest at its speed limit) or step "
+                 "(a true step; --target is then scaled to the amplitude the robot can take)")
+      ->capture_default_str();
   sp->add_option("--duration-s", st->duration_s, "simulated time [s]")->capture_default_str();
   sp->add_option("--out", st->out, "directory for step_<controller>.csv and summary.json")
       ->required();
   sp->callback([st] {
     constexpr double deg = std::numbers::pi / 180;
     Scenario s = load_scenario(st->scenario);
-    if (st->master != 0) {
-      if (st->master < 1 || st->master > 6)
-        throw_bad_input("--master: a joint number 1-6, got " + std::to_string(st->master));
-      s.master_joint = st->master - 1;
-    }
     const Joints target = (st->target.empty() ? paper_step_target_deg(st->config)
                                               : degrees_from("--target", st->target)) *
                           deg;
     const Joints start =
         (st->start.empty() ? step_start_deg() : degrees_from("--start", st->start)) * deg;
+    if (!st->master.empty())
+      s.master_joint = master_from(st->master);
+    else if (s.master_joint != kAutoMaster &&
+             !(std::abs(target[s.master_joint] - start[s.master_joint]) > 1e-9))
+      s.master_joint = kAutoMaster;  // the scenario's master does not move in this step
+    StepShape shape = StepShape::Ramp;
+    if (st->shape == "step")
+      shape = StepShape::Step;
+    else if (st->shape != "ramp")
+      throw_bad_input("--shape: ramp or step, got '" + st->shape + "'");
     std::vector<ControllerKind> kinds;
     if (st->controller == "both")
       kinds = {ControllerKind::Pdc, ControllerKind::Tdc};
     else
       kinds = {controller_from(st->controller, "--controller")};
-    const auto runs = run_step_responses(s, start, target, st->duration_s, kinds);
+    const auto runs = run_step_responses(s, start, target, shape, st->duration_s, kinds);
     const std::filesystem::path out(st->out);
     ensure_directory(out);
     for (const auto& r : runs)
       write_file_atomic(out / ("step_" + std::string(to_string(r.controller)) + ".csv"),
                         log_csv(r.log));
-    const auto summary = step_summary(s, start, target, runs);
+    const auto summary = step_summary(s, start, runs);
     write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
     for (const auto& r : runs)
-      for (int j : {1, 2}) {
+      for (int j = 0; j < 6; ++j) {
         const auto& f = r.figures[j];
-        std::printf("%s joint %d: overshoot %.2f %%, rise %.3f s, settling %.3f s\n",
-                    to_string(r.controller), j + 1, f.overshoot_pct, f.rise_time_s,
-                    f.settling_time_s);
+        if (f.step_rad == 0) continue;
+        std::printf(
+            "%s joint %d (%s of %.3g deg, master %d): %s, overshoot %.2f %%, peak error "
+            "%.3g rad, settling %.3f s after arrival, residual speed %.2g rad/s\n",
+            to_string(r.controller), j + 1, to_string(r.shape), f.step_rad / deg, r.master + 1,
+            to_string(r.result.status), f.overshoot_pct, f.peak_error_rad, f.settling_time_s,
+            f.residual_speed_rad_s);
       }
   });
 

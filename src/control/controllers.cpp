@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "urtrace/error.hpp"
+
 namespace urtrace {
 namespace {
 
@@ -50,77 +52,112 @@ class TimeDomainPid final : public Controller {
   Joints integral_ = Joints::Zero();
 };
 
+// Position-domain PID (paper eqs. 1-5) over the reference's master segments. Within a segment the
+// master is a time-domain PID on its time reference and every slave is controlled against its
+// reference as a function of the measured master position. The position-domain variable is the
+// master's progress p = direction·q_m, so the law holds for a rising and a falling master alike.
 class PositionDomainPid final : public Controller {
  public:
   PositionDomainPid(const RobotModel& robot, const Reference& ref, const Gains& gains,
                     const ControllerOptions& options)
-      : robot_(robot), ref_(ref), gains_(gains), options_(options), m_(ref.master) {}
+      : robot_(robot), ref_(ref), gains_(gains), options_(options) {
+    require_position_domain(ref);
+  }
 
   void reset() override {
     integral_ = options_.integrator_starts_at_gravity ? ref_.path_gravity.front() : Joints::Zero();
-    cursor_ = 0;
-    previous_master_ = ref_.path_q.front()[m_];
+    enter(0, ref_.path_q.front());
   }
 
   void compute(int k, const Joints& q, const Joints& dq, Joints& tau, Joints& q_ref,
                Joints& dq_ref) override {
     k = std::min(k, ref_.samples() - 1);
     const bool moving = k < ref_.samples() - 1;
-    const double dir = ref_.master_direction;
-    const double qm = q[m_];
+
+    // the next segment begins once this one's master reaches its end (or its time reference
+    // passed the end kSwitchGrace samples ago, should the master lag behind)
+    while (segment_ + 1 < int(ref_.segments.size())) {
+      const MasterSegment& s = ref_.segments[segment_];
+      const bool reached = s.direction * (q[s.master] - ref_.path_q[s.last][s.master]) >= 0;
+      if (!reached && k <= s.end_sample + kSwitchGrace) break;
+      enter(segment_ + 1, q);
+    }
+    const MasterSegment& seg = ref_.segments[segment_];
+    const int m = seg.master;
+    const double qm = q[m];
 
     // slave references as functions of the measured master position: cubic Hermite between the
-    // master samples, which carry q_sd and q_sd' = dq_sd/dq_m
+    // master's nodes, which carry q_sd and q_sd' = dq_sd/dq_m
     Joints q_sd, q_sd_prime, gravity;
-    interpolate(qm, q_sd, q_sd_prime, gravity);
+    interpolate(seg, qm, q_sd, q_sd_prime, gravity);
 
-    // relative derivative error e_s' = q_sd' − q̇_s/q̇_m (paper eq. 5), written as
-    // (q_sd' q̇_m − q̇_s)/q̇_m with the divisor floored in the master's direction: exact wherever
-    // the master moves faster than the floor, a velocity damping near rest, never a bias
-    const double qm_dot = dir * std::max(dir * dq[m_], options_.master_speed_floor_rad_s);
+    // relative derivative error de/dp = (q_sd' q̇_m − q̇_s)/ṗ (paper eq. 5 in the master's
+    // progress), the progress rate ṗ = direction·q̇_m floored: exact wherever the master moves
+    // faster than the floor, a velocity damping near rest, never a bias, and damping for either
+    // direction of the master (dividing by the signed q̇_m would make it positive feedback)
+    const double p_dot = std::max(seg.direction * dq[m], options_.master_speed_floor_rad_s);
     const Joints e = q_sd - q;
-    const Joints e_prime = (q_sd_prime * dq[m_] - dq) / qm_dot;
-    const double dqm = qm - previous_master_;  // ∫ e ds over the master's position
+    const Joints e_prime = (q_sd_prime * dq[m] - dq) / p_dot;
+    const double dp = seg.direction * (qm - previous_master_);  // ∫ e dp over the progress
     previous_master_ = qm;
 
     // slaves: paper eq. (4); master: time-domain PID on its time reference
-    const double em = ref_.q[k][m_] - qm;
-    const double dqm_ref = moving ? ref_.dq[k][m_] : 0.0;
+    const double em = ref_.q[k][m] - qm;
+    const double dqm_ref = moving ? ref_.dq[k][m] : 0.0;
     tau = gains_.kp.cwiseProduct(e) + gains_.kd.cwiseProduct(e_prime);
-    tau[m_] = gains_.kp[m_] * em + gains_.kd[m_] * (dqm_ref - dq[m_]);
+    tau[m] = gains_.kp[m] * em + gains_.kd[m] * (dqm_ref - dq[m]);
     if (options_.gravity_feedforward) tau += gravity;
-    Joints increment = gains_.ki.cwiseProduct(e) * (dir * dqm);
-    increment[m_] = gains_.ki[m_] * em * ref_.dt_s;
+    Joints increment = gains_.ki.cwiseProduct(e) * dp;
+    increment[m] = gains_.ki[m] * em * ref_.dt_s;
     integrate(integral_, increment, tau, robot_.torque_max);
     tau += integral_;
 
     q_ref = q_sd;
-    q_ref[m_] = ref_.q[k][m_];
-    dq_ref = q_sd_prime * dq[m_];
-    dq_ref[m_] = dqm_ref;
+    q_ref[m] = ref_.q[k][m];
+    dq_ref = q_sd_prime * dq[m];
+    dq_ref[m] = dqm_ref;
   }
 
  private:
-  void interpolate(double qm, Joints& q_sd, Joints& q_sd_prime, Joints& gravity) {
+  // a master that lags its time reference by this many samples past its segment's end hands
+  // over anyway (a guard: a master tracks its reference within a sample or two)
+  static constexpr int kSwitchGrace = 50;
+
+  void enter(int segment, const Joints& q) {
+    segment_ = segment;
+    const MasterSegment& s = ref_.segments[segment];
+    cursor_ = s.first;
+    previous_master_ = q[s.master];
+  }
+
+  void interpolate(const MasterSegment& seg, double qm, Joints& q_sd, Joints& q_sd_prime,
+                   Joints& gravity) {
     const auto& Q = ref_.path_q;
-    const int last = static_cast<int>(Q.size()) - 1;
-    const double dir = ref_.master_direction;
+    const auto& T = ref_.path_tangent;
+    const int m = seg.master;
+    const double dir = seg.direction;
     const double u = dir * qm;
-    // the measured master moves by about one sample per step: walk the cursor
-    while (cursor_ + 1 < last && u > dir * Q[cursor_ + 1][m_]) ++cursor_;
-    while (cursor_ > 0 && u < dir * Q[cursor_][m_]) --cursor_;
+    // the measured master moves by about one node per step: walk the cursor
+    while (cursor_ + 1 < seg.last && u > dir * Q[cursor_ + 1][m]) ++cursor_;
+    while (cursor_ > seg.first && u < dir * Q[cursor_][m]) --cursor_;
     const int c = cursor_;
-    const double h = Q[c + 1][m_] - Q[c][m_];
-    const double s = std::clamp((qm - Q[c][m_]) / h, 0.0, 1.0);
+    const double h = Q[c + 1][m] - Q[c][m];
+    const double raw = (qm - Q[c][m]) / h;
+    const double s = std::clamp(raw, 0.0, 1.0);
     const double s2 = s * s, s3 = s2 * s;
     const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
                  h11 = s3 - s2;
     const double d00 = 6 * s2 - 6 * s, d10 = 3 * s2 - 4 * s + 1, d01 = -6 * s2 + 6 * s,
                  d11 = 3 * s2 - 2 * s;
-    const Joints& p0 = ref_.path_q_prime[c];
-    const Joints& p1 = ref_.path_q_prime[c + 1];
+    const Joints p0 = T[c] / T[c][m];
+    const Joints p1 = T[c + 1] / T[c + 1][m];
     q_sd = h00 * Q[c] + (h10 * h) * p0 + h01 * Q[c + 1] + (h11 * h) * p1;
     q_sd_prime = (d00 / h) * Q[c] + d10 * p0 + (d01 / h) * Q[c + 1] + d11 * p1;
+    // beyond the path's ends (a master that overshoots its last node, or lags behind its
+    // first) the slave references hold still: they no longer move with the master. Between
+    // segments the next master may lag a little behind its first node: the path goes on there
+    const int end = static_cast<int>(Q.size()) - 1;
+    if ((raw > 1 && c + 1 == end) || (raw < 0 && c == 0)) q_sd_prime.setZero();
     gravity = (1 - s) * ref_.path_gravity[c] + s * ref_.path_gravity[c + 1];
   }
 
@@ -128,13 +165,20 @@ class PositionDomainPid final : public Controller {
   const Reference& ref_;
   Gains gains_;
   ControllerOptions options_;
-  int m_;
   Joints integral_ = Joints::Zero();
+  int segment_ = 0;
   int cursor_ = 0;
   double previous_master_ = 0;
 };
 
 }  // namespace
+
+void require_position_domain(const Reference& reference) {
+  if (reference.segments.empty())
+    throw_infeasible(reference.position_domain_error.empty()
+                         ? "the reference has no position-domain form"
+                         : reference.position_domain_error);
+}
 
 const char* to_string(ControllerKind kind) {
   return kind == ControllerKind::Tdc ? "tdc" : "pdc";

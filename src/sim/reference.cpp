@@ -51,10 +51,8 @@ Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
   const int n = static_cast<int>(std::llround(spec.duration_s / spec.dt_s)) + 1;
   Reference ref;
   ref.dt_s = spec.dt_s;
-  ref.master = spec.master;
   ref.q.resize(n);
   ref.dq.resize(n);
-  ref.path_q_prime.resize(n);
   ref.gravity.resize(n);
   ref.x.resize(n);
   std::vector<Joints> dq_ds(n);
@@ -121,73 +119,195 @@ Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
     }
   }
 
-  // master-parameterised derivatives, valid where the master moves (checked separately)
+  // the master-parameterised form: the same samples, with the path's tangent dq/ds
   const MjDataPtr scratch = make_data(plant);
-  for (int k = 0; k < n; ++k) {
-    const double dm = dq_ds[k][spec.master];
-    ref.path_q_prime[k] = std::abs(dm) > 1e-12 ? Joints(dq_ds[k] / dm) : Joints::Zero();
-    ref.path_q_prime[k][spec.master] = 1;
-    ref.gravity[k] = gravity_torque(plant, *scratch, ref.q[k]);
-  }
+  for (int k = 0; k < n; ++k) ref.gravity[k] = gravity_torque(plant, *scratch, ref.q[k]);
   ref.path_q = ref.q;
+  ref.path_tangent = dq_ds;
   ref.path_gravity = ref.gravity;
-  const double mid_dm = dq_ds[n / 2][spec.master];
-  ref.master_direction = mid_dm >= 0 ? 1 : -1;
+  choose_master_segments(ref, spec.master);
   return ref;
 }
 
-void check_master_monotonic(const Reference& ref) {
-  const int m = ref.master;
-  const double dir = ref.master_direction;
-  const int n = static_cast<int>(ref.path_q.size());
-  for (int k = 1; k < n; ++k) {
-    const double step = dir * (ref.path_q[k][m] - ref.path_q[k - 1][m]);
-    if (step <= 0) {
-      const double t = k * ref.dt_s;
-      throw_infeasible("position-domain control needs a strictly monotonic master, but joint " +
-                       std::to_string(m + 1) + (step < 0 ? " reverses" : " stalls") + " at " +
-                       at_time(t) + " near " + format_point(ref.x[k]) + " (q" +
-                       std::to_string(m + 1) + " = " + num(ref.path_q[k][m]) +
-                       " rad): choose another master joint or place the contour so the base " +
-                       "angle is monotonic");
+namespace {
+
+// a master whose tangent component is below this fraction of the largest one hands over to the
+// largest: the slaves' dq_s/dq_m then stays below its inverse, so a small error of the measured
+// master cannot become a large one of the slave references
+constexpr double kHandOver = 0.5;
+// segments shorter than this leave the controller no time to settle on a master [s]
+constexpr double kMinSegmentS = 0.01;
+// nodes whose master value progresses less than this from the previous node are dropped: the
+// quintic start of a long contour moves the joints by less than an ulp per sample [rad]
+constexpr double kNodeProgress = 1e-9;
+
+int largest(const Joints& v) {
+  Eigen::Index j;
+  v.cwiseAbs().maxCoeff(&j);  // the first of equal values: ties go to the lower joint
+  return static_cast<int>(j);
+}
+
+// the first sample from which joint j's tangent no longer keeps the sign it starts with (n if
+// it keeps it throughout)
+int first_reversal(const std::vector<Joints>& T, int j) {
+  const double sign = T.front()[j] >= 0 ? 1 : -1;
+  int k = 0;
+  while (k < int(T.size()) && sign * T[k][j] > 1e-9 * T[k].cwiseAbs().maxCoeff()) ++k;
+  return k;
+}
+
+}  // namespace
+
+void choose_master_segments(Reference& ref, int master) {
+  ref.segments.clear();
+  ref.position_domain_error.clear();
+  const auto& T = ref.path_tangent;
+  const int n = static_cast<int>(T.size());
+  if (n < 2) {
+    ref.position_domain_error = "the reference has a single sample";
+    return;
+  }
+
+  // sample ranges [first, last] and their master
+  struct Span {
+    int master, first, last;
+  };
+  std::vector<Span> spans;
+  if (master != kAutoMaster) {
+    const int k = first_reversal(T, master);
+    if (k < n) {
+      ref.position_domain_error =
+          "position-domain control needs a strictly monotonic master, but joint " +
+          std::to_string(master + 1) + " (q" + std::to_string(master + 1) + " = " +
+          num(ref.path_q[k][master]) + " rad) stops or reverses at " + at_time(k * ref.dt_s) +
+          " near " + format_point(ref.x[k]) +
+          ": set master_joint = \"auto\" (--master auto) to let urtrace choose the master and "
+          "switch it where it reverses";
+      return;
+    }
+    spans.push_back({master, 0, n - 1});
+  } else {
+    // one master for the whole path where a joint allows it: the largest monotonic travel, ties
+    // to the lower joint (the paper's base)
+    int best = -1;
+    double travel = 0;
+    for (int j = 0; j < 6; ++j) {
+      const double d = std::abs(ref.path_q.back()[j] - ref.path_q.front()[j]);
+      if (first_reversal(T, j) == n && d > travel + 1e-6) best = j, travel = d;
+    }
+    if (best >= 0) {
+      spans.push_back({best, 0, n - 1});
+    } else {
+      // else the fastest joint in path terms leads until it slows below kHandOver of the fastest
+      int m = largest(T[0]);
+      double dir = T[0][m] >= 0 ? 1 : -1;
+      int first = 0;
+      for (int k = 1; k < n; ++k) {
+        if (dir * T[k][m] >= kHandOver * T[k].cwiseAbs().maxCoeff()) continue;
+        spans.push_back({m, first, k});
+        m = largest(T[k]);
+        dir = T[k][m] >= 0 ? 1 : -1;
+        first = k;
+      }
+      spans.push_back({m, first, n - 1});
+      for (const Span& s : spans)
+        if ((s.last - s.first) * ref.dt_s < kMinSegmentS) {
+          ref.position_domain_error =
+              "no joint moves monotonically for " + num(kMinSegmentS * 1e3) + " ms around " +
+              at_time(s.first * ref.dt_s) + " near " + format_point(ref.x[s.first]) + " (joint " +
+              std::to_string(s.master + 1) + " would lead for only " +
+              num((s.last - s.first) * ref.dt_s * 1e3) +
+              " ms): position-domain control cannot follow this contour; track it with tdc";
+          return;
+        }
     }
   }
+
+  // nodes: the samples along which each master progresses, shared at the segment boundaries
+  std::vector<Joints> q, tangent, gravity;
+  auto keep = [&](int k) {
+    q.push_back(ref.path_q[k]);
+    tangent.push_back(T[k]);
+    gravity.push_back(ref.path_gravity[k]);
+  };
+  keep(0);
+  for (const Span& s : spans) {
+    MasterSegment seg;
+    seg.master = s.master;
+    seg.direction = T[(s.first + s.last) / 2][s.master] >= 0 ? 1 : -1;
+    seg.first = static_cast<int>(q.size()) - 1;
+    for (int k = s.first + 1; k <= s.last; ++k) {
+      const double progress = seg.direction * (ref.path_q[k][s.master] - q.back()[s.master]);
+      if (progress > kNodeProgress) {
+        keep(k);
+      } else if (k == s.last && int(q.size()) - 1 > seg.first) {
+        // the segment ends on its boundary sample, which the next segment starts from
+        q.back() = ref.path_q[k], tangent.back() = T[k], gravity.back() = ref.path_gravity[k];
+      }
+    }
+    if (int(q.size()) - 1 == seg.first) {
+      ref.position_domain_error = "the master joint " + std::to_string(s.master + 1) +
+                                  " does not move between " + at_time(s.first * ref.dt_s) +
+                                  " and " + at_time(s.last * ref.dt_s);
+      ref.segments.clear();
+      return;
+    }
+    seg.last = static_cast<int>(q.size()) - 1;
+    seg.end_sample = s.last;
+    ref.segments.push_back(seg);
+  }
+  ref.path_q = std::move(q);
+  ref.path_tangent = std::move(tangent);
+  ref.path_gravity = std::move(gravity);
+}
+
+const char* to_string(StepShape shape) {
+  return shape == StepShape::Ramp ? "ramp" : "step";
 }
 
 Reference make_step_reference(const RobotModel& robot, const mjModel& plant, const Joints& start,
-                              const Joints& target, int master, double duration_s, double dt_s) {
-  const double span = target[master] - start[master];
-  if (!(std::abs(span) > 1e-9))
+                              const Joints& target, int master, StepShape shape, double duration_s,
+                              double dt_s) {
+  const Joints delta = target - start;
+  if (master == kAutoMaster) master = largest(delta);
+  if (!(std::abs(delta[master]) > 1e-9))
     throw_bad_input("step: the master joint " + std::to_string(master + 1) +
-                    " must move for a position-domain step (start equals target)");
-  // the step as the robot can run it: all joints leave together and arrive together, the
-  // slowest one at its speed limit
+                    " must move for a position-domain step (its start equals its target): "
+                    "choose a joint that moves, or --master auto");
+  // a ramp runs the step as the robot can: all joints leave together and arrive together, the
+  // slowest one at its speed limit. A true step jumps at the first sample
   double move_s = 0;
-  for (int j = 0; j < 6; ++j)
-    move_s = std::max(move_s, std::abs(target[j] - start[j]) / robot.speed_max[j]);
-  const int n = static_cast<int>(std::llround(std::max(duration_s, move_s) / dt_s)) + 1;
+  if (shape == StepShape::Ramp)
+    for (int j = 0; j < 6; ++j) move_s = std::max(move_s, std::abs(delta[j]) / robot.speed_max[j]);
+  const int arrival = std::max(1, static_cast<int>(std::ceil(move_s / dt_s - 1e-9)));
+  const int n = std::max(static_cast<int>(std::llround(duration_s / dt_s)), arrival) + 1;
   Reference ref;
   ref.dt_s = dt_s;
-  ref.master = master;
-  ref.master_direction = span > 0 ? 1 : -1;
   const MjDataPtr scratch = make_data(plant);
-  const Joints slope = (target - start) / span;
   for (int k = 0; k < n; ++k) {
-    const double f = std::min(1.0, k * dt_s / move_s);
-    const Joints q = start + f * (target - start);
+    const double f = k >= arrival ? 1.0 : shape == StepShape::Step ? 0.0 : k * dt_s / move_s;
+    const Joints q = start + f * delta;
     ref.q.push_back(q);
-    ref.dq.push_back(f < 1 ? Joints((target - start) / move_s) : Joints::Zero());
+    ref.dq.push_back(shape == StepShape::Ramp && k < arrival ? Joints(delta / move_s)
+                                                             : Joints::Zero());
     ref.x.push_back(forward_kinematics(robot, q).p);
     ref.gravity.push_back(gravity_torque(plant, *scratch, q));
   }
   // the master-parameterised form is the same joint-space line, sampled in the master
   const int nodes = 1001;
   for (int i = 0; i < nodes; ++i) {
-    const Joints q = start + (double(i) / (nodes - 1)) * (target - start);
+    const Joints q = start + (double(i) / (nodes - 1)) * delta;
     ref.path_q.push_back(q);
-    ref.path_q_prime.push_back(slope);
+    ref.path_tangent.push_back(delta);
     ref.path_gravity.push_back(gravity_torque(plant, *scratch, q));
   }
+  MasterSegment seg;
+  seg.master = master;
+  seg.direction = delta[master] > 0 ? 1 : -1;
+  seg.first = 0;
+  seg.last = nodes - 1;
+  seg.end_sample = arrival;
+  ref.segments.push_back(seg);
   return ref;
 }
 

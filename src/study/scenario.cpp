@@ -351,11 +351,21 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
                  "integrator_starts_at_gravity"});
     if (const auto type = r.string(*t, "type", ctx))
       s.controller = controller_from(r, t->get("type"), *type);
-    const double master = r.number(*t, "master_joint", ctx).value_or(1);
-    if (master != std::floor(master) || master < 1 || master > 6)
-      r.fail(t->get("master_joint"),
-             ctx + ".master_joint must be a joint number 1-6, got " + num(master));
-    s.master_joint = static_cast<int>(master) - 1;
+    if (const toml::node* n = t->get("master_joint")) {
+      // "auto" or a joint number
+      if (const auto* name = n->as_string()) {
+        if (name->get() != "auto")
+          r.fail(n, ctx + ".master_joint must be \"auto\" or a joint number 1-6, got \"" +
+                        name->get() + "\"");
+        s.master_joint = kAutoMaster;
+      } else {
+        const double master = r.number(*t, "master_joint", ctx).value_or(1);
+        if (master != std::floor(master) || master < 1 || master > 6)
+          r.fail(n,
+                 ctx + ".master_joint must be \"auto\" or a joint number 1-6, got " + num(master));
+        s.master_joint = static_cast<int>(master) - 1;
+      }
+    }
     auto& o = s.controller_options;
     o.master_speed_floor_rad_s =
         r.positive(*t, "master_speed_floor_rad_s", ctx, o.master_speed_floor_rad_s);

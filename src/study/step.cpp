@@ -1,5 +1,6 @@
 #include "urtrace/study/step.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -36,20 +37,53 @@ Joints step_start_deg() {
   return q;
 }
 
+Joints true_step_target(const RobotModel& robot, const mjModel& plant, const Joints& start,
+                        const Joints& target, const std::vector<Gains>& gains) {
+  // the joint inertias at the start pose, armature included
+  const MjDataPtr d = make_data(plant);
+  for (int j = 0; j < 6; ++j) d->qpos[j] = start[j];
+  mj_forward(&plant, d.get());
+  std::vector<mjtNum> M(std::size_t(plant.nv) * plant.nv);
+  mj_fullM(&plant, M.data(), d->qM);
+  Joints out = start;
+  for (int j = 0; j < 6; ++j) {
+    const double inertia = M[std::size_t(j) * plant.nv + j];
+    // a PD on a joint of this inertia: a step of A has the torque kp·A at once and a speed below
+    // A·ω_n (ω_n = √(kp/I)) throughout, so its torque stays below (kp + kd·ω_n)·A; keep that
+    // within half the torque limit (the rest for gravity and coupling) and A·ω_n within half the
+    // speed limit
+    double amplitude = INFINITY;
+    for (const Gains& g : gains) {
+      const double wn = std::sqrt(g.kp[j] / inertia);
+      amplitude = std::min(amplitude, 0.5 * robot.torque_max[j] / (g.kp[j] + g.kd[j] * wn));
+      if (wn > 0) amplitude = std::min(amplitude, 0.5 * robot.speed_max[j] / wn);
+    }
+    const double delta = target[j] - start[j];
+    out[j] = start[j] + std::copysign(std::min(std::abs(delta), amplitude), delta);
+  }
+  return out;
+}
+
 std::vector<StepRun> run_step_responses(const Scenario& s, const Joints& start,
-                                        const Joints& target, double duration_s,
+                                        const Joints& requested, StepShape shape, double duration_s,
                                         const std::vector<ControllerKind>& controllers) {
   const RobotModel& robot = robot_model(s.robot);
   for (int j = 0; j < 6; ++j)
-    for (double v : {start[j], target[j]})
+    for (double v : {start[j], requested[j]})
       if (v < robot.q_min[j] || v > robot.q_max[j])
         throw_infeasible("step: joint " + std::to_string(j + 1) + " value " +
                          std::to_string(v / kDeg) + " deg lies outside its limits");
-  if (!(duration_s > 0))
-    throw_bad_input("--duration-s must be positive, got " + std::to_string(duration_s));
+  if (!(duration_s > 0) || !std::isfinite(duration_s))
+    throw_bad_input("--duration-s must be positive and finite, got " + std::to_string(duration_s));
   const MjModelPtr model = load_robot(robot, s.plant);
-  const Reference ref = make_step_reference(robot, *model, start, target, s.master_joint,
+  std::vector<Gains> gains;
+  for (ControllerKind kind : controllers) gains.push_back(scenario_gains(s, kind));
+  const Joints target = shape == StepShape::Step
+                            ? true_step_target(robot, *model, start, requested, gains)
+                            : requested;
+  const Reference ref = make_step_reference(robot, *model, start, target, s.master_joint, shape,
                                             duration_s, s.plant.timestep_s);
+  const int arrival = ref.segments.front().end_sample;
   RolloutSettings settings = s.rollout;
   settings.settle_s = 0;
   // a step starts far from its target and saturates the torques: only a runaway is divergence
@@ -57,37 +91,54 @@ std::vector<StepRun> run_step_responses(const Scenario& s, const Joints& start,
   settings.divergence_speed_factor = 100;
 
   std::vector<StepRun> runs;
-  for (ControllerKind kind : controllers) {
+  for (std::size_t c = 0; c < controllers.size(); ++c) {
     StepRun run;
-    run.controller = kind;
-    const Gains gains = scenario_gains(s, kind);
+    run.controller = controllers[c];
+    run.shape = shape;
+    run.target = target;
+    run.master = ref.segments.front().master;
+    run.arrival_s = arrival * ref.dt_s;
     const MjDataPtr data = make_data(*model);
-    auto controller = make_controller(kind, robot, ref, gains, s.controller_options);
+    auto controller = make_controller(run.controller, robot, ref, gains[c], s.controller_options);
     run.log.reserve(rollout_steps(ref, settings));
     run.result = rollout(*model, *data, robot, ref, nullptr, *controller, settings, &run.log);
-    std::vector<double> y(run.log.rows);
+    std::vector<double> y(run.log.rows), y_ref(run.log.rows);
     for (int j = 0; j < 6; ++j) {
-      for (int r = 0; r < run.log.rows; ++r) y[r] = run.log.row(r)[7 + j];
-      run.figures[j] = step_figures(y, ref.dt_s, start[j], target[j]);
+      for (int r = 0; r < run.log.rows; ++r)
+        y[r] = run.log.row(r)[7 + j], y_ref[r] = run.log.row(r)[1 + j];
+      run.figures[j] = step_figures(y, y_ref, ref.dt_s, start[j], target[j], arrival);
+      const int tail = std::max(0, run.log.rows - static_cast<int>(std::lround(0.2 / ref.dt_s)));
+      for (int r = tail; r < run.log.rows; ++r)
+        run.figures[j].residual_speed_rad_s =
+            std::max(run.figures[j].residual_speed_rad_s, std::abs(run.log.row(r)[19 + j]));
     }
     runs.push_back(std::move(run));
   }
   return runs;
 }
 
-nlohmann::json step_summary(const Scenario& s, const Joints& start, const Joints& target,
+nlohmann::json step_summary(const Scenario& s, const Joints& start,
                             const std::vector<StepRun>& runs) {
   nlohmann::json j;
   j["scenario"] = s.name;
   j["robot"] = s.robot;
   j["start_deg"] = nlohmann::json::array();
   j["target_deg"] = nlohmann::json::array();
+  const StepRun& first = runs.front();
   for (int i = 0; i < 6; ++i) {
     j["start_deg"].push_back(start[i] / kDeg);
-    j["target_deg"].push_back(target[i] / kDeg);
+    j["target_deg"].push_back(first.target[i] / kDeg);
   }
+  j["shape"] = to_string(first.shape);
+  j["arrival_s"] = first.arrival_s;
+  j["pdc_master_joint"] = first.master + 1;
   j["settling_band"] = 0.02;
-  j["rise_time"] = "10 % to 90 % of the step";
+  j["definitions"] = {
+      {"overshoot_pct", "largest excursion past the target, % of the step"},
+      {"peak_error_rad", "max |reference - joint| until the reference arrives"},
+      {"settling_time_s", "from the reference's arrival until the joint stays within the band"},
+      {"rise_time_s", "10 % to 90 % of the step (true steps only: a ramp's is the reference's)"},
+      {"residual_speed_rad_s", "max |joint speed| over the last 0.2 s: above 0, it still moves"}};
   for (const StepRun& r : runs) {
     nlohmann::json c;
     c["status"] = to_string(r.result.status);
@@ -96,12 +147,15 @@ nlohmann::json step_summary(const Scenario& s, const Joints& start, const Joints
     nlohmann::json joints = nlohmann::json::array();
     for (int i = 0; i < 6; ++i) {
       const StepFigures& f = r.figures[i];
-      joints.push_back({{"joint", i + 1},
-                        {"step_rad", f.step_rad},
-                        {"overshoot_pct", f.overshoot_pct},
-                        {"rise_time_s", maybe(f.rise_time_s)},
-                        {"settling_time_s", maybe(f.settling_time_s)},
-                        {"final_error_rad", f.final_error_rad}});
+      joints.push_back(
+          {{"joint", i + 1},
+           {"step_rad", f.step_rad},
+           {"overshoot_pct", f.overshoot_pct},
+           {"peak_error_rad", f.peak_error_rad},
+           {"settling_time_s", maybe(f.settling_time_s)},
+           {"rise_time_s", r.shape == StepShape::Step ? maybe(f.rise_time_s) : nlohmann::json()},
+           {"final_error_rad", f.final_error_rad},
+           {"residual_speed_rad_s", f.residual_speed_rad_s}});
     }
     c["joints"] = joints;
     c["tau_mean_abs_Nm"] = metrics_json(r.result.metrics)["tau_mean_abs_Nm"];

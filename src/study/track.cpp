@@ -29,6 +29,21 @@ nlohmann::json contour_json(const ContourSpec& c) {
 
 }  // namespace
 
+nlohmann::json masters_json(const Reference& ref) {
+  nlohmann::json list = nlohmann::json::array();
+  int start = 0;
+  for (const MasterSegment& seg : ref.segments) {
+    list.push_back({{"joint", seg.master + 1},
+                    {"direction", seg.direction > 0 ? "rising" : "falling"},
+                    {"from_t_s", start * ref.dt_s},
+                    {"to_t_s", seg.end_sample * ref.dt_s},
+                    {"from_q_rad", ref.path_q[seg.first][seg.master]},
+                    {"to_q_rad", ref.path_q[seg.last][seg.master]}});
+    start = seg.end_sample;
+  }
+  return list;
+}
+
 PreparedTrack prepare_track(const Scenario& scenario, ControllerKind controller) {
   if (!scenario.has_contour)
     throw_bad_input("scenario '" + scenario.name + "' has no [contour] table to track");
@@ -45,7 +60,7 @@ PreparedTrack prepare_track(const Scenario& scenario, ControllerKind controller)
   spec.master = scenario.master_joint;
   spec.dt_s = scenario.plant.timestep_s;
   p.reference = make_contour_reference(*p.robot, *p.model, spec);
-  if (controller == ControllerKind::Pdc) check_master_monotonic(p.reference);
+  if (controller == ControllerKind::Pdc) require_position_domain(p.reference);
   return p;
 }
 
@@ -115,18 +130,21 @@ nlohmann::json track_summary(const Scenario& s, const PreparedTrack& p, const Ga
                     {"start_q_rad", json_array(p.reference.q.front())},
                     {"joint_speed_peak_rad_s", peak}};
   const auto& o = s.controller_options;
-  j["settings"] = {{"rate_hz", 1.0 / s.plant.timestep_s},
-                   {"integrator", s.plant.integrator},
-                   {"settle_s", s.rollout.settle_s},
-                   {"armature_kgm2", s.plant.armature_kgm2},
-                   {"damping_Nms", s.plant.damping_Nms},
-                   {"contacts", s.plant.contacts},
-                   {"torque_limits_Nm", json_array(p.robot->torque_max)},
-                   {"gravity_feedforward", o.gravity_feedforward},
-                   {"integrator_starts_at_gravity", o.integrator_starts_at_gravity},
-                   {"master_joint", s.master_joint + 1},
-                   {"master_speed_floor_rad_s", o.master_speed_floor_rad_s},
-                   {"divergence_error_rad", s.rollout.divergence_error_rad}};
+  j["settings"] = {
+      {"rate_hz", 1.0 / s.plant.timestep_s},
+      {"integrator", s.plant.integrator},
+      {"settle_s", s.rollout.settle_s},
+      {"armature_kgm2", s.plant.armature_kgm2},
+      {"damping_Nms", s.plant.damping_Nms},
+      {"contacts", s.plant.contacts},
+      {"torque_limits_Nm", json_array(p.robot->torque_max)},
+      {"gravity_feedforward", o.gravity_feedforward},
+      {"integrator_starts_at_gravity", o.integrator_starts_at_gravity},
+      {"master_joint",
+       s.master_joint == kAutoMaster ? nlohmann::json("auto") : nlohmann::json(s.master_joint + 1)},
+      {"master_speed_floor_rad_s", o.master_speed_floor_rad_s},
+      {"divergence_error_rad", s.rollout.divergence_error_rad}};
+  if (p.controller == ControllerKind::Pdc) j["masters"] = masters_json(p.reference);
   j["timing"] = {{"wall_s", run.wall_s},
                  {"us_per_step",
                   run.result.metrics.steps ? 1e6 * run.wall_s / run.result.metrics.steps : 0.0}};

@@ -1,7 +1,9 @@
 // `urtrace track`, `scenarios` and `step`, run as a user runs them.
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -130,11 +132,9 @@ INSTANTIATE_TEST_SUITE_P(
                 "ki = [1,1,1,1,1,1]\n",
                 3, "is unreachable: out of reach by"},
         Refused{"reverses",
-                "[contour]\ntype = \"polyline\"\npoints_m = [[0.45, -0.138, 0.3], [0.45, 0.138, "
-                "0.3], [0.45, 0.0, 0.3]]\nduration_s = 4\n",
-                3,
-                "position-domain control needs a strictly monotonic master, but joint 1 "
-                "reverses at t = 2.3"},
+                "[controller]\nmaster_joint = 1\n[contour]\ntype = \"polyline\"\npoints_m = "
+                "[[0.45, -0.138, 0.3], [0.45, 0.138, 0.3], [0.45, 0.0, 0.3]]\nduration_s = 4\n",
+                3, "stops or reverses at t = 2.3"},
         Refused{"too_fast",
                 "[contour]\ntype = \"circle\"\ncenter_m = [0.1, 0, 0.3]\nradius_m = 0.4\n"
                 "duration_s = 3\n",
@@ -166,17 +166,74 @@ TEST(CliStep, ReportsFiguresForBothControllers) {
   const auto r = run_cli("step --config 2 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = read_json(out / "summary.json");
+  EXPECT_EQ(j["shape"], "ramp");
+  EXPECT_EQ(j["pdc_master_joint"], 1);
   for (const char* c : {"pdc", "tdc"}) {
     ASSERT_TRUE(j.contains(c));
     EXPECT_EQ(j[c]["status"], "completed");
     const auto& joint2 = j[c]["joints"][1];
-    EXPECT_LT(joint2["overshoot_pct"].get<double>(), 5.0) << c;
-    EXPECT_GT(joint2["rise_time_s"].get<double>(), 0.1) << c;
+    // joint 2 moves -15°: a ramp's figures are the controller's, its rise time the reference's
+    EXPECT_NEAR(joint2["step_rad"].get<double>(), -15 * 3.141592653589793 / 180, 1e-12);
+    EXPECT_TRUE(joint2["rise_time_s"].is_null()) << c;
     EXPECT_TRUE(joint2["settling_time_s"].is_number()) << c;
+    EXPECT_GT(joint2["peak_error_rad"].get<double>(), 0) << c;
+    EXPECT_TRUE(joint2["residual_speed_rad_s"].is_number()) << c;
   }
   EXPECT_TRUE(fs::exists(out / "step_pdc.csv"));
   EXPECT_TRUE(fs::exists(out / "step_tdc.csv"));
   EXPECT_EQ(run_cli("step --config 3 --out " + out.string()).exit_code, 2);
+}
+
+TEST(CliStep, AStepTheScenarioMasterDoesNotMakeIsLedByTheJointThatMoves) {
+  // only joint 2 moves: the scenario's base master cannot lead it, the automatic master does,
+  // whichever way the joint goes
+  for (const char* target : {"0,-80,0,-90,0,0", "0,-100,0,-90,0,0"}) {
+    const fs::path out = fresh_dir("track_step_joint2");
+    const auto r = run_cli("step --target " + std::string(target) + " --out " + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const auto j = read_json(out / "summary.json");
+    EXPECT_EQ(j["pdc_master_joint"], 2);
+    EXPECT_EQ(j["pdc"]["status"], "completed") << target;
+    EXPECT_EQ(j["tdc"]["status"], "completed") << target;
+  }
+  // an explicit master that does not move is refused, naming it
+  const auto bad = run_cli("step --target 0,-80,0,-90,0,0 --master 1 --out " +
+                           fresh_dir("track_step_bad").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.out.find("the master joint 1 must move"), std::string::npos) << bad.out;
+  const auto shape = run_cli("step --shape impulse --out " + fresh_dir("track_step_bad").string());
+  EXPECT_EQ(shape.exit_code, 2);
+  EXPECT_NE(shape.out.find("--shape: ramp or step, got 'impulse'"), std::string::npos);
+}
+
+TEST(CliStep, ATrueStepIsCutToWhatTheRobotCanTake) {
+  const fs::path out = fresh_dir("track_true_step");
+  const auto r = run_cli("step --config 2 --shape step --controller tdc --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = read_json(out / "summary.json");
+  EXPECT_EQ(j["shape"], "step");
+  EXPECT_EQ(j["arrival_s"], 0.001);
+  for (int i = 0; i < 6; ++i) {
+    const double step = j["tdc"]["joints"][i]["step_rad"].get<double>();
+    // towards configuration 2, by less than a degree
+    const double wanted = j["target_deg"][i].get<double>() - j["start_deg"][i].get<double>();
+    EXPECT_GT(step * wanted, 0) << i;
+    EXPECT_LT(std::abs(step), 3.141592653589793 / 180) << i;
+    EXPECT_TRUE(j["tdc"]["joints"][i]["rise_time_s"].is_number()) << i;
+  }
+  // torques within the limits throughout (the rollout saturates them; the cut avoids that)
+  std::ifstream log(out / "step_tdc.csv");
+  std::string line;
+  std::getline(log, line);
+  double worst = 0;
+  const double limit[6] = {150, 150, 150, 28, 28, 28};
+  while (std::getline(log, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    for (int c = 0; std::getline(row, cell, ','); ++c)
+      if (c >= 25 && c < 31) worst = std::max(worst, std::abs(std::stod(cell)) / limit[c - 25]);
+  }
+  EXPECT_LT(worst, 1.0);
 }
 
 }  // namespace

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include "urtrace/error.hpp"
 #include "urtrace/robot/mjcf.hpp"
 #include "urtrace/study/track.hpp"
@@ -57,10 +60,36 @@ TEST(ContourReference, CircleKeepsTheBaseMonotonicAndInsideItsLimits) {
   const PreparedTrack p = prepare_track(load_scenario("paper-circular"), ControllerKind::Pdc);
   EXPECT_NEAR(p.reference.q.front()[0], -3.36, 0.01);
   EXPECT_NEAR(p.reference.q.back()[0], 2.92, 0.01);
-  EXPECT_EQ(p.reference.master_direction, 1);
+  ASSERT_EQ(p.reference.segments.size(), 1u);
+  EXPECT_EQ(p.reference.segments[0].master, 0);
+  EXPECT_EQ(p.reference.segments[0].direction, 1);
+  // the fastest joints are the base and wrist 3 (which turns with it to hold the tool). With the
+  // tool pointing down the wrist centre lies above the flange, so the base angle is that of the
+  // circle point, θ = atan2(y, x) ± acos(d4/ρ) + π/2 (reference/ur5.md §2), at the angle φ of
+  // the quintic law over 2π in 9 s; its peak rate from central differences of that closed form
+  const double c = 0.1, r = 0.4, T = 9.0, d4 = p.robot->d[3];
+  auto theta = [&](double t, double branch) {
+    const double tau = t / T;
+    const double phi = 2 * std::numbers::pi *
+                       (10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5));
+    const double x = c + r * std::cos(phi), y = r * std::sin(phi);
+    return std::atan2(y, x) + branch * std::acos(d4 / std::hypot(x, y));
+  };
+  double peak_plus = 0, peak_minus = 0;
+  const double h = 1e-5;
+  for (double t = 0.01; t < T - 0.01; t += 1e-3) {
+    for (double branch : {1.0, -1.0}) {
+      double rate = (theta(t + h, branch) - theta(t - h, branch)) / (2 * h);
+      if (std::abs(rate) > 10) continue;  // atan2's jump across ±π
+      double& peak = branch > 0 ? peak_plus : peak_minus;
+      peak = std::max(peak, std::abs(rate));
+    }
+  }
   double peak = 0;
   for (const auto& dq : p.reference.dq) peak = std::max(peak, dq.cwiseAbs().maxCoeff());
-  EXPECT_NEAR(peak, 1.77, 0.01);
+  // sampled at 1 ms against the closed form's continuous peak: agree to 1e-5 relative
+  EXPECT_TRUE(std::abs(peak - peak_plus) < 1e-5 * peak || std::abs(peak - peak_minus) < 1e-5 * peak)
+      << peak << " vs " << peak_plus << " / " << peak_minus;
 }
 
 TEST(ContourReference, UnreachablePointIsNamedWithItsTime) {
@@ -86,10 +115,122 @@ TEST(ContourReference, PdcRefusesAMasterThatReverses) {
   s.contour.duration_s = 4.0;
   const std::string m = infeasible_message(s, ControllerKind::Pdc);
   // the vertex at s = 0.276 of 0.414 m is reached at τ ≈ 0.59 of the quintic law, t ≈ 2.36 s
-  EXPECT_NE(m.find("joint 1 reverses at t = 2.3"), std::string::npos) << m;
+  EXPECT_NE(m.find("joint 1 (q1 = "), std::string::npos) << m;
+  EXPECT_NE(m.find("stops or reverses at t = 2.3"), std::string::npos) << m;
+  EXPECT_NE(m.find("master_joint = \"auto\""), std::string::npos) << m;
   EXPECT_NE(m.find("near (0.4500, 0.1379, 0.3000) m"), std::string::npos) << m;
   // the same contour is fine for time-domain control
   EXPECT_NO_THROW((void)prepare_track(s, ControllerKind::Tdc));
+}
+
+TEST(MasterSegments, AutoKeepsTheBaseOnThePaperCircle) {
+  // the base and wrist 3 both turn by 2π (wrist 3 holds the tool's orientation): the tie goes
+  // to the base, the paper's master
+  Scenario s = load_scenario("paper-circular");
+  s.master_joint = kAutoMaster;
+  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  ASSERT_EQ(p.reference.segments.size(), 1u);
+  EXPECT_EQ(p.reference.segments[0].master, 0);
+  const Joints travel = p.reference.q.back() - p.reference.q.front();
+  EXPECT_NEAR(travel[0], 2 * std::numbers::pi, 1e-9);
+  EXPECT_NEAR(travel[5], travel[0], 1e-6);
+}
+
+TEST(MasterSegments, AutoTakesTheLargestMonotonicTravel) {
+  // a vertical line: the base barely turns; the master is whichever joint the samples show
+  // moving one way only and furthest
+  Scenario s = load_scenario("ur5-small-circle");
+  s.contour.type = ContourType::Line;
+  s.contour.points_m = {Vec3(0.45, 0, 0.2), Vec3(0.45, 0, 0.45)};
+  s.contour.duration_s = 3;
+  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const auto& q = p.reference.q;
+  int expected = -1;
+  double best = 0;
+  for (int j = 0; j < 6; ++j) {
+    bool up = true, down = true;
+    for (std::size_t k = 1; k < q.size(); ++k) {
+      up = up && q[k][j] >= q[k - 1][j] - 1e-12;
+      down = down && q[k][j] <= q[k - 1][j] + 1e-12;
+    }
+    const double travel = std::abs(q.back()[j] - q.front()[j]);
+    if ((up || down) && travel > best + 1e-6) expected = j, best = travel;
+  }
+  ASSERT_GE(expected, 0);
+  ASSERT_EQ(p.reference.segments.size(), 1u);
+  EXPECT_EQ(p.reference.segments[0].master, expected);
+}
+
+TEST(MasterSegments, ASmallCircleIsSplitBetweenMastersThatEachMoveOneWay) {
+  const Scenario s = load_scenario("ur5-small-circle");
+  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const Reference& r = p.reference;
+  ASSERT_GT(r.segments.size(), 1u);
+  EXPECT_EQ(r.segments.front().first, 0);
+  EXPECT_EQ(r.segments.back().last, int(r.path_q.size()) - 1);
+  EXPECT_EQ(r.segments.back().end_sample, r.samples() - 1);
+  for (std::size_t i = 0; i < r.segments.size(); ++i) {
+    const MasterSegment& g = r.segments[i];
+    if (i > 0) {
+      EXPECT_EQ(g.first, r.segments[i - 1].last);  // contiguous, sharing the boundary node
+      EXPECT_GT(g.end_sample, r.segments[i - 1].end_sample);
+    }
+    for (int k = g.first + 1; k <= g.last; ++k) {
+      // strictly monotonic master
+      ASSERT_GT(g.direction * (r.path_q[k][g.master] - r.path_q[k - 1][g.master]), 0)
+          << "segment " << i << " node " << k;
+      // the hand-over keeps every slave within twice the master's rate along the path
+      if (k < g.last) {
+        const Joints& t = r.path_tangent[k];
+        EXPECT_LE(t.cwiseAbs().maxCoeff(), 2 * std::abs(t[g.master]) + 1e-12) << k;
+      }
+    }
+    // every node lies on the time samples' path
+    for (int k = g.first; k <= g.last; ++k)
+      ASSERT_LT(p.contour.distance(forward_kinematics(*p.robot, r.path_q[k]).p), 1e-9);
+  }
+  // a fixed master on the same contour is refused, pointing at "auto"
+  Scenario fixed = s;
+  fixed.master_joint = 0;
+  const std::string m = infeasible_message(fixed, ControllerKind::Pdc);
+  EXPECT_NE(m.find("joint 1 (q1 = "), std::string::npos) << m;
+  EXPECT_NE(m.find("master_joint = \"auto\""), std::string::npos) << m;
+  EXPECT_NO_THROW((void)prepare_track(fixed, ControllerKind::Tdc));
+}
+
+TEST(MasterSegments, APathWhoseLeaderChangesEveryFewSamplesIsRefused) {
+  // every 3 ms the lead passes between joints 1 and 2, each reversing in turn; the others wobble
+  // too: no joint moves one way throughout, and no master could lead for 10 ms
+  Reference r;
+  Joints q = Joints::Zero();
+  for (int k = 0; k < 60; ++k) {
+    const int phase = (k / 3) % 4;
+    Joints t = Joints::Constant(phase % 2 ? 0.01 : -0.01);
+    t[phase % 2] = phase < 2 ? 1 : -1;
+    q += 0.001 * t;
+    r.q.push_back(q);
+    r.x.push_back(Vec3(0.4, 0.1 * k, 0.3));
+    r.path_q.push_back(q);
+    r.path_tangent.push_back(t);
+    r.path_gravity.push_back(Joints::Zero());
+  }
+  choose_master_segments(r, kAutoMaster);
+  EXPECT_TRUE(r.segments.empty());
+  EXPECT_NE(r.position_domain_error.find("no joint moves monotonically for 10 ms around t = "),
+            std::string::npos)
+      << r.position_domain_error;
+  EXPECT_NE(r.position_domain_error.find("position-domain control cannot follow this contour"),
+            std::string::npos);
+  EXPECT_THROW(require_position_domain(r), Error);
+}
+
+TEST(MasterSegments, ALongSlowContourIsNotAStallingMaster) {
+  // the quintic start of a 300 s line moves the base by less than an ulp per sample
+  Scenario s = load_scenario("paper-linear");
+  s.contour.duration_s = 300;
+  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  ASSERT_EQ(p.reference.segments.size(), 1u);
+  EXPECT_LT(p.reference.path_q.size(), std::size_t(p.reference.samples()));
 }
 
 TEST(StepReference, IsSpeedLimitedAndSynchronised) {
@@ -97,7 +238,7 @@ TEST(StepReference, IsSpeedLimitedAndSynchronised) {
   const MjModelPtr m = load_robot(robot);
   Joints a = Joints::Zero(), b = Joints::Zero();
   b << 0.5, -1.0, 0.3, 0, 3.0, 0;
-  const Reference r = make_step_reference(robot, *m, a, b, 0, 2.0, 0.001);
+  const Reference r = make_step_reference(robot, *m, a, b, 0, StepShape::Ramp, 2.0, 0.001);
   for (const auto& dq : r.dq)
     for (int j = 0; j < 6; ++j) EXPECT_LE(std::abs(dq[j]), robot.speed_max[j] + 1e-12);
   EXPECT_LT((r.q.back() - b).norm(), 1e-12);

@@ -36,6 +36,9 @@ TEST(Scenario, BuiltInsParseAndCarryGainsForBothControllers) {
   EXPECT_EQ(c.contour.type, ContourType::Circle);
   EXPECT_DOUBLE_EQ(c.contour.duration_s, 9.0);
   EXPECT_EQ(c.master_joint, 0);
+  // a scenario that names no master leaves it to urtrace
+  EXPECT_EQ(load_scenario("ur5-small-circle").master_joint, kAutoMaster);
+  EXPECT_EQ(parse_scenario(kLine, "t.toml").master_joint, kAutoMaster);
   EXPECT_EQ(c.gains.count("pdc"), 1u);
   EXPECT_EQ(c.gains.count("tdc"), 1u);
   EXPECT_DOUBLE_EQ(c.plant.armature_kgm2, 0.1);
@@ -84,7 +87,11 @@ TEST(Scenario, BadValuesAreNamed) {
                 .find("unknown controller 'mpc' (known: pdc, tdc)"),
             std::string::npos);
   EXPECT_NE(bad_input(std::string(kLine) + "[controller]\nmaster_joint = 7\n")
-                .find("master_joint must be a joint number 1-6, got 7"),
+                .find("master_joint must be \"auto\" or a joint number 1-6, got 7"),
+            std::string::npos);
+  EXPECT_NE(bad_input(std::string(kLine) + "[controller]\nmaster_joint = \"base\"\n")
+                .find("[controller].master_joint must be \"auto\" or a joint number 1-6, got "
+                      "\"base\""),
             std::string::npos);
   EXPECT_NE(bad_input(std::string(kLine) +
                       "[gains.pdc]\nkp = [1, 1, 1, 1, 1, -1]\nkd = [0,0,0,0,0,0]\nki = "

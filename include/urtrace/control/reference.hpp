@@ -1,7 +1,9 @@
 #pragma once
 // The joint-space reference the controllers track: time samples for time-domain control, and the
-// same samples parameterised by the master joint's position for position-domain control.
+// same path parameterised by a master joint's position for position-domain control, split into
+// segments on each of which one master moves strictly monotonically.
 
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -9,6 +11,19 @@
 #include "urtrace/robot/robot_model.hpp"
 
 namespace urtrace {
+
+/// Where a scenario or caller leaves the master to urtrace (see choose_master_segments()).
+constexpr int kAutoMaster = -1;
+
+/// One stretch of the master-parameterised path on which joint `master` moves strictly
+/// monotonically in `direction`. Consecutive segments share their boundary node.
+struct MasterSegment {
+  int master = 0;        ///< 0-based joint
+  double direction = 1;  ///< +1: the master rises along the segment, -1: it falls
+  int first = 0;         ///< first node (index into path_q)
+  int last = 0;          ///< last node, > first
+  int end_sample = 0;    ///< time sample at which the time reference reaches node `last`
+};
 
 /// A sampled reference at a fixed period. Sample k is time k·dt_s; after the last sample the
 /// reference holds still. Immutable once built; shared by every rollout.
@@ -19,15 +34,20 @@ struct Reference {
   std::vector<Joints> gravity;  ///< gravity torque at q [N·m] (for the feed-forward option)
   std::vector<Vec3> x;          ///< desired flange position [m] (the contour point)
 
-  /// Master-parameterised form (paper eqs. 1-5), for position-domain control: nodes whose master
-  /// entry path_q[i][master] is strictly monotonic in `master_direction`, with the joint values,
-  /// dq/dq_m (1 for the master) and the gravity torque there.
-  int master = 0;
-  double master_direction = 1;
-  std::vector<Joints> path_q, path_q_prime, path_gravity;
+  /// Master-parameterised form (paper eqs. 1-5), for position-domain control: path nodes with the
+  /// joint values, the path's tangent dq/dσ for any path parameter σ (so dq_s/dq_m =
+  /// tangent[s]/tangent[m] for whichever joint m is the master) and the gravity torque there.
+  std::vector<Joints> path_q, path_tangent, path_gravity;
+  /// The masters along the path, in order; empty when position-domain control cannot follow it,
+  /// and then `position_domain_error` says why.
+  std::vector<MasterSegment> segments;
+  std::string position_domain_error;
 
   int samples() const { return static_cast<int>(q.size()); }
   double duration_s() const { return (samples() - 1) * dt_s; }
 };
+
+/// Throws Error(Infeasible) with `position_domain_error` unless `reference` has master segments.
+void require_position_domain(const Reference& reference);
 
 }  // namespace urtrace

@@ -21,7 +21,9 @@ struct ContourReferenceSpec {
   /// it, its 2π-equivalents chosen nearest it. Absent: the solution nearest default_seed(), every
   /// joint then shifted by multiples of 2π to centre its path inside the limits.
   std::optional<Joints> start_q;
-  int master = 0;  ///< the master joint (0-based) of the position-domain form
+  /// The master joint (0-based) of the position-domain form, or kAutoMaster: see
+  /// choose_master_segments().
+  int master = kAutoMaster;
   double dt_s = 0.001;
 };
 
@@ -30,21 +32,34 @@ struct ContourReferenceSpec {
 Joints default_seed(const Vec3& first_point);
 
 /// Samples the contour at dt with the quintic timing law and solves IK at every sample, staying on
-/// one branch; fills q, dq (J⁻¹ times the Cartesian velocity), q_prime, x and the gravity torque
-/// from `plant`. Throws Error(Infeasible) naming the point and time where a sample is out of reach,
-/// the branch is lost, a joint leaves its limits or the joint speed limit is exceeded.
+/// one branch; fills q, dq (J⁻¹ times the Cartesian velocity), x, the gravity torque from `plant`
+/// and the master segments (choose_master_segments()). Throws Error(Infeasible) naming the point
+/// and time where a sample is out of reach, the branch is lost, a joint leaves its limits or the
+/// joint speed limit is exceeded.
 Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
                                  const ContourReferenceSpec& spec);
 
-/// Throws Error(Infeasible) naming the time and the point where the master joint's motion along
-/// the reference stalls or reverses (position-domain control needs it strictly monotonic).
-void check_master_monotonic(const Reference& reference);
+/// Splits `reference` (whose path_q, path_tangent and path_gravity hold its time samples) into
+/// position-domain master segments, dropping nodes along which the master does not progress.
+/// An explicit `master` (0-based) gives one segment if that joint's motion is strictly monotonic.
+/// kAutoMaster: the joint with the largest monotonic travel over the whole path (ties to the
+/// lower joint, so the base first); where no joint is monotonic throughout, the joint fastest
+/// along the path leads until its share falls below 0.5 of the fastest, which then takes over.
+/// Where this is impossible, segments stay empty and position_domain_error says why and where.
+void choose_master_segments(Reference& reference, int master);
 
-/// A step from `start` to `target` as the robot can run it: every joint moves along the joint-space
-/// line, all arriving together, the slowest at its speed limit; then held until duration_s. Its
-/// master-parameterised form is the same line, every slave moving with the master's progress.
+/// Ramp: every joint moves along the joint-space line, all arriving together, the slowest at
+/// its speed limit (the step as the robot can run it). Step: the reference jumps to the target
+/// at the first sample (a true step; only small amplitudes stay within the limits).
+enum class StepShape { Ramp, Step };
+const char* to_string(StepShape shape);
+
+/// A step from `start` to `target` of `shape`, then held until duration_s. Its
+/// master-parameterised form is the same line, every slave moving with the master's progress;
+/// `master` is 0-based, or kAutoMaster for the joint that moves most (ties to the lower joint).
 Reference make_step_reference(const RobotModel& robot, const mjModel& plant, const Joints& start,
-                              const Joints& target, int master, double duration_s, double dt_s);
+                              const Joints& target, int master, StepShape shape, double duration_s,
+                              double dt_s);
 
 /// Gravity torque at q (zero velocity) from MuJoCo, using `scratch` as work space.
 Joints gravity_torque(const mjModel& plant, mjData& scratch, const Joints& q);

@@ -69,7 +69,7 @@ struct Scenario {
   Vec3 tool_rpy_rad = Vec3::Zero();
   std::optional<Joints> start_q;
   ControllerKind controller = ControllerKind::Pdc;
-  int master_joint = 0;  ///< 0-based (the file counts from 1)
+  int master_joint = kAutoMaster;  ///< 0-based (the file counts from 1), or kAutoMaster
   ControllerOptions controller_options;
   std::map<std::string, Gains> gains;  ///< by controller name: "pdc", "tdc"
   PlantOptions plant;

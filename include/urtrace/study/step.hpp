@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "urtrace/metrics/step_response.hpp"
+#include "urtrace/sim/reference.hpp"
 #include "urtrace/study/scenario.hpp"
 
 namespace urtrace {
@@ -19,19 +20,31 @@ Joints step_start_deg();
 
 struct StepRun {
   ControllerKind controller = ControllerKind::Pdc;
+  StepShape shape = StepShape::Ramp;
+  Joints target = Joints::Zero();  ///< the target run [rad] (a true step's is scaled down)
+  int master = 0;                  ///< the PDC master (0-based)
+  double arrival_s = 0;            ///< when the reference reaches the target
   RolloutResult result;
   RolloutLog log;
   std::array<StepFigures, 6> figures{};
 };
 
-/// One step response per controller in `controllers`, with the scenario's robot, plant, gains and
-/// controller options; the reference jumps from `start` to `target` [rad] at t = 0.
+/// The target of a true step the robot can take from `start` towards `target` under every one of
+/// `gains`: each joint's move is cut to the amplitude A at which a PD on its inertia (MuJoCo's mass
+/// matrix at `start`) keeps (kp + kd·ω_n)·A within half its torque limit and A·ω_n within half
+/// its speed limit, ω_n = √(kp/I).
+Joints true_step_target(const RobotModel& robot, const mjModel& plant, const Joints& start,
+                        const Joints& target, const std::vector<Gains>& gains);
+
+/// One step response per controller in `controllers`, with the scenario's robot, plant, gains,
+/// controller options and PDC master (kAutoMaster: the joint that moves most), from `start`
+/// towards `target` [rad] (a true step's target cut by true_step_target()).
 std::vector<StepRun> run_step_responses(const Scenario& scenario, const Joints& start,
-                                        const Joints& target, double duration_s,
+                                        const Joints& target, StepShape shape, double duration_s,
                                         const std::vector<ControllerKind>& controllers);
 
-/// summary.json of a set of step responses.
-nlohmann::json step_summary(const Scenario& scenario, const Joints& start, const Joints& target,
+/// summary.json of a set of step responses (all of one start, target and shape).
+nlohmann::json step_summary(const Scenario& scenario, const Joints& start,
                             const std::vector<StepRun>& runs);
 
 }  // namespace urtrace

@@ -23,7 +23,7 @@ struct PreparedTrack {
 };
 
 /// Builds the plant and the reference of `scenario` for `controller`; throws Error(Infeasible)
-/// when the contour is out of reach, too fast, or (for PDC) its master is not monotonic.
+/// when the contour is out of reach, too fast, or (for PDC) no master can follow it.
 PreparedTrack prepare_track(const Scenario& scenario, ControllerKind controller);
 
 /// The scenario's gains for `controller`; throws Error(BadInput) if it has none.
@@ -43,6 +43,10 @@ TrackRun run_track(const PreparedTrack& prepared, const Scenario& scenario, cons
 nlohmann::json track_summary(const Scenario& scenario, const PreparedTrack& prepared,
                              const Gains& gains, const std::string& gains_source,
                              const TrackRun& run);
+
+/// JSON of the reference's position-domain masters: joint (1-based), direction, the time and the
+/// master angle at which each segment starts and ends.
+nlohmann::json masters_json(const Reference& reference);
 
 /// JSON of gains as {kp: [...], kd: [...], ki: [...]}.
 nlohmann::json gains_json(const Gains& gains);
