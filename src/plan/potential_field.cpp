@@ -1,11 +1,16 @@
 #include "urtrace/plan/potential_field.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numbers>
 #include <random>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
+
+#include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
 
 namespace urtrace {
 namespace {
@@ -134,6 +139,212 @@ void random_walk(State& x, int steps, Draw draw, Clear clear, std::vector<State>
     }
 }
 
+// one station's equilibrium of the contour field
+// one station's equilibrium of the contour field
+struct Station {
+  Vec3 x = Vec3::Zero();
+  double residual_m = INFINITY;  // |F|/k_a at x
+  int iterations = 0;
+  std::string why;  // when not converged
+};
+
+// a root of a scalar g(s) along a line that is free of obstacles near s0, where g → −∞ as the
+// line nears an obstacle behind it (s decreasing) and → +∞ ahead of one or far away (g ≈ k s):
+// bracketed by steps of growing length from s0, each shorter than half the clearance (so the
+// bracket holds no obstacle), then Newton's method with a central-difference slope, safeguarded
+// by bisection. `eval(s, clearance)` returns g(s) and sets the clearance there
+struct Root {
+  double s = 0, g = INFINITY;
+  int iterations = 0;
+  std::string why;
+};
+template <typename Eval>
+Root bracketed_root(Eval eval, double s0, double k, double tolerance, int max_iterations) {
+  Root r;
+  double cl;
+  r.s = s0, r.g = eval(s0, cl);
+  auto done = [&](double s, double g) {
+    if (std::abs(g) < std::abs(r.g) || s == s0) r.s = s, r.g = g;
+    return std::abs(g) <= tolerance;
+  };
+  if (done(s0, r.g)) return r;
+  const double dir = r.g > 0 ? -1 : 1;
+  double step = std::abs(r.g) / k, lo = s0, g_lo = r.g, hi = s0, g_hi = r.g;
+  for (;; step *= 2) {
+    if (++r.iterations > max_iterations) {
+      r.why = "no sign change of the residual found";
+      return r;
+    }
+    const double next = hi + dir * (std::isfinite(cl) ? std::min(step, 0.5 * cl) : step);
+    const double g_next = eval(next, cl);
+    if (done(next, g_next)) return r;
+    if ((g_next > 0) != (g_hi > 0)) {
+      lo = hi, g_lo = g_hi, hi = next, g_hi = g_next;
+      break;
+    }
+    hi = next, g_hi = g_next;
+  }
+  // orient the bracket so that g(lo) < 0 < g(hi), and start from its better end
+  if (g_lo > 0) std::swap(lo, hi), std::swap(g_lo, g_hi);
+  double s = std::abs(g_lo) < std::abs(g_hi) ? lo : hi;
+  while (r.iterations++ < max_iterations) {
+    const double g = eval(s, cl);
+    if (done(s, g)) return r;
+    (g < 0 ? lo : hi) = s;
+    // the slope's step: small against the clearance (the length over which the repulsion
+    // changes), and inside the bracket
+    const double ds = 1e-5 * std::min({std::isfinite(cl) ? cl : 1.0, std::abs(hi - lo), 1.0});
+    const double slope = (eval(s + ds, cl) - eval(s - ds, cl)) / (2 * ds);
+    double next = s - g / slope;
+    // Newton's step unless it leaves the bracket (or the slope is useless): bisection
+    if (!std::isfinite(next) || (next - lo) * (next - hi) >= 0) next = 0.5 * (lo + hi);
+    if (next == s) {
+      r.why = "the bracket shrank to rounding";
+      return r;
+    }
+    s = next;
+  }
+  r.why = "iteration limit";
+  return r;
+}
+
+// F(x) = k_a (x − c) + P ∇U(x) = 0 at a station c, U = Σ ½k_o(1/d − 1/d0)² (FIRAS) and P the
+// projector onto the directions the repulsion may act in. x − c is kept in range(P), so F is too
+// and the unknown is y in x = c + B y, B an orthonormal basis of range(P): G(y) = Bᵀ F.
+// The equilibria lie where the repulsion's stiffness (k_o/d⁴, ~6·10⁷ N/m for the paper's sphere)
+// dwarfs k_a, a few µm inside the range d0, across which that stiffness jumps from 0: a plain
+// Newton iteration bounces across the range's edge, so every step is followed by an exact solve
+// along the stiff direction (a bracketed scalar root, which the jump cannot defeat)
+struct EquilibriumSolver {
+  const FieldParameters& f;
+  const std::vector<Obstacle>& obstacles;
+  double tolerance_m;
+  int max_iterations;
+
+  // ∇U at p and the smallest signed distance to an obstacle (≤ 0: inside, ∇U undefined), with
+  // the direction out of the nearest obstacle
+  Vec3 repulsion_gradient(const Vec3& p, double& clearance, Vec3& away) const {
+    Vec3 g = Vec3::Zero();
+    clearance = INFINITY;
+    away = Vec3::UnitZ();
+    for (const Obstacle& o : obstacles) {
+      const Distance d = distance_to(o, p);
+      if (d.d < clearance) clearance = d.d, away = d.direction;
+      if (d.d > 0 && d.d < f.influence_m)
+        g -= f.k_o * (1 / d.d - 1 / f.influence_m) / (d.d * d.d) * d.direction;
+    }
+    return g;
+  }
+
+  // lift: x = c + h e_z, G(h) = k_a h + ∂U/∂z, a scalar root from the previous station's h. On a
+  // vertical line every free interval holds one: G → −∞ just above an obstacle, +∞ just below
+  // one, and G = k_a h far up or down
+  Station lift(const Vec3& c, double h) const {
+    Station st;
+    double clearance;
+    Vec3 away;
+    auto G = [&](double z, double& cl) {
+      return f.k_a * z + repulsion_gradient(c + z * Vec3::UnitZ(), cl, away).z();
+    };
+    (void)G(h, clearance);
+    // the station moved under an obstacle: up and out of it (a lift goes over)
+    for (int k = 0; clearance <= 0 && k < 10000; ++k) G(h += std::max(-clearance, 1e-4), clearance);
+    st.x = c + h * Vec3::UnitZ();
+    if (clearance <= 0) {
+      st.why = "could not leave the obstacle";
+      return st;
+    }
+    const Root r = bracketed_root(G, h, f.k_a, tolerance_m * f.k_a, max_iterations);
+    st.x = c + r.s * Vec3::UnitZ();
+    st.residual_m = std::abs(r.g) / f.k_a;
+    st.iterations = r.iterations;
+    st.why = r.why;
+    return st;
+  }
+
+  // across: x = c + B y with B = [u v] spanning the plane normal to the tangent. Damped Newton on
+  // G(y) = k_a y + Bᵀ ∇U(c + B y) with a central-difference Jacobian and backtracking on |G|;
+  // each trial point is first corrected along the in-plane direction out of the nearest obstacle
+  // to the root of G's component there. Steps are shorter than half the clearance, so the segment
+  // to a trial point is free
+  Station across(const Vec3& c, const Vec3& tangent, const Vec3& displacement) const {
+    Station st;
+    const Vec3 t = tangent.normalized();
+    const Vec3 u = t.unitOrthogonal(), v = t.cross(u);
+    Eigen::Matrix<double, 3, 2> B;
+    B << u, v;
+    double clearance;
+    Vec3 away;
+    auto G = [&](const Eigen::Vector2d& y, double& cl) {
+      return Eigen::Vector2d(f.k_a * y + B.transpose() * repulsion_gradient(c + B * y, cl, away));
+    };
+    Eigen::Vector2d y = B.transpose() * displacement;  // continuation, projected on the plane
+    Eigen::Vector2d g = G(y, clearance);
+    // the in-plane direction out of the nearest obstacle (zero if that is along the tangent)
+    auto out_of_nearest = [&]() {
+      const Eigen::Vector2d n = B.transpose() * away;
+      return n.norm() > 1e-9 ? Eigen::Vector2d(n.normalized()) : Eigen::Vector2d::Zero();
+    };
+    // the station moved into an obstacle: out of it within the plane
+    for (int k = 0; clearance <= 0 && k < 10000; ++k) {
+      Eigen::Vector2d n = out_of_nearest();
+      if (n.isZero()) n = Eigen::Vector2d::UnitX();
+      g = G(y += std::max(-clearance, 1e-4) * n, clearance);
+    }
+    st.x = c + B * y;
+    if (clearance <= 0) {
+      st.why = "could not leave the obstacle";
+      return st;
+    }
+    // the stiff direction's correction of a free point: false if it fails
+    auto correct = [&](Eigen::Vector2d& w, Eigen::Vector2d& gw, double& cl) {
+      if (!(cl < f.influence_m)) return true;  // out of every range: nothing stiff
+      const Eigen::Vector2d n = out_of_nearest();
+      if (n.isZero()) return true;
+      const Eigen::Vector2d w0 = w;
+      const Root r =
+          bracketed_root([&](double s, double& c_s) { return n.dot(G(w0 + s * n, c_s)); }, 0.0,
+                         f.k_a, 0.1 * tolerance_m * f.k_a, max_iterations);
+      st.iterations += r.iterations;
+      if (!r.why.empty()) return false;
+      w = w0 + r.s * n, gw = G(w, cl);
+      return true;
+    };
+    if (!correct(y, g, clearance)) {
+      st.why = "the stiff direction's root was not found";
+      return st;
+    }
+    while (!(g.norm() <= tolerance_m * f.k_a)) {
+      if (st.iterations++ >= max_iterations) {
+        st.why = "iteration limit";
+        break;
+      }
+      Eigen::Matrix2d J;
+      const double h = 1e-5 * std::min(clearance, f.influence_m);
+      double cl;
+      for (int i = 0; i < 2; ++i) {
+        const Eigen::Vector2d e = h * Eigen::Vector2d::Unit(i);
+        J.col(i) = (G(y + e, cl) - G(y - e, cl)) / (2 * h);
+      }
+      Eigen::Vector2d p = J.fullPivLu().solve(-g);
+      if (!p.allFinite()) p = -g / f.k_a;
+      double alpha = std::min(1.0, 0.5 * clearance / p.norm());
+      bool moved = false;
+      for (int halving = 0; halving < 40 && !moved; ++halving, alpha /= 2) {
+        Eigen::Vector2d y_t = y + alpha * p, g_t = G(y_t, cl);
+        if (cl > 0 && correct(y_t, g_t, cl) && g_t.norm() <= (1 - 1e-4 * alpha) * g.norm())
+          y = y_t, g = g_t, clearance = cl, moved = true;
+      }
+      if (!moved) {
+        st.why = "no step reduces |F|";
+        break;
+      }
+    }
+    st.x = c + B * y;
+    st.residual_m = g.norm() / f.k_a;
+    return st;
+  }
+};
 }  // namespace
 
 const char* to_string(PlanStatus s) {
@@ -146,6 +357,8 @@ const char* to_string(PlanStatus s) {
       return "collision";
     case PlanStatus::MaxIterations:
       return "max_iterations";
+    case PlanStatus::NotConverged:
+      return "not_converged";
   }
   return "unknown";
 }
@@ -316,54 +529,44 @@ PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
 ContourFollowResult follow_contour(const FieldParameters& field, const DescentSettings& s,
                                    const Contour& contour, const std::vector<Obstacle>& obstacles,
                                    int samples) {
+  if (!(field.k_a > 0) || !std::isfinite(field.k_a))
+    throw_bad_input("contour field: k_a must be positive and finite, got " +
+                    format_double(field.k_a));
   const auto t0 = Clock::now();
   ContourFollowResult out;
+  out.equilibrium_tolerance_m = s.equilibrium_tolerance_m;
   PlanResult& r = out.plan;
   FieldParameters f = field;
   f.kind = FieldKind::Khatib;
   f.gnron_n = 0;  // the attraction point moves: no fixed goal
-  Vec3 x = contour.point_at(0);
-  Vec3 previous_target = x;
+  const EquilibriumSolver solver{f, obstacles, s.equilibrium_tolerance_m,
+                                 s.equilibrium_max_iterations};
   r.status = PlanStatus::Reached;
+  Vec3 displacement = Vec3::Zero();  // continuation: the previous station's x − c
   for (int k = 0; k <= samples; ++k) {
-    const Vec3 c = contour.point_at(contour.length_m() * k / samples);
-    x += c - previous_target;
-    previous_target = c;
-    // equilibrium of the attraction to c and the repulsion: gradient descent with backtracking
-    auto energy = [&](const Vec3& p) -> double {
-      double u = 0.5 * f.k_a * (p - c).squaredNorm();
-      for (const Obstacle& o : obstacles) {
-        const double d = distance_to(o, p).d;
-        if (d <= 0) return INFINITY;
-        if (d < f.influence_m) u += 0.5 * f.k_o * std::pow(1 / d - 1 / f.influence_m, 2);
-      }
-      return u;
-    };
-    if (!std::isfinite(energy(x))) x = c;  // re-enter from the contour point
+    const double arc = contour.length_m() * k / samples;
+    const Vec3 c = contour.point_at(arc);
     // the repulsion acts across the contour only: its component along the tangent would make the
     // tool lag or lead its station and the master joint stall or reverse
-    const Vec3 tangent = contour.tangent_at(contour.length_m() * k / samples);
-    for (int it = 0; it < 200; ++it, ++r.iterations) {
-      Vec3 rep = Vec3::Zero();
-      for (const Obstacle& o : obstacles) {
-        const Distance d = distance_to(o, x);
-        if (d.d < f.influence_m && d.d > 0)
-          rep -= f.k_o * (1 / d.d - 1 / f.influence_m) / (d.d * d.d) * d.direction;
-      }
-      const Vec3 across =
-          s.lift_only ? Vec3(Vec3::UnitZ() * rep.z()) : Vec3(rep - rep.dot(tangent) * tangent);
-      const Vec3 g = f.k_a * (x - c) + across;
-      if (g.norm() < 1e-9 * f.k_a) break;
-      // step no further than a fraction of the clearance, and never into an obstacle
-      double eta = 1 / f.k_a;
-      while (eta > 1e-14 && !std::isfinite(energy(x - eta * g))) eta /= 2;
-      const double c0 = point_clearance(obstacles, x);
-      if (std::isfinite(c0)) eta = std::min(eta, 0.25 * c0 / g.norm());
-      if (eta <= 1e-14) break;
-      x -= eta * g;
+    const Station st = s.lift_only ? solver.lift(c, displacement.z())
+                                   : solver.across(c, contour.tangent_at(arc), displacement);
+    r.iterations += st.iterations;
+    out.equilibrium_iterations_max = std::max(out.equilibrium_iterations_max, st.iterations);
+    out.equilibrium_residual_max_m = std::max(out.equilibrium_residual_max_m, st.residual_m);
+    if (!(st.residual_m <= s.equilibrium_tolerance_m) && r.status == PlanStatus::Reached) {
+      r.status = PlanStatus::NotConverged;
+      r.detail = "station " + std::to_string(k) + " of " + std::to_string(samples) +
+                 ", contour point " + format_point(c) + ": the equilibrium's residual |F|/k_a " +
+                 format_double(st.residual_m) + " m after " + std::to_string(st.iterations) +
+                 " iterations exceeds the tolerance " + format_double(s.equilibrium_tolerance_m) +
+                 " m" + (st.why.empty() ? "" : " (" + st.why + ")");
     }
-    r.points.push_back(x);
-    if (point_clearance(obstacles, x) < 0) r.status = PlanStatus::Collision;
+    r.points.push_back(st.x);
+    displacement = st.x - c;
+    if (point_clearance(obstacles, st.x) < 0 && r.status == PlanStatus::Reached) {
+      r.status = PlanStatus::Collision;
+      r.detail = "station " + std::to_string(k) + " lies inside an obstacle";
+    }
   }
   double sum = 0;
   for (const Vec3& p : r.points) {

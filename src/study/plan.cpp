@@ -311,11 +311,21 @@ PlanOutcome run_plan(const Scenario& s, const PlanRequest& req, const std::atomi
                         : "L/L0 + 0.1*turning/pi + 100*max(0, margin - min_clearance)/margin "
                           "+ (not reached: 10 + 10*final_error/L0)";
   j["obstacles"] = obstacles_json(s.plan.obstacles);
-  j["start_m"] = json_array(scene.start);
+  j["start_m"] = json_array(mode == "contour" ? scene.contour->point_at(0) : scene.start);
   if (mode != "contour") j["goal_m"] = json_array(scene.goal);
   if (mode == "contour") {
     j["deviation_max_m"] = planned.contour.deviation_max_m;
     j["deviation_mean_m"] = planned.contour.deviation_mean_m;
+    j["equilibrium_residual_max_m"] = planned.contour.equilibrium_residual_max_m;
+    j["equilibrium_tolerance_m"] = planned.contour.equilibrium_tolerance_m;
+    j["equilibrium_iterations_max"] = planned.contour.equilibrium_iterations_max;
+    j["equilibrium_solver"] =
+        s.plan.descent.lift_only
+            ? "per station: |k_a (x - c) + e_z dU/dz| / k_a <= tolerance, x - c along z; "
+              "bracketed Newton/bisection, central-difference derivative"
+            : "per station: |k_a (x - c) + P grad U| / k_a <= tolerance, x - c normal to the "
+              "tangent; damped Newton, central-difference Jacobian, backtracking on |F|";
+    j["stations"] = int(r.points.size());
   }
   if (mode == "whole-arm")
     j["clearance_check"] = "arm capsules against the obstacles at every sample and midway between";

@@ -13,7 +13,9 @@
 
 namespace urtrace {
 
-enum class PlanStatus { Reached, LocalMinimum, Collision, MaxIterations };
+/// How a plan ended. NotConverged: contour mode, a station whose equilibrium was not solved to
+/// DescentSettings::equilibrium_tolerance_m (the detail names the station).
+enum class PlanStatus { Reached, LocalMinimum, Collision, MaxIterations, NotConverged };
 const char* to_string(PlanStatus status);
 
 /// The repulsive potential of the obstacles.
@@ -45,7 +47,11 @@ struct DescentSettings {
   /// Contour mode: the repulsion acts across the contour's tangent (false) or only along the base
   /// z axis (true: the tool is lifted over obstacles, which keeps the base angle's progress).
   bool lift_only = false;
-  unsigned long long seed = 1;  ///< of the random walks
+  /// Contour mode: each station's equilibrium F(x) = k_a (x − c) + P ∇U(x) = 0 is solved until
+  /// |F|/k_a ≤ this [m] (the displacement the attraction alone would need to cancel |F|).
+  double equilibrium_tolerance_m = 1e-7;
+  int equilibrium_max_iterations = 200;  ///< solver iterations allowed per station
+  unsigned long long seed = 1;           ///< of the random walks
 };
 
 /// A planned path and its figures.
@@ -88,10 +94,21 @@ PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
                           const Joints& q_goal, const std::vector<Obstacle>& obstacles);
 
 /// Contour following: an attraction point moving along `contour` pulls the tool while obstacles
-/// repel it; the result is the bent contour, sampled at `samples` points.
+/// repel it; the result is the bent contour, one point per station (samples + 1 points).
+///
+/// At station c (tangent t) the point is the equilibrium F(x) = k_a (x − c) + P ∇U(x) = 0, U the
+/// Khatib repulsion (range influence_m). Across (lift_only false): P = I − t tᵀ and x − c ⊥ t, a
+/// damped Newton iteration in that plane (central finite-difference Jacobian, backtracking on |F|,
+/// steps shorter than half the clearance so that no step enters an obstacle). Lift: P = e_z e_zᵀ
+/// and x = c + h e_z, a scalar root bracketed and then found by Newton safeguarded by bisection.
+/// Each station starts from the previous station's displacement. plan.iterations counts the
+/// solver's iterations over all stations. Throws Error(BadInput) if k_a is not positive.
 struct ContourFollowResult {
   PlanResult plan;
   double deviation_max_m = 0, deviation_mean_m = 0;  ///< distance of the path from the contour
+  double equilibrium_residual_max_m = 0;             ///< worst |F|/k_a over the stations [m]
+  double equilibrium_tolerance_m = 0;                ///< the tolerance it was solved to [m]
+  int equilibrium_iterations_max = 0;                ///< most solver iterations one station needed
 };
 ContourFollowResult follow_contour(const FieldParameters& field, const DescentSettings& settings,
                                    const Contour& contour, const std::vector<Obstacle>& obstacles,
