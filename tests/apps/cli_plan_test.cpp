@@ -1,12 +1,18 @@
 // `urtrace plan`, run as a user runs it.
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "support.hpp"
+#include "urtrace/plan/potential_field.hpp"
+#include "urtrace/study/scenario.hpp"
 
 namespace urtrace {
 namespace {
@@ -43,6 +49,46 @@ TEST(CliPlan, ContourModeWritesAScenarioTrackRuns) {
   const auto j = nlohmann::json::parse(std::ifstream(t / "summary.json"));
   EXPECT_EQ(j["status"], "completed");
   EXPECT_EQ(j["scenario"]["contour"]["type"], "polyline");
+  const auto plan = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  EXPECT_EQ(plan["status"], "reached");
+  EXPECT_LE(plan["equilibrium_residual_max_m"].get<double>(),
+            plan["equilibrium_tolerance_m"].get<double>());
+  EXPECT_GT(plan["iterations"].get<int>(), 0);
+}
+
+// the log's joint angles, one row per control step
+std::vector<Joints> logged_q(const fs::path& log) {
+  std::ifstream in(log);
+  std::string line, cell;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  for (std::stringstream ss(line); std::getline(ss, cell, ',');) header.push_back(cell);
+  const auto q1 = std::find(header.begin(), header.end(), "q1_rad") - header.begin();
+  std::vector<Joints> q;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    for (std::stringstream ss(line); std::getline(ss, cell, ',');) row.push_back(std::stod(cell));
+    Joints r;
+    for (int k = 0; k < 6; ++k) r[k] = row.at(q1 + k);
+    q.push_back(r);
+  }
+  return q;
+}
+
+TEST(CliPlan, TheTrackedArmKeepsTheMarginAlongTheBentContour) {
+  // the whole arm as PDC-PID tracks the bent contour, not only the planned tool points: every
+  // logged configuration's capsules against the scenario's obstacles
+  const fs::path out = fresh_dir("plan_contour_arm"), t = fresh_dir("plan_contour_arm_track");
+  ASSERT_EQ(run_cli("plan paper-pdc-apf --out " + out.string()).exit_code, 0);
+  ASSERT_EQ(run_cli("track " + (out / "contour.toml").string() + " --out " + t.string()).exit_code,
+            0);
+  const Scenario s = load_scenario("paper-pdc-apf");
+  const std::vector<Joints> q = logged_q(t / "log.csv");
+  ASSERT_GT(q.size(), 5000u);  // 9 s and more at 1 kHz
+  double worst = INFINITY;
+  for (const Joints& qi : q)
+    worst = std::min(worst, arm_clearance(robot_model(s.robot), qi, s.plan.obstacles));
+  EXPECT_GE(worst, s.plan.descent.margin_m);
 }
 
 const char* kScene = R"([plan]
