@@ -99,10 +99,11 @@ PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
 /// At station c (tangent t) the point is the equilibrium F(x) = k_a (x − c) + P ∇U(x) = 0, U the
 /// Khatib repulsion (range influence_m). Across (lift_only false): P = I − t tᵀ and x − c ⊥ t, a
 /// damped Newton iteration in that plane (central finite-difference Jacobian, backtracking on |F|,
-/// steps shorter than half the clearance so that no step enters an obstacle). Lift: P = e_z e_zᵀ
-/// and x = c + h e_z, a scalar root bracketed and then found by Newton safeguarded by bisection.
-/// Each station starts from the previous station's displacement. plan.iterations counts the
-/// solver's iterations over all stations. Throws Error(BadInput) if k_a is not positive.
+/// each trial point corrected by a scalar root along the stiff direction out of the nearest
+/// obstacle; steps shorter than half the clearance so that no step enters an obstacle). Lift: P =
+/// e_z e_zᵀ and x = c + h e_z, a scalar root bracketed and then found by Newton safeguarded by
+/// bisection. Each station starts from the previous station's displacement. plan.iterations counts
+/// the solver's iterations over all stations. Throws Error(BadInput) if k_a is not positive.
 struct ContourFollowResult {
   PlanResult plan;
   double deviation_max_m = 0, deviation_mean_m = 0;  ///< distance of the path from the contour
