@@ -140,7 +140,6 @@ void random_walk(State& x, int steps, Draw draw, Clear clear, std::vector<State>
 }
 
 // one station's equilibrium of the contour field
-// one station's equilibrium of the contour field
 struct Station {
   Vec3 x = Vec3::Zero();
   double residual_m = INFINITY;  // |F|/k_a at x
