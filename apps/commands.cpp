@@ -1,6 +1,7 @@
 #include "commands.hpp"
 
 #include <csignal>
+#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -50,6 +51,16 @@ SigintFlag::~SigintFlag() {
 }
 const std::atomic<bool>* SigintFlag::flag() const {
   return &sigint_seen;
+}
+
+void print_progress(const char* what, const tune::Progress& p) {
+  if (quiet) return;
+  const tune::GenerationRecord& r = p.record;
+  std::fprintf(stderr,
+               "%s: generation %d/%d  evaluations %ld  best %.6g  mean %.6g  %.1f evals/s  ~%.0f s "
+               "left\n",
+               what, r.generation, p.generations, r.evaluations, r.best, r.mean,
+               p.evaluations_per_s, p.seconds_left);
 }
 
 void add_kinematics_commands(CLI::App& app) {

@@ -3,8 +3,13 @@
 // them into the library's structs and calls it.
 
 #include <atomic>
+#include <map>
+#include <string>
 
 #include <CLI/CLI.hpp>
+
+#include "urtrace/error.hpp"
+#include "urtrace/tune/driver.hpp"
 
 namespace urtrace::cli {
 
@@ -21,6 +26,23 @@ class SigintFlag {
   SigintFlag& operator=(const SigintFlag&) = delete;
   const std::atomic<bool>* flag() const;
 };
+
+/// One progress line of a tuning on stderr (unless --quiet): generation, evaluations, best and
+/// mean fitness, evaluations per second and the time left.
+void print_progress(const char* what, const tune::Progress& progress);
+
+/// Runs `work`; a bad-setting error about one of `flags`' fields (field → flag) is re-thrown
+/// naming the flag instead, so the user reads the option they typed.
+template <class Work>
+auto naming_flags(const std::map<std::string, std::string>& flags, Work work) {
+  try {
+    return work();
+  } catch (const Error& e) {
+    const auto it = flags.find(e.field());
+    if (e.kind() != ErrorKind::BadInput || it == flags.end()) throw;
+    throw e.renamed(it->second);
+  }
+}
 
 void add_kinematics_commands(CLI::App& app);
 void add_track_commands(CLI::App& app);

@@ -1,6 +1,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -40,23 +41,34 @@ void add_plan_commands(CLI::App& app) {
   p->callback([o] {
     const Scenario s = load_scenario(o->scenario);
     PlanRequest r;
-    r.mode = o->mode;
+    if (!o->mode.empty())
+      r.mode = naming_flags({{"mode", "--mode"}}, [&] { return parse_plan_mode(o->mode); });
     r.tune = o->tune;
-    r.settings.algorithm = o->algorithm;
-    r.settings.np = o->np;
-    r.settings.generations = o->generations;
+    tune::AlgorithmSettings& a = r.tuning.settings;
+    a.algorithm = o->algorithm;
+    a.np = o->np;
+    a.generations = o->generations;
     if (o->seed < 0) throw_bad_input("--seed must not be negative, got " + std::to_string(o->seed));
-    r.settings.seed = std::uint64_t(o->seed);
+    a.seed = std::uint64_t(o->seed);
     if (o->threads < 0)
       throw_bad_input("--threads must be at least 1, got " + std::to_string(o->threads));
-    r.threads = o->threads;
-    r.resume = o->resume;
-    r.quiet = quiet;
-    r.out = o->out;
-    const PlanOutcome out = [&] {
+    r.tuning.threads = o->threads;
+    r.tuning.resume = o->resume;
+    r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";
+    r.tuning.on_progress = [](const tune::Progress& g) { print_progress("plan --tune", g); };
+    const PlanOutput out = [&] {
       const SigintFlag sigint;
-      return run_plan(s, r, sigint.flag());
+      r.tuning.stop = sigint.flag();
+      return naming_flags({{"np", "--np"},
+                           {"generations", "--generations"},
+                           {"algorithm", "--algorithm"},
+                           {"threads", "--threads"},
+                           {"tune", "--tune"},
+                           {"resume", "--resume"},
+                           {"checkpoint", "--out"}},
+                          [&] { return plan(s, r); });
     }();
+    write_plan(o->out, out);
     if (out.interrupted)
       throw Error(ErrorKind::Interrupted,
                   "interrupted; the checkpoint is in " + o->out + ": continue with --resume");

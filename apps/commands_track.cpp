@@ -40,12 +40,11 @@ std::string micro(double metres) {
 }
 
 // one tracking run from the command line: returns the summary written
-nlohmann::json track_to_dir(const Scenario& s, const PreparedTrack& prepared, const Gains& gains,
-                            const std::string& gains_source, const std::filesystem::path& out) {
-  const TrackRun run = run_track(prepared, s, gains, true);
-  const nlohmann::json summary = track_summary(s, prepared, gains, gains_source, run);
-  write_track_dir(out, log_csv(run.log), summary);
-  return summary;
+nlohmann::json track_to_dir(const Scenario& s, const TrackRequest& request,
+                            const std::filesystem::path& out) {
+  const TrackResult result = track(s, request);
+  write_track(out, result);
+  return result.summary;
 }
 
 void print_track_line(const nlohmann::json& j, const std::filesystem::path& out) {
@@ -100,14 +99,15 @@ void add_track_commands(CLI::App& app) {
   tr->callback([t] {
     Scenario s = load_scenario(t->scenario);
     if (!t->master.empty()) s.master_joint = master_from(t->master);
-    const ControllerKind kind =
-        t->controller.empty() ? s.controller : controller_from(t->controller, "--controller");
-    // feasibility first: an unreachable contour is the error a user needs, gains or not
-    const PreparedTrack prepared = prepare_track(s, kind);
-    const Gains gains = t->gains.empty() ? scenario_gains(s, kind) : load_gains_file(t->gains);
-    const std::string source =
-        t->gains.empty() ? "scenario [gains." + std::string(to_string(kind)) + "]" : t->gains;
-    print_track_line(track_to_dir(s, prepared, gains, source, t->out), t->out);
+    TrackRequest request;
+    if (!t->controller.empty()) request.controller = controller_from(t->controller, "--controller");
+    if (!t->gains.empty()) {
+      // feasibility first: an unreachable contour is the error a user needs, gains or not
+      (void)prepare_track(s, request.controller.value_or(s.controller));
+      request.gains = load_gains_file(t->gains);
+      request.gains_source = t->gains;
+    }
+    print_track_line(track_to_dir(s, request, t->out), t->out);
   });
 
   // step responses (paper Figs. 9-10)
@@ -187,9 +187,9 @@ void add_track_commands(CLI::App& app) {
       const Scenario s = load_scenario(name);
       for (ControllerKind kind : {ControllerKind::Pdc, ControllerKind::Tdc}) {
         const auto dir = root / (std::string(name) + "-" + to_string(kind));
-        print_track_line(track_to_dir(s, prepare_track(s, kind), scenario_gains(s, kind),
-                                      "scenario [gains." + std::string(to_string(kind)) + "]", dir),
-                         dir);
+        TrackRequest request;
+        request.controller = kind;
+        print_track_line(track_to_dir(s, request, dir), dir);
       }
     }
   });

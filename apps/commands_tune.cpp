@@ -1,6 +1,8 @@
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -49,15 +51,16 @@ void add_tune_commands(CLI::App& app) {
       ->required();
   t->callback([o] {
     const Scenario s = load_scenario(o->scenario);
-    TuneRequest r;
+    GainTuningRequest r;
     const TuneDefaults& d = s.tune;
-    r.settings.algorithm = o->algorithm.empty() ? d.algorithm : o->algorithm;
-    r.settings.np = o->np_opt->count() ? o->np : d.np;
-    r.settings.generations = o->generations_opt->count() ? o->generations : d.generations;
-    r.settings.cr = o->cr_opt->count() ? o->cr : d.cr;
-    r.settings.f = o->f_opt->count() ? o->f : d.f;
+    tune::AlgorithmSettings& a = r.tuning.settings;
+    a.algorithm = o->algorithm.empty() ? d.algorithm : o->algorithm;
+    a.np = o->np_opt->count() ? o->np : d.np;
+    a.generations = o->generations_opt->count() ? o->generations : d.generations;
+    a.cr = o->cr_opt->count() ? o->cr : d.cr;
+    a.f = o->f_opt->count() ? o->f : d.f;
     if (o->seed < 0) throw_bad_input("--seed must not be negative, got " + std::to_string(o->seed));
-    r.settings.seed = o->seed_opt->count() ? std::uint64_t(o->seed) : d.seed;
+    a.seed = o->seed_opt->count() ? std::uint64_t(o->seed) : d.seed;
     r.fitness = o->fitness.empty() ? d.fitness : o->fitness;
     if (o->controller.empty())
       r.controller = s.controller;
@@ -84,27 +87,40 @@ void add_tune_commands(CLI::App& app) {
         start = comma + 1;
       }
     }
-    r.threads = o->threads;
     if (o->threads < 0)
       throw_bad_input("--threads must be at least 1, got " + std::to_string(o->threads));
-    r.resume = o->resume;
-    r.quiet = quiet;
-    r.out = o->out;
+    r.tuning.threads = o->threads;
+    r.tuning.resume = o->resume;
+    r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";
+    r.tuning.on_progress = [](const tune::Progress& p) { print_progress("tune", p); };
 
-    const TuneOutcome out = [&] {
+    const GainTuningResult out = [&] {
       const SigintFlag sigint;
-      return run_tune(s, r, sigint.flag());
+      r.tuning.stop = sigint.flag();
+      return naming_flags({{"np", "--np"},
+                           {"generations", "--generations"},
+                           {"cr", "--cr"},
+                           {"f", "--f"},
+                           {"algorithm", "--algorithm"},
+                           {"fitness", "--fitness"},
+                           {"params", "--params"},
+                           {"bounds", "--bounds"},
+                           {"threads", "--threads"},
+                           {"resume", "--resume"},
+                           {"checkpoint", "--out"}},
+                          [&] { return tune_gains(s, r); });
     }();
-    if (out.run.interrupted) {
-      throw Error(ErrorKind::Interrupted, "interrupted after generation " +
-                                              std::to_string(out.run.history.back().generation) +
-                                              "; the checkpoint is in " + o->out +
-                                              ": continue with --resume");
+    write_tuning(o->out, out, r.controller);
+    if (out.interrupted()) {
+      throw Error(ErrorKind::Interrupted,
+                  "interrupted after generation " +
+                      std::to_string(out.tuning.run.history.back().generation) +
+                      "; the checkpoint is in " + o->out + ": continue with --resume");
     }
     const auto& m = out.summary["metrics"];
     std::printf("%s %s tuned by %s: best %s %.6g (hand gains %.6g), ec_max %.3g um -> %s\n",
-                s.name.c_str(), to_string(r.controller), r.settings.algorithm.c_str(),
-                r.fitness.c_str(), out.run.best_f,
+                s.name.c_str(), to_string(r.controller), a.algorithm.c_str(), r.fitness.c_str(),
+                out.tuning.run.best_f,
                 out.summary["tuning"]["hand_gains"].is_null()
                     ? NAN
                     : out.summary["tuning"]["hand_gains"]["fitness"].get<double>(),

@@ -25,12 +25,14 @@ add_library(urtrace
   plan/obstacles.cpp
   plan/potential_field.cpp
   plan/random_scenes.cpp
+  plan/scene.cpp
   study/plan.cpp
   tune/problem.cpp
   tune/algorithm.cpp
   tune/differential_evolution.cpp
   tune/pagmo_adapter.cpp
   tune/run.cpp
+  tune/driver.cpp
   study/tuning.cpp
   io/format.cpp
   ${URTRACE_SCENARIOS_CPP})

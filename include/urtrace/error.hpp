@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace urtrace {
 
@@ -17,16 +18,33 @@ enum class ErrorKind {
 
 class Error : public std::runtime_error {
  public:
-  Error(ErrorKind kind, const std::string& message) : std::runtime_error(message), kind_(kind) {}
+  Error(ErrorKind kind, const std::string& message, std::string field = "")
+      : std::runtime_error(message), kind_(kind), field_(std::move(field)) {}
   ErrorKind kind() const { return kind_; }
   int exit_code() const { return static_cast<int>(kind_); }
+  /// The setting a bad-input error is about, as the library names it ("np", "k_a"), or empty; the
+  /// CLI and the scenario reader map it to their flag or file:line when they re-throw.
+  const std::string& field() const { return field_; }
+  /// The same error with the field's name at the start of the message replaced by `name` (a flag
+  /// such as "--np", or "file:line: [tune].np"); the field is kept.
+  Error renamed(const std::string& name) const {
+    const std::string m = what();
+    if (!field_.empty() && m.rfind(field_, 0) == 0)
+      return Error(kind_, name + m.substr(field_.size()), field_);
+    return Error(kind_, name + ": " + m, field_);
+  }
 
  private:
   ErrorKind kind_;
+  std::string field_;
 };
 
 [[noreturn]] inline void throw_bad_input(const std::string& message) {
   throw Error(ErrorKind::BadInput, message);
+}
+/// Bad input about one setting: `message` names it, its value and the limit.
+[[noreturn]] inline void throw_bad_setting(const std::string& field, const std::string& message) {
+  throw Error(ErrorKind::BadInput, message, field);
 }
 [[noreturn]] inline void throw_infeasible(const std::string& message) {
   throw Error(ErrorKind::Infeasible, message);

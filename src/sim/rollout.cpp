@@ -53,7 +53,7 @@ double Metrics::fitness(const std::string& name) const {
   if (name == "iae") return iae;
   if (name == "ise") return ise;
   if (name == "msdae") return msdae;
-  throw_bad_input("unknown fitness '" + name + "' (known: iae, ise, msdae)");
+  throw_bad_setting("fitness", "unknown fitness '" + name + "' (known: iae, ise, msdae)");
 }
 
 const std::vector<std::string>& log_columns() {

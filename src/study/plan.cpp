@@ -12,139 +12,12 @@
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/json.hpp"
 #include "urtrace/sim/reference.hpp"
+#include "urtrace/study/tuning.hpp"
+#include "urtrace/tune/driver.hpp"
 #include "urtrace/tune/run.hpp"
 
 namespace urtrace {
 namespace {
-
-void refuse_inside(const std::vector<Obstacle>& obstacles, const Vec3& p, const char* what) {
-  for (const Obstacle& o : obstacles)
-    if (distance_to(o, p).d <= 0)
-      throw_infeasible(std::string(what) + " " + format_point(p) + " lies inside obstacle '" +
-                       o.name + "'");
-}
-
-void refuse_arm_inside(const RobotModel& robot, const std::vector<Obstacle>& obstacles,
-                       const Joints& q, const char* what) {
-  for (const Obstacle& o : obstacles)
-    if (arm_clearance(robot, q, {o}) <= 0)
-      throw_infeasible(std::string("at the ") + what + " configuration the arm touches obstacle '" +
-                       o.name + "'");
-}
-
-// a scene's fixed parts, shared by every planning call of a tuning run
-struct Scene {
-  const Scenario* scenario = nullptr;
-  std::string mode;
-  Vec3 start = Vec3::Zero(), goal = Vec3::Zero();
-  Joints q_start = Joints::Zero(), q_goal = Joints::Zero();
-  std::optional<Contour> contour;
-  const RobotModel* robot = nullptr;
-};
-
-Scene make_scene(const Scenario& s, const std::string& mode) {
-  Scene sc;
-  sc.scenario = &s;
-  sc.mode = mode;
-  const PlanSpec& p = s.plan;
-  for (const Obstacle& o : p.obstacles) o.validate();
-  if (mode == "contour") {
-    if (!s.has_contour)
-      throw_bad_input("plan --mode contour: scenario '" + s.name + "' has no [contour]");
-    sc.contour = s.contour.build();
-    refuse_inside(p.obstacles, sc.contour->point_at(0), "the contour's start");
-    refuse_inside(p.obstacles, sc.contour->point_at(sc.contour->length_m()), "the contour's end");
-    return sc;
-  }
-  if (!p.goal_m) throw_bad_input("[plan] needs goal_m");
-  sc.goal = *p.goal_m;
-  if (mode == "point") {
-    if (!p.start_m) throw_bad_input("[plan] needs start_m");
-    sc.start = *p.start_m;
-    refuse_inside(p.obstacles, sc.start, "the start");
-    refuse_inside(p.obstacles, sc.goal, "the goal");
-    return sc;
-  }
-  // whole arm: start from [start] q_rad or from start_m through IK; the goal pose through IK
-  sc.robot = &robot_model(s.robot);
-  const RobotModel& robot = *sc.robot;
-  if (s.start_q) {
-    sc.q_start = *s.start_q;
-  } else {
-    if (!p.start_m) throw_bad_input("[plan] whole-arm needs [start] q_rad or start_m");
-    IkOptions o;
-    o.seed = default_seed(*p.start_m);
-    const IkResult ik = inverse_kinematics(robot, {*p.start_m, s.tool_rotation}, o);
-    if (ik.status == IkStatus::Unreachable)
-      throw_infeasible("the start " + format_point(*p.start_m) +
-                       " is out of the arm's reach: " + ik.reason);
-    sc.q_start = ik.solutions[0].q;
-  }
-  sc.start = forward_kinematics(robot, sc.q_start).p;
-  IkOptions o;
-  o.seed = sc.q_start;
-  const IkResult ik = inverse_kinematics(robot, {sc.goal, s.tool_rotation}, o);
-  if (ik.status == IkStatus::Unreachable)
-    throw_infeasible("the goal " + format_point(sc.goal) +
-                     " is out of the arm's reach: " + ik.reason);
-  sc.q_goal = ik.solutions[0].q;
-  refuse_arm_inside(robot, p.obstacles, sc.q_start, "start");
-  refuse_arm_inside(robot, p.obstacles, sc.q_goal, "goal");
-  return sc;
-}
-
-struct Planned {
-  PlanResult plan;
-  ContourFollowResult contour;
-  double fitness = 0;
-};
-
-Planned plan_scene(const Scene& sc, const FieldParameters& field) {
-  const PlanSpec& p = sc.scenario->plan;
-  Planned out;
-  if (sc.mode == "contour") {
-    out.contour = follow_contour(field, p.descent, *sc.contour, p.obstacles, p.contour_samples);
-    out.plan = out.contour.plan;
-    out.fitness = contour_fitness(out.contour, p.descent.margin_m);
-    return out;
-  }
-  if (sc.mode == "point") {
-    out.plan = plan_point(field, p.descent, sc.start, sc.goal, p.obstacles);
-  } else {
-    PlanSpec spec = p;
-    spec.field = field;
-    const ArmPlanSettings arm = whole_arm_settings(spec);
-    out.plan =
-        plan_whole_arm(*sc.robot, arm.field, arm.descent, sc.q_start, sc.q_goal, p.obstacles);
-  }
-  out.fitness = apf_fitness(out.plan, (sc.goal - sc.start).norm(), p.descent.margin_m);
-  return out;
-}
-
-// the intensities tuned: (k_r, k_a, k_o), or (k_a, k_o) for the contour field
-class ApfProblem final : public tune::Problem {
- public:
-  explicit ApfProblem(const Scene& scene) : scene_(scene) {}
-  std::size_t dimension() const override { return scene_.mode == "contour" ? 2 : 3; }
-  tune::Bounds bounds() const override {
-    return {tune::Vector(dimension(), 0.0), tune::Vector(dimension(), 10000.0)};
-  }
-  double fitness(const double* x, int) const override {
-    return plan_scene(scene_, field_from(x)).fitness;
-  }
-  FieldParameters field_from(const double* x) const {
-    FieldParameters f = scene_.scenario->plan.field;
-    if (dimension() == 2) {
-      f.k_a = x[0], f.k_o = x[1];
-    } else {
-      f.k_r = x[0], f.k_a = x[1], f.k_o = x[2];
-    }
-    return f;
-  }
-
- private:
-  const Scene& scene_;
-};
 
 std::string path_csv(const PlanResult& r, bool joints) {
   std::string out = "s,x_m,y_m,z_m,clearance_m";
@@ -165,8 +38,8 @@ std::string path_csv(const PlanResult& r, bool joints) {
 }
 
 // the potential on a grid in the start's horizontal plane around the whole scene (paper Fig. 13)
-std::string potential_csv(const Scene& sc, const FieldParameters& field, int n) {
-  const PlanSpec& p = sc.scenario->plan;
+std::string potential_csv(const PlanScene& sc, const FieldParameters& field, int n) {
+  const PlanSpec& p = *sc.spec;
   Eigen::AlignedBox3d box(sc.start);
   box.extend(sc.goal);
   for (const Obstacle& o : p.obstacles) {
@@ -211,86 +84,59 @@ nlohmann::json obstacles_json(const std::vector<Obstacle>& obstacles) {
 
 }  // namespace
 
-ArmPlanSettings whole_arm_settings(const PlanSpec& plan) {
-  ArmPlanSettings a{plan.field, plan.descent};
-  a.field.kind = FieldKind::Khatib;
-  a.descent.step_m = std::min(plan.descent.step_m * 5, 0.02);  // joint-space steps [rad]
-  a.descent.tolerance_m = 1e-3;
-  return a;
-}
-
-double apf_fitness(const PlanResult& r, double straight_m, double margin_m) {
-  const double l0 = std::max(straight_m, 1e-9);
-  double f = r.length_m / l0 + 0.1 * r.turning_rad / std::numbers::pi;
-  if (margin_m > 0) f += 100 * std::max(0.0, margin_m - r.min_clearance_m) / margin_m;
-  if (r.status != PlanStatus::Reached) f += 10 + 10 * r.final_error_m / l0;
-  return f;
-}
-
-double contour_fitness(const ContourFollowResult& r, double margin_m) {
-  const double m = std::max(margin_m, 1e-9);
-  return r.deviation_mean_m / m + 100 * std::max(0.0, margin_m - r.plan.min_clearance_m) / m;
-}
-
-PlanOutcome run_plan(const Scenario& s, const PlanRequest& req, const std::atomic<bool>* stop) {
+PlanOutput plan(const Scenario& s, const PlanRequest& req) {
   if (!s.has_plan) throw_bad_input("scenario '" + s.name + "' has no [plan] table");
-  const std::string mode = req.mode.empty() ? s.plan.mode : req.mode;
-  if (mode != "point" && mode != "whole-arm" && mode != "contour")
-    throw_bad_input("--mode must be point, whole-arm or contour, got '" + mode + "'");
-  if (req.tune && mode == "whole-arm")
-    throw_bad_input(
-        "--tune: tuning the whole-arm field is not offered; tune point or contour mode");
-  if (req.tune) req.settings.validate();
-  const Scene scene = make_scene(s, mode);
-  ensure_directory(req.out);
+  const PlanMode mode = req.mode.value_or(s.plan.mode);
+  if (req.tune && mode == PlanMode::WholeArm)
+    throw_bad_setting(
+        "tune", "tune: tuning the whole-arm field is not offered; tune point or contour mode");
+  if (req.tune) req.tuning.validate();
+  SceneInputs inputs;
+  inputs.robot = s.robot;
+  inputs.tool_rotation = s.tool_rotation;
+  inputs.start_q = s.start_q;
+  if (s.has_contour && mode == PlanMode::Contour) inputs.contour = s.contour.build();
+  if (mode == PlanMode::Contour && !s.has_contour)
+    throw_bad_input("plan --mode contour: scenario '" + s.name + "' has no [contour]");
+  const PlanScene scene = make_scene(s.plan, mode, inputs);
 
-  PlanOutcome out;
+  PlanOutput out;
   FieldParameters field = s.plan.field;
-  if (mode == "contour") field.kind = FieldKind::Khatib;
+  if (mode == PlanMode::Contour) field.kind = FieldKind::Khatib;
   nlohmann::json tuning = nullptr;
   if (req.tune) {
-    ApfProblem problem(scene);
-    const int threads =
-        req.threads > 0 ? req.threads : std::max(1, int(std::thread::hardware_concurrency()));
-    tune::ThreadPoolEvaluator evaluator(threads);
-    auto algorithm = tune::make_algorithm(req.settings);
-    tune::RunOptions o;
-    o.checkpoint = req.out / "checkpoint.json";
-    o.resume = req.resume;
-    o.stop = stop;
-    o.fingerprint = {{"scenario", s.name}, {"mode", mode}};
-    if (!req.quiet)
-      o.on_generation = [](const tune::GenerationRecord& r) {
-        std::fprintf(stderr, "plan --tune: generation %d  evaluations %ld  best %.6g  mean %.6g\n",
-                     r.generation, r.evaluations, r.best, r.mean);
-      };
-    const auto run = tune::run_optimisation(problem, *algorithm, evaluator, req.settings, o);
-    write_file_atomic(req.out / "history.csv", tune::history_csv(run.history));
-    if (run.interrupted) {
+    FieldTuningProblem problem(scene);
+    tune::TuningRequest t = req.tuning;
+    t.fingerprint = {{"scenario", scenario_fingerprint(s)},
+                     {"mode", to_string(mode)},
+                     {"obstacles", obstacles_json(s.plan.obstacles)}};
+    const tune::Tuning run = tune::run_tuning(problem, t);
+    out.history = run.run.history;
+    if (run.run.interrupted) {
       out.interrupted = true;
       return out;
     }
     const FieldParameters defaults = field;
-    field = problem.field_from(run.best_x.data());
-    tuning = {{"algorithm", algorithm->describe()},
-              {"seed", req.settings.seed},
-              {"threads", threads},
-              {"evaluations", run.evaluations},
-              {"elapsed_s", run.elapsed_s},
-              {"best_fitness", run.best_f},
+    field = problem.field_from(run.run.best_x.data());
+    tuning = {{"algorithm", run.algorithm},
+              {"seed", req.tuning.settings.seed},
+              {"threads", run.threads},
+              {"evaluations", run.run.evaluations},
+              {"elapsed_s", run.run.elapsed_s},
+              {"best_fitness", run.run.best_f},
               {"default_fitness", plan_scene(scene, defaults).fitness},
               {"bounds", {0.0, 10000.0}}};
   }
 
-  const Planned planned = plan_scene(scene, field);
+  const ScenePlan planned = plan_scene(scene, field);
   out.result = planned.plan;
   const PlanResult& r = out.result;
   nlohmann::json j;
   j["status"] = to_string(r.status);
   if (!r.detail.empty()) j["detail"] = r.detail;
-  j["mode"] = mode;
+  j["mode"] = to_string(mode);
   j["scenario"] = {{"name", s.name}, {"source", s.source}, {"description", s.description}};
-  j["field"] = {{"kind", to_string(mode == "whole-arm" ? FieldKind::Khatib : field.kind)},
+  j["field"] = {{"kind", to_string(mode == PlanMode::WholeArm ? FieldKind::Khatib : field.kind)},
                 {"k_r", field.k_r},
                 {"k_a", field.k_a},
                 {"k_o", field.k_o},
@@ -307,13 +153,14 @@ PlanOutcome run_plan(const Scenario& s, const PlanRequest& req, const std::atomi
   j["planning_s"] = r.planning_s;
   j["fitness"] = planned.fitness;
   j["fitness_definition"] =
-      mode == "contour" ? "deviation_mean/margin + 100*max(0, margin - min_clearance)/margin"
-                        : "L/L0 + 0.1*turning/pi + 100*max(0, margin - min_clearance)/margin "
-                          "+ (not reached: 10 + 10*final_error/L0)";
+      mode == PlanMode::Contour
+          ? "deviation_mean/margin + 100*max(0, margin - min_clearance)/margin"
+          : "L/L0 + 0.1*turning/pi + 100*max(0, margin - min_clearance)/margin "
+            "+ (not reached: 10 + 10*final_error/L0)";
   j["obstacles"] = obstacles_json(s.plan.obstacles);
-  j["start_m"] = json_array(mode == "contour" ? scene.contour->point_at(0) : scene.start);
-  if (mode != "contour") j["goal_m"] = json_array(scene.goal);
-  if (mode == "contour") {
+  j["start_m"] = json_array(mode == PlanMode::Contour ? scene.contour->point_at(0) : scene.start);
+  if (mode != PlanMode::Contour) j["goal_m"] = json_array(scene.goal);
+  if (mode == PlanMode::Contour) {
     j["deviation_max_m"] = planned.contour.deviation_max_m;
     j["deviation_mean_m"] = planned.contour.deviation_mean_m;
     j["equilibrium_residual_max_m"] = planned.contour.equilibrium_residual_max_m;
@@ -327,24 +174,31 @@ PlanOutcome run_plan(const Scenario& s, const PlanRequest& req, const std::atomi
               "tangent; damped Newton, central-difference Jacobian, backtracking on |F|";
     j["stations"] = int(r.points.size());
   }
-  if (mode == "whole-arm")
+  if (mode == PlanMode::WholeArm)
     j["clearance_check"] = "arm capsules against the obstacles at every sample and midway between";
   if (!tuning.is_null()) j["tuning"] = tuning;
   out.summary = j;
-
-  write_file_atomic(req.out / "path.csv", path_csv(r, mode == "whole-arm"));
-  if (mode == "point")
-    write_file_atomic(req.out / "potential.csv", potential_csv(scene, field, s.plan.grid_points));
-  if (mode == "contour") {
+  out.path_csv = path_csv(r, mode == PlanMode::WholeArm);
+  if (mode == PlanMode::Point) out.potential_csv = potential_csv(scene, field, s.plan.grid_points);
+  if (mode == PlanMode::Contour) {
     std::vector<Vec3> pts;
     for (const Vec3& p : r.points)
       if (pts.empty() || (p - pts.back()).norm() > 1e-6) pts.push_back(p);
     const double duration =
         s.contour.duration_s * r.length_m / std::max(scene.contour->length_m(), 1e-9);
-    write_file_atomic(req.out / "contour.toml", scenario_with_polyline(s, pts, duration));
+    out.contour_toml = scenario_with_polyline(s, pts, duration);
   }
-  write_file_atomic(req.out / "summary.json", j.dump(2) + "\n");
   return out;
+}
+
+void write_plan(const std::filesystem::path& dir, const PlanOutput& out) {
+  ensure_directory(dir);
+  if (!out.history.empty()) write_file_atomic(dir / "history.csv", tune::history_csv(out.history));
+  if (out.interrupted) return;
+  write_file_atomic(dir / "path.csv", out.path_csv);
+  if (!out.potential_csv.empty()) write_file_atomic(dir / "potential.csv", out.potential_csv);
+  if (!out.contour_toml.empty()) write_file_atomic(dir / "contour.toml", out.contour_toml);
+  write_file_atomic(dir / "summary.json", out.summary.dump(2) + "\n");
 }
 
 }  // namespace urtrace

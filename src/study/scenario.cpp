@@ -9,6 +9,7 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/study/builtin_scenarios.hpp"
+#include "urtrace/tune/algorithm.hpp"
 
 namespace urtrace {
 namespace {
@@ -209,10 +210,13 @@ void read_plan(const Reader& r, const toml::table& t, PlanSpec& p) {
               {"mode", "start_m", "goal_m", "field", "k_r", "k_a", "k_o", "influence_m", "gnron_n",
                "step_m", "tolerance_m", "max_iterations", "margin_m", "seed", "escapes",
                "contour_samples", "grid_points", "detour"});
-  p.mode = r.string(t, "mode", ctx).value_or("point");
-  if (p.mode != "point" && p.mode != "whole-arm" && p.mode != "contour")
+  const std::string mode = r.string(t, "mode", ctx).value_or("point");
+  try {
+    p.mode = parse_plan_mode(mode);
+  } catch (const Error&) {
     r.fail(t.get("mode"),
-           ctx + ".mode must be \"point\", \"whole-arm\" or \"contour\", got \"" + p.mode + "\"");
+           ctx + ".mode must be \"point\", \"whole-arm\" or \"contour\", got \"" + mode + "\"");
+  }
   p.start_m = r.vec3(t, "start_m", ctx);
   p.goal_m = r.vec3(t, "goal_m", ctx);
   const std::string field = r.string(t, "field", ctx).value_or("paper");
@@ -487,6 +491,16 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
         if (!e.is_string()) r.fail(&e, ctx + ".params must hold strings");
         d.params.push_back(e.value<std::string>().value());
       }
+    }
+    // the library's own checks, named by file, line and key
+    tune::AlgorithmSettings a;
+    a.algorithm = d.algorithm, a.np = d.np, a.generations = d.generations, a.cr = d.cr, a.f = d.f;
+    try {
+      a.validate();
+      (void)Metrics{}.fitness(d.fitness);
+    } catch (const Error& e) {
+      const toml::node* n = t->get(e.field().empty() ? "fitness" : e.field());
+      r.fail(n ? n : t, e.renamed(ctx + "." + (e.field().empty() ? "fitness" : e.field())).what());
     }
   }
   return s;

@@ -29,6 +29,46 @@ nlohmann::json contour_json(const ContourSpec& c) {
 
 }  // namespace
 
+nlohmann::json scenario_json(const Scenario& s) {
+  const auto& o = s.controller_options;
+  nlohmann::json j = {{"name", s.name},
+                      {"source", s.source},
+                      {"robot", s.robot},
+                      {"tool_rpy_rad", json_array(s.tool_rpy_rad)},
+                      {"controller", to_string(s.controller)},
+                      {"gravity_feedforward", o.gravity_feedforward},
+                      {"integrator_starts_at_gravity", o.integrator_starts_at_gravity},
+                      {"master_speed_floor_rad_s", o.master_speed_floor_rad_s},
+                      {"timestep_s", s.plant.timestep_s},
+                      {"integrator", s.plant.integrator},
+                      {"armature_kgm2", s.plant.armature_kgm2},
+                      {"damping_Nms", s.plant.damping_Nms},
+                      {"contacts", s.plant.contacts},
+                      {"settle_s", s.rollout.settle_s},
+                      {"divergence_error_rad", s.rollout.divergence_error_rad},
+                      {"divergence_speed_factor", s.rollout.divergence_speed_factor}};
+  if (s.has_contour) j["contour"] = contour_json(s.contour);
+  if (s.start_q) j["start_q_rad"] = json_array(*s.start_q);
+  return j;
+}
+
+TrackResult track(const Scenario& s, const TrackRequest& request) {
+  const ControllerKind kind = request.controller.value_or(s.controller);
+  // feasibility first: an unreachable contour is the error a user needs, gains or not
+  const PreparedTrack prepared = prepare_track(s, kind);
+  TrackResult r;
+  r.gains = request.gains ? *request.gains : scenario_gains(s, kind);
+  r.gains_source = request.gains ? request.gains_source
+                                 : "scenario [gains." + std::string(to_string(kind)) + "]";
+  r.run = run_track(prepared, s, r.gains, true);
+  r.summary = track_summary(s, prepared, r.gains, r.gains_source, r.run);
+  return r;
+}
+
+void write_track(const std::filesystem::path& dir, const TrackResult& r) {
+  write_track_dir(dir, log_csv(r.run.log), r.summary);
+}
+
 nlohmann::json masters_json(const Reference& ref) {
   nlohmann::json list = nlohmann::json::array();
   int start = 0;

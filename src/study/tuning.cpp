@@ -22,15 +22,6 @@ std::string num(double v) {
   return format_number(v, 4);
 }
 
-void print_progress(const tune::GenerationRecord& r, int generations, long budget) {
-  const double rate = r.elapsed_s > 0 ? double(r.evaluations) / r.elapsed_s : 0;
-  const double left = rate > 0 ? double(std::max(0L, budget - r.evaluations)) / rate : 0;
-  std::fprintf(
-      stderr,
-      "tune: generation %d/%d  evaluations %ld  best %.6g  mean %.6g  %.1f evals/s  ~%.0f s left\n",
-      r.generation, generations, r.evaluations, r.best, r.mean, rate, left);
-}
-
 }  // namespace
 
 Gains GainSpace::gains_from(const double* x) const {
@@ -102,90 +93,78 @@ std::string paper_layout(const Joints& v) {
   return s + "}";
 }
 
-TuneOutcome run_tune(const Scenario& scenario, const TuneRequest& req,
-                     const std::atomic<bool>* stop) {
-  // every setting is checked before anything is written
-  req.settings.validate();
+nlohmann::json scenario_fingerprint(const Scenario& s) {
+  nlohmann::json j = scenario_json(s);
+  j["text_fnv1a64"] = tune::text_hash(s.text);
+  j["master_joint"] =
+      s.master_joint == kAutoMaster ? nlohmann::json("auto") : nlohmann::json(s.master_joint + 1);
+  return j;
+}
+
+GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& req) {
+  // every setting is checked before anything runs
+  req.tuning.validate();
   (void)Metrics{}.fitness(req.fitness);
   req.space.validate();
-  const int threads =
-      req.threads > 0 ? req.threads : std::max(1, int(std::thread::hardware_concurrency()));
-  if (req.threads < 0)
-    throw_bad_input("--threads must be at least 1, got " + std::to_string(req.threads));
-  const std::filesystem::path checkpoint = req.out / "checkpoint.json";
-  if (req.resume && !std::filesystem::exists(checkpoint))
-    throw_bad_input("--resume: no checkpoint at '" + checkpoint.string() + "'");
-  if (!req.resume && std::filesystem::exists(checkpoint))
-    throw_bad_input("--out: '" + req.out.string() +
-                    "' already holds a tuning checkpoint: pass --resume to continue it, or choose "
-                    "another directory");
 
   const PreparedTrack prepared = prepare_track(scenario, req.controller);
   GainSpace space = req.space;
   const auto it = scenario.gains.find(to_string(req.controller));
   if (it != scenario.gains.end()) space.base = it->second;
   GainTuningProblem problem(scenario, prepared, req.fitness, space);
-  tune::ThreadPoolEvaluator evaluator(threads);
-  auto algorithm = tune::make_algorithm(req.settings);
-  ensure_directory(req.out);
 
-  tune::RunOptions options;
-  options.checkpoint = checkpoint;
-  options.resume = req.resume;
-  options.stop = stop;
-  options.fingerprint = {{"scenario", scenario.name},
-                         {"scenario_source", scenario.source},
-                         {"controller", to_string(req.controller)},
-                         {"fitness", req.fitness},
-                         {"params", space.params},
-                         {"bounds", {space.box().lower, space.box().upper}},
-                         {"base_gains", gains_json(space.base)}};
-  const long budget = req.settings.budget();
-  const int generations = req.settings.generations;
-  if (!req.quiet)
-    options.on_generation = [generations, budget](const tune::GenerationRecord& r) {
-      print_progress(r, generations, budget);
-    };
-
-  TuneOutcome out;
-  out.run = tune::run_optimisation(problem, *algorithm, evaluator, req.settings, options);
-  write_file_atomic(req.out / "history.csv", tune::history_csv(out.run.history));
-  if (out.run.interrupted) return out;
+  tune::TuningRequest tuning = req.tuning;
+  tuning.fingerprint = {{"scenario", scenario_fingerprint(scenario)},
+                        {"controller", to_string(req.controller)},
+                        {"fitness", req.fitness},
+                        {"params", space.params},
+                        {"bounds", {space.box().lower, space.box().upper}},
+                        {"base_gains", gains_json(space.base)}};
+  GainTuningResult out;
+  out.tuning = tune::run_tuning(problem, tuning);
+  if (out.interrupted()) return out;
 
   // the best gains, rolled out once more with a log; and the hand gains for comparison
-  out.gains = space.gains_from(out.run.best_x.data());
-  const TrackRun best = run_track(prepared, scenario, out.gains, true);
+  const tune::RunResult& run = out.tuning.run;
+  out.gains = space.gains_from(run.best_x.data());
+  out.best = run_track(prepared, scenario, out.gains, true);
   nlohmann::json hand = nullptr;
   if (it != scenario.gains.end())
     hand = {{"gains", gains_json(it->second)},
             {"fitness",
              run_track(prepared, scenario, it->second, false).result.metrics.fitness(req.fitness)}};
 
-  nlohmann::json j = track_summary(scenario, prepared, out.gains, "tuned", best);
+  nlohmann::json j = track_summary(scenario, prepared, out.gains, "tuned", out.best);
   j["tuning"] = {
-      {"algorithm", algorithm->describe()},
-      {"seed", req.settings.seed},
+      {"algorithm", out.tuning.algorithm},
+      {"seed", req.tuning.settings.seed},
       {"fitness", req.fitness},
-      {"best_fitness", out.run.best_f},
+      {"best_fitness", run.best_f},
       {"tuned_params", space.params},
       {"bounds",
        {{"lower", gains_json(space.bounds.lower)}, {"upper", gains_json(space.bounds.upper)}}},
-      {"threads", threads},
-      {"evaluations", out.run.evaluations},
-      {"generations", out.run.history.back().generation},
-      {"elapsed_s", out.run.elapsed_s},
-      {"evaluations_per_s",
-       out.run.elapsed_s > 0 ? double(out.run.evaluations) / out.run.elapsed_s : 0.0},
+      {"threads", out.tuning.threads},
+      {"evaluations", run.evaluations},
+      {"generations", run.history.back().generation},
+      {"elapsed_s", run.elapsed_s},
+      {"evaluations_per_s", run.elapsed_s > 0 ? double(run.evaluations) / run.elapsed_s : 0.0},
       {"hand_gains", hand},
-      {"resumed", req.resume}};
+      {"resumed", req.tuning.resume}};
   j["gains_paper_layout"] = {{"kp", paper_layout(out.gains.kp)},
                              {"kd", paper_layout(out.gains.kd)},
                              {"ki", paper_layout(out.gains.ki)}};
   out.summary = j;
-  write_file_atomic(req.out / "gains.toml", gains_to_toml(out.gains, req.controller));
-  write_file_atomic(req.out / "log.csv", log_csv(best.log));
-  write_file_atomic(req.out / "summary.json", j.dump(2) + "\n");
   return out;
+}
+
+void write_tuning(const std::filesystem::path& dir, const GainTuningResult& r,
+                  ControllerKind controller) {
+  ensure_directory(dir);
+  write_file_atomic(dir / "history.csv", tune::history_csv(r.tuning.run.history));
+  if (r.interrupted()) return;
+  write_file_atomic(dir / "gains.toml", gains_to_toml(r.gains, controller));
+  write_file_atomic(dir / "log.csv", log_csv(r.best.log));
+  write_file_atomic(dir / "summary.json", r.summary.dump(2) + "\n");
 }
 
 }  // namespace urtrace

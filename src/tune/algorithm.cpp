@@ -31,21 +31,24 @@ const std::vector<std::string>& algorithm_names() {
 }
 
 void AlgorithmSettings::validate() const {
-  bool known = false;
-  for (const auto& n : algorithm_names()) known |= n == algorithm;
-  if (!known) {
-    std::string list;
-    for (const auto& n : algorithm_names()) list += (list.empty() ? "" : ", ") + n;
-    throw_bad_input("--algorithm: unknown algorithm '" + algorithm + "' (known: " + list + ")");
-  }
+  (void)parse_algorithm(algorithm);
   const int min_np = min_population(algorithm);
   if (np < min_np)
-    throw_bad_input("--np: " + algorithm + " needs a population of at least " +
-                    std::to_string(min_np) + ", got " + std::to_string(np));
+    throw_bad_setting("np", "np: " + algorithm + " needs a population of at least " +
+                                std::to_string(min_np) + ", got " + std::to_string(np));
   if (generations < 1)
-    throw_bad_input("--generations must be at least 1, got " + std::to_string(generations));
-  if (!(cr >= 0 && cr <= 1)) throw_bad_input("--cr must lie in [0, 1], got " + num(cr));
-  if (!(f > 0 && f <= 2)) throw_bad_input("--f must lie in (0, 2], got " + num(f));
+    throw_bad_setting("generations",
+                      "generations must be at least 1, got " + std::to_string(generations));
+  if (!(cr >= 0 && cr <= 1)) throw_bad_setting("cr", "cr must lie in [0, 1], got " + num(cr));
+  if (!(f > 0 && f <= 2)) throw_bad_setting("f", "f must lie in (0, 2], got " + num(f));
+}
+
+std::string parse_algorithm(const std::string& name) {
+  for (const auto& n : algorithm_names())
+    if (n == name) return n;
+  std::string list;
+  for (const auto& n : algorithm_names()) list += (list.empty() ? "" : ", ") + n;
+  throw_bad_setting("algorithm", "unknown algorithm '" + name + "' (known: " + list + ")");
 }
 
 bool Algorithm::finished(long generations_done) const {

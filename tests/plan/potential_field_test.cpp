@@ -149,10 +149,7 @@ TEST(WholeArm, ClearanceAgreesWithMuJoCoCollisionDetection) {
 
 TEST(WholeArm, PlansPastObstaclesKeepingTheMargin) {
   const Scenario s = load_scenario("ur5-whole-arm");
-  PlanRequest r;
-  r.quiet = true;
-  r.out = std::filesystem::path(::testing::TempDir()) / "whole_arm";
-  const PlanOutcome out = run_plan(s, r, nullptr);
+  const PlanOutput out = plan(s, {});
   EXPECT_EQ(out.result.status, PlanStatus::Reached);
   EXPECT_GE(out.result.min_clearance_m, s.plan.descent.margin_m);
   // re-checked here from the saved joint path
@@ -165,18 +162,19 @@ TEST(PaperApf, TunedIntensitiesBeatTheDefaults) {
   const Scenario s = load_scenario("paper-apf");
   PlanRequest r;
   r.tune = true;
-  r.settings.np = 10;
-  r.settings.generations = 10;
-  r.quiet = true;
-  r.out = std::filesystem::path(::testing::TempDir()) / "paper_apf_tuned";
-  std::filesystem::remove_all(r.out);
-  const PlanOutcome out = run_plan(s, r, nullptr);
+  r.tuning.settings.np = 10;
+  r.tuning.settings.generations = 10;
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "paper_apf_tuned";
+  std::filesystem::remove_all(dir);
+  const PlanOutput out = plan(s, r);
+  EXPECT_FALSE(std::filesystem::exists(dir));  // computed, not written
+  write_plan(dir, out);
   EXPECT_LT(out.summary["tuning"]["best_fitness"].get<double>(),
             out.summary["tuning"]["default_fitness"].get<double>());
   EXPECT_EQ(out.result.status, PlanStatus::Reached);
   EXPECT_GE(out.result.min_clearance_m, s.plan.descent.margin_m - 1e-9);
   for (const char* f : {"path.csv", "summary.json", "potential.csv", "history.csv"})
-    EXPECT_TRUE(std::filesystem::exists(r.out / f)) << f;
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
 }
 
 TEST(ContourField, StaysOnTheContourAwayFromTheObstacle) {
@@ -384,12 +382,10 @@ TEST(ContourField, AStationThatDoesNotConvergeIsAStatusNamingIt) {
 
 TEST(PlanScenes, BadScenesAreRefusedNamingWhat) {
   Scenario s = load_scenario("paper-apf");
-  PlanRequest r;
-  r.quiet = true;
-  r.out = std::filesystem::path(::testing::TempDir()) / "bad_scene";
+  const PlanRequest r;
   s.plan.obstacles.push_back(sphere(*s.plan.start_m, 0.01, "on-start"));
   try {
-    (void)run_plan(s, r, nullptr);
+    (void)plan(s, r);
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::Infeasible);
@@ -401,7 +397,7 @@ TEST(PlanScenes, BadScenesAreRefusedNamingWhat) {
   Scenario arm = load_scenario("ur5-whole-arm");
   arm.plan.goal_m = Vec3(1.2, 0, 0.3);
   try {
-    (void)run_plan(arm, r, nullptr);
+    (void)plan(arm, r);
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::Infeasible);

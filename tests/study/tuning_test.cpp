@@ -20,28 +20,31 @@ class Tuning : public ::testing::TestWithParam<Case> {};
 // paper budget is reported in the README
 TEST_P(Tuning, BeatsTheHandGainsWithASmallBudget) {
   const Scenario s = load_scenario(GetParam().scenario);
-  TuneRequest r;
-  r.settings.algorithm = "shade";
-  r.settings.np = 12;
-  r.settings.generations = 10;
-  r.settings.seed = 1;
+  GainTuningRequest r;
+  r.tuning.settings.algorithm = "shade";
+  r.tuning.settings.np = 12;
+  r.tuning.settings.generations = 10;
+  r.tuning.settings.seed = 1;
   r.fitness = GetParam().fitness;
   r.controller = ControllerKind::Pdc;
   r.space.bounds = s.tune.bounds_for(r.controller);
-  r.threads = 2;
-  r.quiet = true;
-  r.out = std::filesystem::path(::testing::TempDir()) /
-          ("tuning_" + std::string(GetParam().scenario) + "_" + GetParam().fitness);
-  std::filesystem::remove_all(r.out);
-  const TuneOutcome out = run_tune(s, r, nullptr);
+  r.tuning.threads = 2;
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) /
+      ("tuning_" + std::string(GetParam().scenario) + "_" + GetParam().fitness);
+  std::filesystem::remove_all(dir);
+  // the library tunes without a file: no checkpoint asked, nothing written
+  const GainTuningResult out = tune_gains(s, r);
+  EXPECT_FALSE(std::filesystem::exists(dir));
   const double hand = out.summary["tuning"]["hand_gains"]["fitness"].get<double>();
-  EXPECT_LT(out.run.best_f, hand);
+  EXPECT_LT(out.tuning.run.best_f, hand);
   // the summary's metrics are those of the best gains, rolled out again
-  EXPECT_EQ(out.summary["metrics"][GetParam().fitness].get<double>(), out.run.best_f);
-  for (const char* f : {"gains.toml", "history.csv", "log.csv", "summary.json", "checkpoint.json"})
-    EXPECT_TRUE(std::filesystem::exists(r.out / f)) << f;
+  EXPECT_EQ(out.summary["metrics"][GetParam().fitness].get<double>(), out.tuning.run.best_f);
+  write_tuning(dir, out, r.controller);
+  for (const char* f : {"gains.toml", "history.csv", "log.csv", "summary.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   // gains.toml reads back as the tuned gains
-  const Gains back = load_gains_file((r.out / "gains.toml").string());
+  const Gains back = load_gains_file((dir / "gains.toml").string());
   EXPECT_EQ(back.kp, out.gains.kp);
   EXPECT_EQ(back.ki, out.gains.ki);
 }

@@ -191,15 +191,15 @@ TEST(AlgorithmSettings, BadSettingsNameTheSettingAndValue) {
     return s;
   };
   const BadSetting cases[] = {
-      {"np", with([](auto& s) { s.np = 3; }), "--np: de needs a population of at least 4, got 3"},
+      {"np", with([](auto& s) { s.np = 3; }), "np: de needs a population of at least 4, got 3"},
       {"np-sade", with([](auto& s) { s.algorithm = "pagmo-sade", s.np = 6; }),
-       "--np: pagmo-sade needs a population of at least 7, got 6"},
-      {"cr", with([](auto& s) { s.cr = 1.5; }), "--cr must lie in [0, 1], got 1.5"},
-      {"f0", with([](auto& s) { s.f = 0; }), "--f must lie in (0, 2], got 0"},
-      {"f", with([](auto& s) { s.f = 2.5; }), "--f must lie in (0, 2], got 2.5"},
-      {"gen", with([](auto& s) { s.generations = 0; }), "--generations must be at least 1, got 0"},
+       "np: pagmo-sade needs a population of at least 7, got 6"},
+      {"cr", with([](auto& s) { s.cr = 1.5; }), "cr must lie in [0, 1], got 1.5"},
+      {"f0", with([](auto& s) { s.f = 0; }), "f must lie in (0, 2], got 0"},
+      {"f", with([](auto& s) { s.f = 2.5; }), "f must lie in (0, 2], got 2.5"},
+      {"gen", with([](auto& s) { s.generations = 0; }), "generations must be at least 1, got 0"},
       {"algo", with([](auto& s) { s.algorithm = "ga"; }),
-       "--algorithm: unknown algorithm 'ga' (known: de, de-best, shade, lshade, pagmo-sade"},
+       "unknown algorithm 'ga' (known: de, de-best, shade, lshade, pagmo-sade"},
   };
   for (const auto& c : cases) {
     try {

@@ -1,55 +1,42 @@
 #pragma once
 // `urtrace plan`: a scenario's potential-field plan (the paper's planar APF, the whole-arm field,
-// or the contour-following field), optionally with DE-tuned intensities, and its run directory.
+// or the contour-following field), optionally with tuned intensities, and its run directory.
 
-#include <atomic>
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "urtrace/plan/scene.hpp"
 #include "urtrace/study/scenario.hpp"
-#include "urtrace/tune/algorithm.hpp"
+#include "urtrace/tune/driver.hpp"
 
 namespace urtrace {
 
 struct PlanRequest {
-  std::string mode;  ///< empty: the scenario's [plan] mode
-  bool tune = false;
-  tune::AlgorithmSettings settings;  ///< of the tuning (paper: DE, NP 30, 50 generations)
-  int threads = 0;
-  bool resume = false;
-  bool quiet = false;
-  std::filesystem::path out;
+  std::optional<PlanMode> mode;  ///< default: the scenario's [plan] mode
+  bool tune = false;             ///< tune the intensities first (point and contour modes)
+  tune::TuningRequest tuning;    ///< of the tuning (paper: DE, NP 30, 50 generations)
 };
 
-/// The APF fitness minimised by --tune (documented in the README and every summary):
-/// point and whole-arm: L/L0 + 0.1·turning/π + 100·max(0, margin − c_min)/margin, plus 10 +
-/// 10·e/L0 if the goal is not reached (L path length, L0 straight distance, c_min the smallest
-/// clearance, e the final error); contour: deviation_mean/margin + 100·max(0, margin −
-/// c_min)/margin.
-double apf_fitness(const PlanResult& plan, double straight_m, double margin_m);
-double contour_fitness(const ContourFollowResult& result, double margin_m);
-
-/// The field and descent settings the whole-arm planner runs with for a scenario's [plan]: the
-/// Khatib field (with the GNRON factor) and joint-space steps of 5 × step_m (at most 0.02 rad),
-/// the goal reached within 1e-3 rad.
-struct ArmPlanSettings {
-  FieldParameters field;
-  DescentSettings descent;
-};
-ArmPlanSettings whole_arm_settings(const PlanSpec& plan);
-
-struct PlanOutcome {
+/// A plan and everything its run directory holds, computed but not written.
+struct PlanOutput {
   PlanResult result;
   nlohmann::json summary;
-  bool interrupted = false;
+  std::string path_csv, potential_csv, contour_toml;  ///< by mode; empty where not made
+  std::vector<tune::GenerationRecord> history;        ///< of the tuning, if any
+  bool interrupted = false;                           ///< the tuning was stopped
 };
 
-/// Validates the scene (start, goal or arm inside an obstacle: Error(Infeasible) naming it; goal
-/// out of reach: Infeasible), plans (after tuning if asked), and writes path.csv, summary.json and,
-/// by mode, potential.csv (point) or contour.toml (contour: a scenario `urtrace track` runs).
-PlanOutcome run_plan(const Scenario& scenario, const PlanRequest& request,
-                     const std::atomic<bool>* stop);
+/// Checks the scene (start, goal or arm inside an obstacle: Error(Infeasible) naming it; goal out
+/// of reach: Infeasible), tunes the intensities through the one tuning driver if asked, and plans.
+/// Prints nothing; writes nothing but the tuning's checkpoint, if one is given.
+PlanOutput plan(const Scenario& scenario, const PlanRequest& request);
+
+/// Writes a plan's run directory: path.csv, summary.json and, by mode, potential.csv (point) or
+/// contour.toml (contour: a scenario `urtrace track` runs); history.csv after a tuning.
+void write_plan(const std::filesystem::path& dir, const PlanOutput& output);
 
 }  // namespace urtrace

@@ -11,6 +11,7 @@
 #include "urtrace/control/controllers.hpp"
 #include "urtrace/path/contour.hpp"
 #include "urtrace/plan/potential_field.hpp"
+#include "urtrace/plan/scene.hpp"
 #include "urtrace/robot/kinematics.hpp"
 #include "urtrace/robot/mjcf.hpp"
 #include "urtrace/sim/rollout.hpp"
@@ -46,17 +47,6 @@ struct TuneDefaults {
   std::map<std::string, GainBounds> controller_bounds;
   std::vector<std::string> params{"kp", "kd", "ki"};
   const GainBounds& bounds_for(ControllerKind kind) const;
-};
-
-/// The scenario's [plan] table and [[obstacles]]: what `urtrace plan` plans.
-struct PlanSpec {
-  std::string mode = "point";  ///< point, whole-arm or contour
-  std::optional<Vec3> start_m, goal_m;
-  FieldParameters field;
-  DescentSettings descent;
-  std::vector<Obstacle> obstacles;
-  int contour_samples = 400;  ///< contour mode: points of the bent contour
-  int grid_points = 81;       ///< potential.csv: points per side of the grid
 };
 
 /// A whole tracking set-up; every field has been validated when load_scenario() returns.

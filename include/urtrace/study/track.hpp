@@ -3,6 +3,7 @@
 // directory it writes (log.csv, summary.json).
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -43,6 +44,30 @@ TrackRun run_track(const PreparedTrack& prepared, const Scenario& scenario, cons
 nlohmann::json track_summary(const Scenario& scenario, const PreparedTrack& prepared,
                              const Gains& gains, const std::string& gains_source,
                              const TrackRun& run);
+
+/// What `track` runs: the controller (default: the scenario's) and gains (default: the
+/// scenario's for that controller).
+struct TrackRequest {
+  std::optional<ControllerKind> controller;
+  std::optional<Gains> gains;
+  std::string gains_source;  ///< named in the summary when `gains` is given (e.g. the file)
+};
+
+struct TrackResult {
+  Gains gains;
+  std::string gains_source;
+  TrackRun run;            ///< the rollout, with its log
+  nlohmann::json summary;  ///< summary.json
+};
+
+/// Tracks the scenario's contour once: nothing written, nothing printed.
+TrackResult track(const Scenario& scenario, const TrackRequest& request = {});
+
+/// Writes a track's run directory (log.csv, summary.json), each atomically.
+void write_track(const std::filesystem::path& dir, const TrackResult& result);
+
+/// The scenario's settings that change a rollout, as JSON (for fingerprints and summaries).
+nlohmann::json scenario_json(const Scenario& scenario);
 
 /// JSON of the reference's position-domain masters: joint (1-based), direction, the time and the
 /// master angle at which each segment starts and ends.

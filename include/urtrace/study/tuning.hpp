@@ -11,6 +11,7 @@
 
 #include "urtrace/study/track.hpp"
 #include "urtrace/tune/algorithm.hpp"
+#include "urtrace/tune/driver.hpp"
 #include "urtrace/tune/run.hpp"
 
 namespace urtrace {
@@ -45,29 +46,38 @@ class GainTuningProblem final : public tune::Problem {
   std::vector<MjDataPtr> data_;
 };
 
-/// A whole tuning request, as the CLI or a scenario's [tune] table gives it.
-struct TuneRequest {
-  tune::AlgorithmSettings settings;
+/// A gain tuning: what is tuned against which fitness, and the driver's settings (whose
+/// fingerprint tune_gains() fills in).
+struct GainTuningRequest {
+  tune::TuningRequest tuning;
   std::string fitness = "iae";
   ControllerKind controller = ControllerKind::Pdc;
   GainSpace space;
-  int threads = 0;  ///< 0: every core
-  bool resume = false;
-  bool quiet = false;
-  std::filesystem::path out;
 };
 
-struct TuneOutcome {
-  tune::RunResult run;
-  Gains gains;
-  nlohmann::json summary;
+struct GainTuningResult {
+  tune::Tuning tuning;
+  Gains gains;             ///< the best gains (the run's best decision vector)
+  TrackRun best;           ///< their rollout, with its log (empty if interrupted)
+  nlohmann::json summary;  ///< summary.json (null if interrupted)
+  bool interrupted() const { return tuning.run.interrupted; }
 };
 
-/// Validates the request (Error(BadInput) naming the setting), tunes, and writes gains.toml,
-/// history.csv, log.csv (the best gains' rollout), summary.json and checkpoint.json into out.
-/// Stops after the next checkpoint once *stop becomes true.
-TuneOutcome run_tune(const Scenario& scenario, const TuneRequest& request,
-                     const std::atomic<bool>* stop);
+/// Tunes the scenario's gains: validates the request (Error(BadInput) naming the setting),
+/// prepares the track once, runs the one tuning driver (which writes only the checkpoint it is
+/// given), then rolls the best gains out once more with a log and the scenario's own gains for
+/// comparison. Prints nothing; progress goes to request.tuning.on_progress.
+GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& request);
+
+/// Writes a tuning's run directory: history.csv; unless interrupted also gains.toml, log.csv (the
+/// best gains' rollout) and summary.json, each atomically.
+void write_tuning(const std::filesystem::path& dir, const GainTuningResult& result,
+                  ControllerKind controller);
+
+/// What a checkpoint of `scenario` must match besides the algorithm settings: a hash of its whole
+/// TOML text and its effective settings (so an edit of any value between Ctrl-C and resume is
+/// refused).
+nlohmann::json scenario_fingerprint(const Scenario& scenario);
 
 /// Gains in the paper's Table 4/5 layout: "diag{a, b, c, d, e, f}".
 std::string paper_layout(const Joints& values);

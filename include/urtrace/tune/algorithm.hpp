@@ -30,6 +30,8 @@ struct AlgorithmSettings {
 
 /// Every name AlgorithmSettings::algorithm accepts.
 const std::vector<std::string>& algorithm_names();
+/// `name` if it is one of algorithm_names(); else Error(BadInput) listing them.
+std::string parse_algorithm(const std::string& name);
 
 class Algorithm {
  public:

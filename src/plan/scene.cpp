@@ -1,0 +1,162 @@
+#include "urtrace/plan/scene.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
+#include "urtrace/sim/reference.hpp"
+
+namespace urtrace {
+namespace {
+
+void refuse_inside(const std::vector<Obstacle>& obstacles, const Vec3& p, const char* what) {
+  for (const Obstacle& o : obstacles)
+    if (distance_to(o, p).d <= 0)
+      throw_infeasible(std::string(what) + " " + format_point(p) + " lies inside obstacle '" +
+                       o.name + "'");
+}
+
+void refuse_arm_inside(const RobotModel& robot, const std::vector<Obstacle>& obstacles,
+                       const Joints& q, const char* what) {
+  for (const Obstacle& o : obstacles)
+    if (arm_clearance(robot, q, {o}) <= 0)
+      throw_infeasible(std::string("at the ") + what + " configuration the arm touches obstacle '" +
+                       o.name + "'");
+}
+
+}  // namespace
+
+const char* to_string(PlanMode mode) {
+  switch (mode) {
+    case PlanMode::Point:
+      return "point";
+    case PlanMode::WholeArm:
+      return "whole-arm";
+    case PlanMode::Contour:
+      return "contour";
+  }
+  return "unknown";
+}
+
+PlanMode parse_plan_mode(const std::string& name) {
+  for (PlanMode m : {PlanMode::Point, PlanMode::WholeArm, PlanMode::Contour})
+    if (name == to_string(m)) return m;
+  throw_bad_setting("mode", "mode must be point, whole-arm or contour, got '" + name + "'");
+}
+
+PlanScene make_scene(const PlanSpec& p, PlanMode mode, const SceneInputs& in) {
+  PlanScene sc;
+  sc.spec = &p;
+  sc.mode = mode;
+  for (const Obstacle& o : p.obstacles) o.validate();
+  if (mode == PlanMode::Contour) {
+    if (!in.contour) throw_bad_input("plan --mode contour: the scenario has no [contour]");
+    sc.contour = in.contour;
+    refuse_inside(p.obstacles, sc.contour->point_at(0), "the contour's start");
+    refuse_inside(p.obstacles, sc.contour->point_at(sc.contour->length_m()), "the contour's end");
+    return sc;
+  }
+  if (!p.goal_m) throw_bad_input("[plan] needs goal_m");
+  sc.goal = *p.goal_m;
+  if (mode == PlanMode::Point) {
+    if (!p.start_m) throw_bad_input("[plan] needs start_m");
+    sc.start = *p.start_m;
+    refuse_inside(p.obstacles, sc.start, "the start");
+    refuse_inside(p.obstacles, sc.goal, "the goal");
+    return sc;
+  }
+  // whole arm: start from [start] q_rad or from start_m through IK; the goal pose through IK
+  sc.robot = &robot_model(in.robot);
+  const RobotModel& robot = *sc.robot;
+  if (in.start_q) {
+    sc.q_start = *in.start_q;
+  } else {
+    if (!p.start_m) throw_bad_input("[plan] whole-arm needs [start] q_rad or start_m");
+    IkOptions o;
+    o.seed = default_seed(*p.start_m);
+    const IkResult ik = inverse_kinematics(robot, {*p.start_m, in.tool_rotation}, o);
+    if (ik.status == IkStatus::Unreachable)
+      throw_infeasible("the start " + format_point(*p.start_m) +
+                       " is out of the arm's reach: " + ik.reason);
+    sc.q_start = ik.solutions[0].q;
+  }
+  sc.start = forward_kinematics(robot, sc.q_start).p;
+  IkOptions o;
+  o.seed = sc.q_start;
+  const IkResult ik = inverse_kinematics(robot, {sc.goal, in.tool_rotation}, o);
+  if (ik.status == IkStatus::Unreachable)
+    throw_infeasible("the goal " + format_point(sc.goal) +
+                     " is out of the arm's reach: " + ik.reason);
+  sc.q_goal = ik.solutions[0].q;
+  refuse_arm_inside(robot, p.obstacles, sc.q_start, "start");
+  refuse_arm_inside(robot, p.obstacles, sc.q_goal, "goal");
+  return sc;
+}
+
+ScenePlan plan_scene(const PlanScene& sc, const FieldParameters& field) {
+  const PlanSpec& p = *sc.spec;
+  ScenePlan out;
+  if (sc.mode == PlanMode::Contour) {
+    out.contour = follow_contour(field, p.descent, *sc.contour, p.obstacles, p.contour_samples);
+    out.plan = out.contour.plan;
+    out.fitness = contour_fitness(out.contour, p.descent.margin_m);
+    return out;
+  }
+  if (sc.mode == PlanMode::Point) {
+    out.plan = plan_point(field, p.descent, sc.start, sc.goal, p.obstacles);
+  } else {
+    PlanSpec spec = p;
+    spec.field = field;
+    const ArmPlanSettings arm = whole_arm_settings(spec);
+    out.plan =
+        plan_whole_arm(*sc.robot, arm.field, arm.descent, sc.q_start, sc.q_goal, p.obstacles);
+  }
+  out.fitness = apf_fitness(out.plan, (sc.goal - sc.start).norm(), p.descent.margin_m);
+  return out;
+}
+
+ArmPlanSettings whole_arm_settings(const PlanSpec& plan) {
+  ArmPlanSettings a{plan.field, plan.descent};
+  a.field.kind = FieldKind::Khatib;
+  a.descent.step_m = std::min(plan.descent.step_m * 5, 0.02);  // joint-space steps [rad]
+  a.descent.tolerance_m = 1e-3;
+  return a;
+}
+
+double apf_fitness(const PlanResult& r, double straight_m, double margin_m) {
+  const double l0 = std::max(straight_m, 1e-9);
+  double f = r.length_m / l0 + 0.1 * r.turning_rad / std::numbers::pi;
+  if (margin_m > 0) f += 100 * std::max(0.0, margin_m - r.min_clearance_m) / margin_m;
+  if (r.status != PlanStatus::Reached) f += 10 + 10 * r.final_error_m / l0;
+  return f;
+}
+
+double contour_fitness(const ContourFollowResult& r, double margin_m) {
+  const double m = std::max(margin_m, 1e-9);
+  return r.deviation_mean_m / m + 100 * std::max(0.0, margin_m - r.plan.min_clearance_m) / m;
+}
+
+std::size_t FieldTuningProblem::dimension() const {
+  return scene_.mode == PlanMode::Contour ? 2 : 3;
+}
+
+tune::Bounds FieldTuningProblem::bounds() const {
+  return {tune::Vector(dimension(), 0.0), tune::Vector(dimension(), 10000.0)};
+}
+
+double FieldTuningProblem::fitness(const double* x, int) const {
+  return plan_scene(scene_, field_from(x)).fitness;
+}
+
+FieldParameters FieldTuningProblem::field_from(const double* x) const {
+  FieldParameters f = scene_.spec->field;
+  if (dimension() == 2) {
+    f.k_a = x[0], f.k_o = x[1];
+  } else {
+    f.k_r = x[0], f.k_a = x[1], f.k_o = x[2];
+  }
+  return f;
+}
+
+}  // namespace urtrace

@@ -1,0 +1,70 @@
+#include "urtrace/tune/driver.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <thread>
+
+#include "urtrace/error.hpp"
+
+namespace urtrace::tune {
+
+void TuningRequest::validate() const {
+  settings.validate();
+  if (threads < 0)
+    throw_bad_setting("threads", "threads must be at least 1, got " + std::to_string(threads));
+  if (resume && checkpoint.empty())
+    throw_bad_setting("resume", "resume needs a checkpoint to continue from");
+}
+
+Tuning run_tuning(Problem& problem, const TuningRequest& request) {
+  request.validate();
+  if (!request.checkpoint.empty()) {
+    const bool exists = std::filesystem::exists(request.checkpoint);
+    if (request.resume && !exists)
+      throw_bad_setting("resume", "resume: no checkpoint at '" + request.checkpoint.string() + "'");
+    if (!request.resume && exists)
+      throw_bad_setting("checkpoint", "checkpoint: '" + request.checkpoint.parent_path().string() +
+                                          "' already holds a tuning checkpoint: pass --resume "
+                                          "(resume = true) to continue it, or choose another "
+                                          "directory");
+  }
+  Tuning out;
+  out.threads =
+      request.threads > 0 ? request.threads : std::max(1, int(std::thread::hardware_concurrency()));
+  ThreadPoolEvaluator evaluator(out.threads);
+  auto algorithm = make_algorithm(request.settings);
+  out.algorithm = algorithm->describe();
+
+  RunOptions options;
+  options.checkpoint = request.checkpoint;
+  options.resume = request.resume;
+  options.fingerprint = request.fingerprint;
+  options.stop = request.stop;
+  if (request.on_progress) {
+    const long budget = request.settings.budget();
+    const int generations = request.settings.generations;
+    options.on_generation = [&request, budget, generations](const GenerationRecord& r) {
+      Progress p;
+      p.record = r;
+      p.generations = generations;
+      p.budget = budget;
+      p.evaluations_per_s = r.elapsed_s > 0 ? double(r.evaluations) / r.elapsed_s : 0;
+      p.seconds_left = p.evaluations_per_s > 0
+                           ? double(std::max(0L, budget - r.evaluations)) / p.evaluations_per_s
+                           : 0;
+      request.on_progress(p);
+    };
+  }
+  out.run = run_optimisation(problem, *algorithm, evaluator, request.settings, options);
+  return out;
+}
+
+std::string text_hash(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+}  // namespace urtrace::tune
