@@ -184,9 +184,25 @@ const char* to_string(ControllerKind kind) {
   return kind == ControllerKind::Tdc ? "tdc" : "pdc";
 }
 
+ControllerKind parse_controller_kind(const std::string& name) {
+  if (name == "pdc") return ControllerKind::Pdc;
+  if (name == "tdc") return ControllerKind::Tdc;
+  throw_bad_setting("controller",
+                    "controller: unknown controller '" + name + "' (known: pdc, tdc)");
+}
+
+void ControllerOptions::validate() const {
+  // the floor divides the slaves' derivative error: zero would divide by zero at rest
+  if (!(master_speed_floor_rad_s > 0 && std::isfinite(master_speed_floor_rad_s)))
+    throw_bad_setting("master_speed_floor_rad_s",
+                      "master_speed_floor_rad_s must be positive and finite, got " +
+                          std::to_string(master_speed_floor_rad_s));
+}
+
 std::unique_ptr<Controller> make_controller(ControllerKind kind, const RobotModel& robot,
                                             const Reference& reference, const Gains& gains,
                                             const ControllerOptions& options) {
+  options.validate();
   std::unique_ptr<Controller> c;
   if (kind == ControllerKind::Tdc)
     c = std::make_unique<TimeDomainPid>(robot, reference, gains, options);

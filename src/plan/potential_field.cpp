@@ -346,6 +346,45 @@ struct EquilibriumSolver {
 };
 }  // namespace
 
+void FieldParameters::validate() const {
+  auto at_least_zero = [](const char* name, double v) {
+    if (!(v >= 0 && std::isfinite(v)))
+      throw_bad_setting(
+          name, std::string(name) + " must be finite and not negative, got " + format_number(v));
+  };
+  at_least_zero("k_r", k_r);
+  at_least_zero("k_a", k_a);
+  at_least_zero("k_o", k_o);
+  at_least_zero("gnron_n", gnron_n);
+  if (!(influence_m > 0 && std::isfinite(influence_m)))
+    throw_bad_setting("influence_m",
+                      "influence_m must be positive and finite, got " + format_number(influence_m));
+}
+
+void DescentSettings::validate() const {
+  auto positive = [](const char* name, double v) {
+    if (!(v > 0 && std::isfinite(v)))
+      throw_bad_setting(
+          name, std::string(name) + " must be positive and finite, got " + format_number(v));
+  };
+  positive("step_m", step_m);
+  positive("tolerance_m", tolerance_m);
+  positive("equilibrium_tolerance_m", equilibrium_tolerance_m);
+  if (!(margin_m >= 0 && std::isfinite(margin_m)))
+    throw_bad_setting("margin_m",
+                      "margin_m must be finite and not negative, got " + format_number(margin_m));
+  auto at_least = [](const char* name, int v, int lo) {
+    if (v < lo)
+      throw_bad_setting(name, std::string(name) + " must be at least " + std::to_string(lo) +
+                                  ", got " + std::to_string(v));
+  };
+  at_least("max_iterations", max_iterations, 1);
+  at_least("stall_window", stall_window, 1);
+  at_least("escapes", escapes, 0);
+  at_least("escape_steps", escape_steps, 1);
+  at_least("equilibrium_max_iterations", equilibrium_max_iterations, 1);
+}
+
 const char* to_string(PlanStatus s) {
   switch (s) {
     case PlanStatus::Reached:
@@ -392,6 +431,8 @@ double point_potential(const FieldParameters& f, const Vec3& start, const Vec3& 
 
 PlanResult plan_point(const FieldParameters& field, const DescentSettings& s, const Vec3& start,
                       const Vec3& goal, const std::vector<Obstacle>& obstacles) {
+  field.validate();
+  s.validate();
   const auto t0 = Clock::now();
   PlanResult r;
   std::mt19937_64 rng(s.seed);
@@ -454,6 +495,8 @@ double arm_clearance(const RobotModel& robot, const Joints& q,
 PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
                           const DescentSettings& s, const Joints& q_start, const Joints& q_goal,
                           const std::vector<Obstacle>& obstacles) {
+  field.validate();
+  s.validate();
   const auto t0 = Clock::now();
   PlanResult r;
   std::mt19937_64 rng(s.seed);
@@ -528,9 +571,15 @@ PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
 ContourFollowResult follow_contour(const FieldParameters& field, const DescentSettings& s,
                                    const Contour& contour, const std::vector<Obstacle>& obstacles,
                                    int samples) {
+  // the attraction is what every station's solve divides by
   if (!(field.k_a > 0) || !std::isfinite(field.k_a))
-    throw_bad_input("contour field: k_a must be positive and finite, got " +
-                    format_double(field.k_a));
+    throw_bad_setting(
+        "k_a", "contour field: k_a must be positive and finite, got " + format_double(field.k_a));
+  field.validate();
+  s.validate();
+  if (samples < 1 || samples > 1'000'000)
+    throw_bad_setting("contour_samples",
+                      "contour_samples must lie in [1, 1000000], got " + std::to_string(samples));
   const auto t0 = Clock::now();
   ContourFollowResult out;
   out.equilibrium_tolerance_m = s.equilibrium_tolerance_m;

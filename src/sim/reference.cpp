@@ -44,8 +44,25 @@ Joints gravity_torque(const mjModel& plant, mjData& d, const Joints& q) {
   return g;
 }
 
+void ContourReferenceSpec::validate() const {
+  if (!contour) throw_bad_setting("contour", "contour: no contour given");
+  if (!(dt_s > 0 && dt_s <= 0.1))
+    throw_bad_setting("dt_s", "dt_s must lie in (0, 0.1] s, got " + num(dt_s));
+  if (!(duration_s > 0 && std::isfinite(duration_s)))
+    throw_bad_setting("duration_s",
+                      "duration_s must be positive and finite, got " + num(duration_s));
+  if (duration_s / dt_s + 1 > double(kMaxSamples))
+    throw_bad_setting("duration_s", "duration_s: " + num(duration_s) + " s at " + num(1 / dt_s) +
+                                        " Hz is more than " + std::to_string(kMaxSamples) +
+                                        " samples (one hour at 1 kHz), the most urtrace holds");
+  if (master != kAutoMaster && (master < 0 || master > 5))
+    throw_bad_setting("master",
+                      "master must be a joint 0-5 or kAutoMaster, got " + std::to_string(master));
+}
+
 Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
                                  const ContourReferenceSpec& spec) {
+  spec.validate();
   const Contour& contour = *spec.contour;
   const QuinticTiming timing{contour.length_m(), spec.duration_s};
   const int n = static_cast<int>(std::llround(spec.duration_s / spec.dt_s)) + 1;

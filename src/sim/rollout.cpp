@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
 #include "urtrace/robot/kinematics.hpp"
 
 namespace urtrace {
@@ -56,6 +57,21 @@ double Metrics::fitness(const std::string& name) const {
   throw_bad_setting("fitness", "unknown fitness '" + name + "' (known: iae, ise, msdae)");
 }
 
+void RolloutSettings::validate() const {
+  // a day of settling is far beyond any use and keeps the step count within its integer
+  if (!(settle_s >= 0 && settle_s <= 86400))
+    throw_bad_setting("settle_s",
+                      "settle_s must lie in [0, 86400] s, got " + std::to_string(settle_s));
+  if (!(divergence_error_rad > 0 && std::isfinite(divergence_error_rad)))
+    throw_bad_setting("divergence_error_rad",
+                      "divergence_error_rad must be positive and finite, got " +
+                          std::to_string(divergence_error_rad));
+  if (!(divergence_speed_factor > 0 && std::isfinite(divergence_speed_factor)))
+    throw_bad_setting("divergence_speed_factor",
+                      "divergence_speed_factor must be positive and finite, got " +
+                          std::to_string(divergence_speed_factor));
+}
+
 const std::vector<std::string>& log_columns() {
   static const std::vector<std::string> columns = make_columns();
   return columns;
@@ -67,13 +83,24 @@ void RolloutLog::reserve(int steps) {
 }
 
 int rollout_steps(const Reference& reference, const RolloutSettings& settings) {
-  return static_cast<int>(
-      std::llround((reference.duration_s() + settings.settle_s) / reference.dt_s));
+  settings.validate();
+  const double steps = std::round((reference.duration_s() + settings.settle_s) / reference.dt_s);
+  if (!(steps <= double(kMaxSamples)))
+    throw_bad_setting("settle_s",
+                      "settle_s: the reference's " + format_number(reference.duration_s()) +
+                          " s and " + format_number(settings.settle_s) +
+                          " s of settling are more than " + std::to_string(kMaxSamples) +
+                          " steps, the most urtrace holds");
+  if (steps < 1)
+    throw_bad_setting("settle_s", "settle_s: the rollout would have no step (duration " +
+                                      format_number(reference.duration_s()) + " s)");
+  return static_cast<int>(steps);
 }
 
 RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, const Reference& ref,
                       const Contour* contour, Controller& controller,
                       const RolloutSettings& settings, RolloutLog* log) {
+  settings.validate();
   const int steps = rollout_steps(ref, settings);
   const double dt = m.opt.timestep;
   const int site = mj_name2id(&m, mjOBJ_SITE, "flange");
@@ -103,8 +130,16 @@ RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, cons
 
     // control, saturated at the torque limits
     controller.compute(k, q, dq, tau, q_ref, dq_ref);
+    // a non-finite torque (absurd gains, a degenerate reference) ends the run as diverged
+    if (!tau.allFinite()) {
+      Eigen::Index bad = 0;
+      while (bad < 5 && std::isfinite(tau[bad])) ++bad;
+      result.status = RolloutStatus::Diverged;
+      result.detail = joint_detail("non-finite torque", int(bad), t);
+      break;
+    }
     tau = tau.cwiseMax(-robot.torque_max).cwiseMin(robot.torque_max);
-    for (int j = 0; j < 6; ++j) d.ctrl[j] = std::isfinite(tau[j]) ? tau[j] : 0.0;
+    for (int j = 0; j < 6; ++j) d.ctrl[j] = tau[j];
     mj_step(&m, &d);
 
     // contour error of the state the torques were computed for

@@ -391,13 +391,15 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     const std::string ctx = "[sim]";
     r.only_keys(*t, ctx, {"rate_hz", "integrator", "settle_s"});
     s.plant.timestep_s = 1.0 / r.positive(*t, "rate_hz", ctx, 1000.0);
-    s.plant.integrator = r.string(*t, "integrator", ctx).value_or("euler");
-    if (s.plant.integrator != "euler" && s.plant.integrator != "rk4" &&
-        s.plant.integrator != "implicit")
+    const std::string integrator = r.string(*t, "integrator", ctx).value_or("euler");
+    try {
+      s.plant.integrator = parse_integrator(integrator);
+    } catch (const Error&) {
       r.fail(t->get("integrator"), ctx +
                                        ".integrator must be \"euler\", \"rk4\" or \"implicit\", "
                                        "got \"" +
-                                       s.plant.integrator + "\"");
+                                       integrator + "\"");
+    }
     const double settle = r.number(*t, "settle_s", ctx).value_or(s.rollout.settle_s);
     if (settle < 0)
       r.fail(t->get("settle_s"), ctx + ".settle_s must not be negative, got " + num(settle));

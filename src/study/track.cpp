@@ -40,7 +40,7 @@ nlohmann::json scenario_json(const Scenario& s) {
                       {"integrator_starts_at_gravity", o.integrator_starts_at_gravity},
                       {"master_speed_floor_rad_s", o.master_speed_floor_rad_s},
                       {"timestep_s", s.plant.timestep_s},
-                      {"integrator", s.plant.integrator},
+                      {"integrator", to_string(s.plant.integrator)},
                       {"armature_kgm2", s.plant.armature_kgm2},
                       {"damping_Nms", s.plant.damping_Nms},
                       {"contacts", s.plant.contacts},
@@ -172,7 +172,7 @@ nlohmann::json track_summary(const Scenario& s, const PreparedTrack& p, const Ga
   const auto& o = s.controller_options;
   j["settings"] = {
       {"rate_hz", 1.0 / s.plant.timestep_s},
-      {"integrator", s.plant.integrator},
+      {"integrator", to_string(s.plant.integrator)},
       {"settle_s", s.rollout.settle_s},
       {"armature_kgm2", s.plant.armature_kgm2},
       {"damping_Nms", s.plant.damping_Nms},

@@ -18,7 +18,9 @@ struct Gains {
 };
 
 enum class ControllerKind { Tdc, Pdc };
-const char* to_string(ControllerKind kind);
+const char* to_string(ControllerKind kind);  ///< "tdc", "pdc"
+/// The controller named `name` (as to_string gives it); else Error(BadInput) naming the value.
+ControllerKind parse_controller_kind(const std::string& name);
 
 /// Settings shared by both controllers.
 struct ControllerOptions {
@@ -28,6 +30,8 @@ struct ControllerOptions {
   bool integrator_starts_at_gravity = false;
   /// PDC: floor on |q̇_m| in the relative derivative q̇_s/q̇_m [rad/s] (DESIGN.md decision 12).
   double master_speed_floor_rad_s = 0.2;
+  /// Error(BadInput) naming the field and the value unless every setting is in its range.
+  void validate() const;
 };
 
 /// One control law with its mutable state (integrators, interpolation cursor); one per rollout.

@@ -12,6 +12,10 @@
 
 namespace urtrace {
 
+/// The most samples a reference or rollout may hold: one hour at 1 kHz, about 1.1 GB of reference
+/// and as much of log; beyond it a run is refused rather than left to run out of memory.
+constexpr long long kMaxSamples = 3'600'000;
+
 /// Where a scenario or caller leaves the master to urtrace (see choose_master_segments()).
 constexpr int kAutoMaster = -1;
 

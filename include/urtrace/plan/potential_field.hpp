@@ -33,6 +33,8 @@ struct FieldParameters {
   double k_r = 1829, k_a = 4230, k_o = 2389;  ///< paper Table 7
   double influence_m = 0.15;                  ///< d0 of the Khatib field
   double gnron_n = 2;  ///< exponent n of ρ_g^n on the repulsive terms (0: none)
+  /// Error(BadInput) naming the field and the value unless every setting is in its range.
+  void validate() const;
 };
 
 /// Settings of the descent.
@@ -52,6 +54,8 @@ struct DescentSettings {
   double equilibrium_tolerance_m = 1e-7;
   int equilibrium_max_iterations = 200;  ///< solver iterations allowed per station
   unsigned long long seed = 1;           ///< of the random walks
+  /// Error(BadInput) naming the field and the value unless every setting is in its range.
+  void validate() const;
 };
 
 /// A planned path and its figures.

@@ -11,15 +11,23 @@
 
 namespace urtrace {
 
+/// MuJoCo's integrators: semi-implicit Euler, 4th-order Runge-Kutta, implicit in velocity.
+enum class Integrator { Euler, Rk4, Implicit };
+const char* to_string(Integrator integrator);  ///< "euler", "rk4", "implicit"
+/// The integrator named `name` (as to_string gives it); else Error(BadInput) naming the value.
+Integrator parse_integrator(const std::string& name);
+
 /// Plant settings that are not part of the robot table; every run records them in its summary.
 struct PlantOptions {
-  double timestep_s = 0.001;
-  std::string integrator = "euler";  ///< "euler" (semi-implicit), "rk4" or "implicit"
+  double timestep_s = 0.001;  ///< (0, 0.1] s
+  Integrator integrator = Integrator::Euler;
   /// Reflected rotor inertia of the gearboxes [kg·m²]: MuJoCo Menagerie's UR5e uses 0.1.
   double armature_kgm2 = 0.1;
   double damping_Nms = 0.0;  ///< joint viscous damping [N·m·s/rad]; 0: the controller alone damps
   bool contacts = false;     ///< collision detection (off for tracking and tuning rollouts)
   bool gravity = true;
+  /// Error(BadInput) naming the field and the value unless every setting is in its range.
+  void validate() const;
 };
 
 /// The MJCF text of `robot`: one body per link with a z-axis hinge, capsule geoms, motors whose

@@ -25,6 +25,9 @@ struct ContourReferenceSpec {
   /// choose_master_segments().
   int master = kAutoMaster;
   double dt_s = 0.001;
+  /// Error(BadInput) naming the field and the value unless the contour is set, the duration and
+  /// period are positive and finite, and the samples (duration/dt + 1) at most kMaxSamples.
+  void validate() const;
 };
 
 /// The configuration the default branch is chosen near: the base turned to face `first_point`

@@ -38,6 +38,8 @@ struct RolloutSettings {
   double settle_s = 0.5;                ///< time simulated after the reference ends
   double divergence_error_rad = 0.5;    ///< |q_ref − q| beyond which the run has diverged
   double divergence_speed_factor = 10;  ///< |q̇| beyond this × the speed limit: diverged
+  /// Error(BadInput) naming the field and the value unless every setting is in its range.
+  void validate() const;
 };
 
 /// Column names of the log (SI units in the names), one row per control step.
