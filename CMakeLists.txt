@@ -18,6 +18,8 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Pagmo REQUIRED)
 
+include(GNUInstallDirs)
+
 add_library(urtrace_warnings INTERFACE)
 # -Wno-restrict: GCC 12 reports false positives inside std::string concatenation (GCC PR 105329)
 target_compile_options(urtrace_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion

@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/version.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"urtrace: contour tracking with Universal Robots arms (PDC-PID, DE, APF)",

@@ -35,8 +35,16 @@ add_library(urtrace
   io/format.cpp
   ${URTRACE_SCENARIOS_CPP})
 add_library(urtrace::urtrace ALIAS urtrace)
-target_include_directories(urtrace PUBLIC ${PROJECT_SOURCE_DIR}/include)
+
+# urtrace/version.hpp, generated from project(VERSION) into the build tree
+set(URTRACE_GENERATED_INCLUDE_DIR ${PROJECT_BINARY_DIR}/include)
+configure_file(${PROJECT_SOURCE_DIR}/include/urtrace/version.hpp.in
+               ${URTRACE_GENERATED_INCLUDE_DIR}/urtrace/version.hpp @ONLY)
+
+target_include_directories(urtrace PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${URTRACE_GENERATED_INCLUDE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(urtrace
   PUBLIC Eigen3::Eigen mujoco::mujoco nlohmann_json::nlohmann_json
   PRIVATE tomlplusplus::tomlplusplus Pagmo::pagmo Threads::Threads urtrace_warnings)
-target_compile_definitions(urtrace PUBLIC URTRACE_VERSION="${PROJECT_VERSION}")

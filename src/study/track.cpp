@@ -5,6 +5,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/version.hpp"
 
 namespace urtrace {
 namespace {
