@@ -8,9 +8,11 @@
 
 #include "commands.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/robot/mjcf.hpp"
 #include "urtrace/version.hpp"
 
 int main(int argc, char** argv) {
+  urtrace::install_mujoco_message_handlers();
   CLI::App app{"urtrace: contour tracking with Universal Robots arms (PDC-PID, DE, APF)",
                "urtrace"};
   app.require_subcommand(1);

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstring>
-#include <mutex>
 #include <sstream>
 
 #include "urtrace/error.hpp"
@@ -39,8 +38,6 @@ Vec3 cylinder_inertia(const LinkInertial& l) {
   return l.along_link ? Vec3(axial, transverse, transverse) : Vec3(transverse, transverse, axial);
 }
 
-// MuJoCo's default warning handler prints to stdout and appends to MUJOCO_LOG.TXT in the working
-// directory; urtrace reads the warning counters in mjData instead
 void ignore_warning(const char*) {}
 
 }  // namespace
@@ -102,9 +99,13 @@ std::string generate_mjcf(const RobotModel& r, const PlantOptions& o) {
   return x.str();
 }
 
+void install_mujoco_message_handlers() {
+  // MuJoCo's default warning handler prints to stdout and appends to MUJOCO_LOG.TXT in the
+  // working directory; urtrace reads the warning counters in mjData instead
+  mju_user_warning = ignore_warning;
+}
+
 MjModelPtr load_mjcf(const std::string& mjcf) {
-  static std::once_flag quiet;
-  std::call_once(quiet, [] { mju_user_warning = ignore_warning; });
   // MuJoCo 2.2.2 loads XML from a file name or from a virtual file system
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());

@@ -35,6 +35,13 @@ struct MjDataDeleter {
 using MjModelPtr = std::unique_ptr<mjModel, MjModelDeleter>;
 using MjDataPtr = std::unique_ptr<mjData, MjDataDeleter>;
 
+/// Replaces MuJoCo's process-wide warning handler (`mju_user_warning`), which prints to stdout and
+/// appends to MUJOCO_LOG.TXT in the working directory, by one that drops the message: urtrace
+/// reads the warning counters in mjData instead. MuJoCo's error handler is left as it is. The CLI
+/// calls this once at startup; library users need not call it (the handler is theirs to choose),
+/// and nothing in urtrace depends on it. Not thread-safe against concurrent MuJoCo calls.
+void install_mujoco_message_handlers();
+
 /// Compiles `mjcf` with MuJoCo; throws Error(Internal) with MuJoCo's message on failure.
 MjModelPtr load_mjcf(const std::string& mjcf);
 
