@@ -19,6 +19,7 @@ find_package(Threads REQUIRED)
 find_package(Pagmo REQUIRED)
 
 include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
 add_library(urtrace_warnings INTERFACE)
 # -Wno-restrict: GCC 12 reports false positives inside std::string concatenation (GCC PR 105329)

@@ -45,6 +45,36 @@ target_include_directories(urtrace PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${URTRACE_GENERATED_INCLUDE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# the library is static, so a consumer links its private dependencies too (urtraceConfig.cmake
+# finds them); urtrace_warnings is the build's own flags and stays out of the export
 target_link_libraries(urtrace
   PUBLIC Eigen3::Eigen mujoco::mujoco nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus Pagmo::pagmo Threads::Threads urtrace_warnings)
+  PRIVATE tomlplusplus::tomlplusplus Pagmo::pagmo Threads::Threads
+          $<BUILD_INTERFACE:urtrace_warnings>)
+set_target_properties(urtrace PROPERTIES EXPORT_NAME urtrace)
+if(URTRACE_SANITIZE)
+  # an instrumented library links only with the sanitizer runtimes, and Eigen must allocate alike
+  # on both sides (see urtrace_warnings): the installed target asks its consumers for both
+  target_link_options(urtrace INTERFACE $<INSTALL_INTERFACE:-fsanitize=address,undefined>)
+  target_compile_definitions(urtrace INTERFACE
+                             $<INSTALL_INTERFACE:EIGEN_MALLOC_ALREADY_ALIGNED=1>)
+endif()
+
+# the installed package: headers, the library and a CMake config for find_package(urtrace)
+install(TARGETS urtrace EXPORT urtraceTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/urtrace DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.hpp")
+install(FILES ${URTRACE_GENERATED_INCLUDE_DIR}/urtrace/version.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/urtrace)
+set(URTRACE_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/urtrace)
+install(EXPORT urtraceTargets NAMESPACE urtrace:: DESTINATION ${URTRACE_CMAKE_INSTALL_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/urtraceConfig.cmake.in
+                              ${PROJECT_BINARY_DIR}/urtraceConfig.cmake
+                              INSTALL_DESTINATION ${URTRACE_CMAKE_INSTALL_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/urtraceConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/urtraceConfig.cmake
+              ${PROJECT_BINARY_DIR}/urtraceConfigVersion.cmake
+        DESTINATION ${URTRACE_CMAKE_INSTALL_DIR})
