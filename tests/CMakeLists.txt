@@ -24,3 +24,19 @@ target_link_libraries(test_tune PRIVATE Pagmo::pagmo)
 urtrace_test(test_apps apps/cli_kinematics_test.cpp apps/cli_track_test.cpp apps/cli_tune_test.cpp
              apps/cli_plan_test.cpp)
 add_dependencies(test_apps urtrace_cli)
+
+# the installed package, used by a project of its own (tests/cmake_export): install the build tree
+# into a prefix inside it, then configure, build and run the consumer against that prefix
+set(URTRACE_EXPORT_WORK_DIR ${CMAKE_CURRENT_BINARY_DIR}/cmake_export)
+set(URTRACE_EXPORT_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/run.cmake)
+string(REPLACE ";" "|" URTRACE_EXPORT_PREFIX_PATH "${CMAKE_PREFIX_PATH}")
+add_test(NAME cmake_export_install
+         COMMAND ${CMAKE_COMMAND} -DSTEP=install -DBUILD_DIR=${PROJECT_BINARY_DIR} -DCONFIG=$<CONFIG>
+                 -DWORK_DIR=${URTRACE_EXPORT_WORK_DIR} -P ${URTRACE_EXPORT_SCRIPT})
+add_test(NAME cmake_export
+         COMMAND ${CMAKE_COMMAND} -DSTEP=consumer -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/cmake_export
+                 -DWORK_DIR=${URTRACE_EXPORT_WORK_DIR} -DCONFIG=$<CONFIG>
+                 "-DGENERATOR=${CMAKE_GENERATOR}" -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+                 "-DEXTRA_PREFIX_PATH=${URTRACE_EXPORT_PREFIX_PATH}" -P ${URTRACE_EXPORT_SCRIPT})
+set_tests_properties(cmake_export_install PROPERTIES FIXTURES_SETUP urtrace_installed TIMEOUT 600)
+set_tests_properties(cmake_export PROPERTIES FIXTURES_REQUIRED urtrace_installed TIMEOUT 600)

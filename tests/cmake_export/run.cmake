@@ -1,0 +1,60 @@
+# The ctest tests cmake_export_install and cmake_export (tests/CMakeLists.txt):
+#   cmake -DSTEP=install  -DBUILD_DIR=... -DCONFIG=... -DWORK_DIR=... -P run.cmake
+#     builds the library if it is not up to date and installs the build tree into WORK_DIR/prefix;
+#   cmake -DSTEP=consumer -DSOURCE_DIR=... -DWORK_DIR=... -DCONFIG=... -DGENERATOR=...
+#         -DCXX_COMPILER=... [-DEXTRA_PREFIX_PATH=a|b] -P run.cmake
+#     configures SOURCE_DIR (tests/cmake_export) against that prefix, builds it and runs it.
+# WORK_DIR lies in the build tree, so parallel ctest runs of other build trees do not share it.
+
+function(run)
+  string(REPLACE ";" " " shown "${ARGN}")
+  message(STATUS "running: ${shown}")
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${shown}")
+  endif()
+endfunction()
+
+set(prefix ${WORK_DIR}/prefix)
+set(config_args)
+if(CONFIG)
+  set(config_args --config ${CONFIG})
+endif()
+
+if(STEP STREQUAL "install")
+  file(REMOVE_RECURSE ${WORK_DIR})
+  run(${CMAKE_COMMAND} --build ${BUILD_DIR} ${config_args} --target urtrace)
+  run(${CMAKE_COMMAND} --install ${BUILD_DIR} ${config_args} --prefix ${prefix})
+  foreach(file include/urtrace/version.hpp include/urtrace/robot/kinematics.hpp)
+    if(NOT EXISTS ${prefix}/${file})
+      message(FATAL_ERROR "not installed: ${prefix}/${file}")
+    endif()
+  endforeach()
+
+elseif(STEP STREQUAL "consumer")
+  set(build ${WORK_DIR}/consumer-build)
+  file(REMOVE_RECURSE ${build})
+  string(REPLACE "|" ";" prefix_path "${prefix};${EXTRA_PREFIX_PATH}")
+  run(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${build} -G ${GENERATOR}
+      -DCMAKE_CXX_COMPILER=${CXX_COMPILER} -DCMAKE_BUILD_TYPE=${CONFIG}
+      "-DCMAKE_PREFIX_PATH=${prefix_path}" -DCMAKE_FIND_PACKAGE_NO_PACKAGE_REGISTRY=ON)
+  # the package must have come from the fresh prefix, not from the build tree or the system
+  file(STRINGS ${build}/CMakeCache.txt found REGEX "^urtrace_DIR:")
+  string(REGEX REPLACE "^[^=]*=" "" found "${found}")
+  file(REAL_PATH ${prefix} real_prefix)
+  file(REAL_PATH "${found}" real_found)
+  string(FIND "${real_found}" "${real_prefix}/" at)
+  if(NOT at EQUAL 0)
+    message(FATAL_ERROR "urtrace was found in '${found}', not under ${prefix}")
+  endif()
+  run(${CMAKE_COMMAND} --build ${build} ${config_args})
+  if(CONFIG AND EXISTS ${build}/${CONFIG}/urtrace_consumer)
+    set(program ${build}/${CONFIG}/urtrace_consumer)  # multi-config generators
+  else()
+    set(program ${build}/urtrace_consumer)
+  endif()
+  run(${program})
+
+else()
+  message(FATAL_ERROR "run.cmake: STEP must be install or consumer, not '${STEP}'")
+endif()
