@@ -1,0 +1,12 @@
+# Numbered examples: each examples/NN_name.cpp uses only urtrace's public headers, builds against
+# the library and runs as the ctest test example_NN_name (it checks its own result and exits 0).
+# To add one, add its file stem here.
+set(URTRACE_EXAMPLE_NAMES
+    01_kinematics)
+
+foreach(name IN LISTS URTRACE_EXAMPLE_NAMES)
+  add_executable(example_${name} ${name}.cpp)
+  target_link_libraries(example_${name} PRIVATE urtrace urtrace_warnings)
+  add_test(NAME example_${name} COMMAND example_${name})
+  set_tests_properties(example_${name} PROPERTIES TIMEOUT 120)
+endforeach()
