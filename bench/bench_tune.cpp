@@ -72,7 +72,7 @@ void BM_TuningThroughput(benchmark::State& state) {
   space.bounds = s.tune.bounds_for(ControllerKind::Pdc);
   GainTuningProblem problem(s, p, "iae", space);
   tune::ThreadPoolEvaluator e(threads);
-  problem.prepare_workers(threads);
+  const auto workspace = problem.make_workspace();
   // one fixed batch of 60 candidates drawn in the box
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
@@ -89,7 +89,7 @@ void BM_TuningThroughput(benchmark::State& state) {
     wall += std::chrono::duration<double>(Clock::now() - t0).count();
     state.PauseTiming();
     t0 = Clock::now();
-    for (const auto& x : xs) benchmark::DoNotOptimize(problem.fitness(x.data(), 0));
+    for (const auto& x : xs) benchmark::DoNotOptimize(problem.fitness(x.data(), *workspace));
     bare += std::chrono::duration<double>(Clock::now() - t0).count();
     state.ResumeTiming();
   }

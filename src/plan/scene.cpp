@@ -145,7 +145,7 @@ tune::Bounds FieldTuningProblem::bounds() const {
   return {tune::Vector(dimension(), 0.0), tune::Vector(dimension(), 10000.0)};
 }
 
-double FieldTuningProblem::fitness(const double* x, int) const {
+double FieldTuningProblem::fitness(const double* x, tune::Workspace&) const {
   return plan_scene(scene_, field_from(x)).fitness;
 }
 

@@ -73,16 +73,27 @@ tune::Bounds GainTuningProblem::bounds() const {
   return space_.box();
 }
 
-void GainTuningProblem::prepare_workers(int workers) {
-  while (int(data_.size()) < workers) data_.push_back(make_data(*prepared_.model));
+namespace {
+
+struct RolloutWorkspace final : tune::Workspace {
+  MjDataPtr data;
+};
+
+}  // namespace
+
+std::unique_ptr<tune::Workspace> GainTuningProblem::make_workspace() const {
+  auto w = std::make_unique<RolloutWorkspace>();
+  w->data = make_data(*prepared_.model);
+  return w;
 }
 
-double GainTuningProblem::fitness(const double* x, int worker) const {
+double GainTuningProblem::fitness(const double* x, tune::Workspace& workspace) const {
+  mjData& data = *static_cast<RolloutWorkspace&>(workspace).data;
   const Gains g = space_.gains_from(x);
   auto controller = make_controller(prepared_.controller, *prepared_.robot, prepared_.reference, g,
                                     scenario_.controller_options);
   const RolloutResult r =
-      rollout(*prepared_.model, *data_.at(std::size_t(worker)), *prepared_.robot,
+      rollout(*prepared_.model, data, *prepared_.robot,
               prepared_.reference, &prepared_.contour, *controller, scenario_.rollout, nullptr);
   return r.metrics.fitness(fitness_);
 }

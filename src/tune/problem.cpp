@@ -18,6 +18,7 @@ struct ThreadPoolEvaluator::Pool {
   std::condition_variable start, done;
   std::vector<std::thread> threads;
   Problem* problem = nullptr;
+  std::vector<std::unique_ptr<Workspace>>* workspaces = nullptr;
   const std::vector<Vector>* xs = nullptr;
   std::vector<double>* out = nullptr;
   std::atomic<std::size_t> next{0};
@@ -28,7 +29,8 @@ struct ThreadPoolEvaluator::Pool {
   void work(int worker) {
     const std::size_t n = xs->size();
     for (std::size_t i = next++; i < n; i = next++)
-      (*out)[i] = sanitize_fitness(problem->fitness((*xs)[i].data(), worker));
+      (*out)[i] =
+          sanitize_fitness(problem->fitness((*xs)[i].data(), *(*workspaces)[std::size_t(worker)]));
   }
 
   void loop(int worker) {
@@ -70,9 +72,16 @@ void ThreadPoolEvaluator::evaluate(Problem& problem, const std::vector<Vector>& 
                                    std::vector<double>& fitness) {
   fitness.assign(xs.size(), 0.0);
   if (xs.empty()) return;
+  // one workspace per worker, made once for each problem evaluated
+  if (bound_ != &problem) {
+    workspaces_.clear();
+    for (int w = 0; w < workers(); ++w) workspaces_.push_back(problem.make_workspace());
+    bound_ = &problem;
+  }
   {
     std::lock_guard lock(pool_->mutex);
     pool_->problem = &problem;
+    pool_->workspaces = &workspaces_;
     pool_->xs = &xs;
     pool_->out = &fitness;
     pool_->next = 0;
@@ -96,7 +105,7 @@ Bounds TestFunction::bounds() const {
   return {Vector(dimension_, lower_), Vector(dimension_, upper_)};
 }
 
-double TestFunction::fitness(const double* x, int) const {
+double TestFunction::fitness(const double* x, Workspace&) const {
   double f = 0;
   if (name_ == "sphere") {
     for (std::size_t i = 0; i < dimension_; ++i) f += x[i] * x[i];

@@ -67,7 +67,6 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
   double elapsed_before = 0;
   long evaluations_before = 0;
   RunResult result;
-  problem.prepare_workers(evaluator.workers());
   const nlohmann::json fingerprint = {{"settings",
                                        {{"algorithm", settings.algorithm},
                                         {"np", settings.np},

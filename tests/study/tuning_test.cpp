@@ -101,13 +101,15 @@ TEST(GainTuningProblem, FitnessIsTheRolloutsAndPureAcrossWorkers) {
   GainSpace space;
   space.bounds = s.tune.bounds_for(ControllerKind::Tdc);
   GainTuningProblem problem(s, p, "ise", space);
-  problem.prepare_workers(2);
+  const auto w1 = problem.make_workspace(), w2 = problem.make_workspace();
   const Gains hand = scenario_gains(s, ControllerKind::Tdc);
   std::vector<double> x;
   for (const Joints* g : {&hand.kp, &hand.kd, &hand.ki})
     for (int j = 0; j < 6; ++j) x.push_back((*g)[j]);
-  const double a = problem.fitness(x.data(), 0), b = problem.fitness(x.data(), 1);
+  // a used workspace gives what a fresh one does: nothing carries over between evaluations
+  const double a = problem.fitness(x.data(), *w1), b = problem.fitness(x.data(), *w2);
   EXPECT_EQ(a, b);
+  EXPECT_EQ(problem.fitness(x.data(), *w1), a);
   EXPECT_EQ(a, run_track(p, s, hand, false).result.metrics.ise);
 }
 

@@ -141,7 +141,7 @@ TEST_P(EveryAlgorithm, NanAndInfinityScoreWorstAndTheRunGoesOn) {
   struct Holey final : Problem {
     std::size_t dimension() const override { return 3; }
     Bounds bounds() const override { return {{-5, -5, -5}, {5, 5, 5}}; }
-    double fitness(const double* x, int) const override {
+    double fitness(const double* x, Workspace&) const override {
       if (x[0] > 2) return NAN;       // a rollout that produced NaN
       if (x[1] > 3) return INFINITY;  // or overflowed
       return x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
@@ -216,7 +216,8 @@ TEST(AlgorithmSettings, BadSettingsNameTheSettingAndValue) {
 struct DirectRastrigin {
   pagmo::vector_double fitness(const pagmo::vector_double& x) const {
     TestFunction f("rastrigin", x.size(), -5.12, 5.12);
-    return {f.fitness(x.data(), 0)};
+    Workspace none;
+    return {f.fitness(x.data(), none)};
   }
   std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const {
     return {pagmo::vector_double(3, -5.12), pagmo::vector_double(3, 5.12)};

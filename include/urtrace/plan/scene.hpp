@@ -83,7 +83,7 @@ class FieldTuningProblem final : public tune::Problem {
   explicit FieldTuningProblem(const PlanScene& scene) : scene_(scene) {}
   std::size_t dimension() const override;
   tune::Bounds bounds() const override;
-  double fitness(const double* x, int worker) const override;
+  double fitness(const double* x, tune::Workspace& workspace) const override;
   /// The scene's field with the intensities of x.
   FieldParameters field_from(const double* x) const;
 

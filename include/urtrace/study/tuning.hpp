@@ -35,15 +35,15 @@ class GainTuningProblem final : public tune::Problem {
                     GainSpace space);
   std::size_t dimension() const override { return space_.dimension(); }
   tune::Bounds bounds() const override;
-  double fitness(const double* x, int worker) const override;
-  void prepare_workers(int workers) override;
+  /// An mjData of the prepared plant.
+  std::unique_ptr<tune::Workspace> make_workspace() const override;
+  double fitness(const double* x, tune::Workspace& workspace) const override;
 
  private:
   const Scenario& scenario_;
   const PreparedTrack& prepared_;
   std::string fitness_;
   GainSpace space_;
-  std::vector<MjDataPtr> data_;
 };
 
 /// A gain tuning: what is tuned against which fitness, and the driver's settings (whose

@@ -5,6 +5,7 @@
 // the algorithms).
 
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -20,17 +21,24 @@ struct Bounds {
   Vector lower, upper;
 };
 
-/// A minimisation problem. fitness() must be a pure function of x: evaluations may run on any
-/// worker, in any order, and a seed must still give one result.
+/// One worker's scratch state for a problem's evaluations (an mjData, say): made by the problem,
+/// owned by whoever evaluates (each thread of a pool, an MPI rank), never shared.
+struct Workspace {
+  virtual ~Workspace() = default;
+};
+
+/// A minimisation problem: immutable while evaluated, so one instance serves every worker.
+/// fitness() must be a pure function of x: evaluations may run on any worker, in any order, and a
+/// seed must still give one result.
 class Problem {
  public:
   virtual ~Problem() = default;
   virtual std::size_t dimension() const = 0;
   virtual Bounds bounds() const = 0;
-  /// Fitness of x (dimension() values) computed with worker `worker`'s scratch state.
-  virtual double fitness(const double* x, int worker) const = 0;
-  /// Called before evaluations with the number of workers that will call fitness().
-  virtual void prepare_workers(int workers) { (void)workers; }
+  /// A fresh workspace for one worker (the default holds nothing).
+  virtual std::unique_ptr<Workspace> make_workspace() const { return std::make_unique<Workspace>(); }
+  /// Fitness of x (dimension() values), using `workspace` (from make_workspace()) as scratch.
+  virtual double fitness(const double* x, Workspace& workspace) const = 0;
 };
 
 /// Evaluates a batch of decision vectors; result i belongs to xs[i] whatever the schedule.
@@ -47,8 +55,8 @@ class BatchEvaluator {
   long evaluations_ = 0;
 };
 
-/// A pool of `threads` workers (each with its own scratch state in the problem); the calling
-/// thread is one of them.
+/// A pool of `threads` workers, each with its own workspace of the problem it evaluates; the
+/// calling thread is one of them.
 class ThreadPoolEvaluator final : public BatchEvaluator {
  public:
   explicit ThreadPoolEvaluator(int threads);
@@ -62,6 +70,8 @@ class ThreadPoolEvaluator final : public BatchEvaluator {
  private:
   struct Pool;
   Pool* pool_;
+  const Problem* bound_ = nullptr;  // the problem the workspaces were made for
+  std::vector<std::unique_ptr<Workspace>> workspaces_;
 };
 
 /// Replaces NaN and infinities by kWorstFitness.
@@ -76,7 +86,7 @@ class TestFunction final : public Problem {
   TestFunction(std::string name, std::size_t dimension, double lower, double upper);
   std::size_t dimension() const override { return dimension_; }
   Bounds bounds() const override;
-  double fitness(const double* x, int worker) const override;
+  double fitness(const double* x, Workspace& workspace) const override;
   const std::string& name() const { return name_; }
 
  private:
