@@ -17,6 +17,7 @@ add_library(urtrace
   control/controllers.cpp
   sim/reference.cpp
   sim/rollout.cpp
+  metrics/contour_metrics.cpp
   metrics/step_response.cpp
   study/scenario.cpp
   study/track.cpp

@@ -50,12 +50,6 @@ const char* to_string(RolloutStatus status) {
   return "unknown";
 }
 
-double Metrics::fitness(const std::string& name) const {
-  if (name == "iae") return iae;
-  if (name == "ise") return ise;
-  if (name == "msdae") return msdae;
-  throw_bad_setting("fitness", "unknown fitness '" + name + "' (known: iae, ise, msdae)");
-}
 
 void RolloutSettings::validate() const {
   // a day of settling is far beyond any use and keeps the step count within its integer
@@ -80,6 +74,12 @@ const std::vector<std::string>& log_columns() {
 void RolloutLog::reserve(int steps) {
   values.assign(std::size_t(steps) * log_columns().size(), 0.0);
   rows = 0;
+}
+
+RolloutResult rollout(const TrackingModel& model, mjData& data, Controller& controller,
+                      const RolloutSettings& settings, RolloutLog* log) {
+  return rollout(*model.model, data, *model.robot, model.reference, &model.contour, controller,
+                 settings, log);
 }
 
 int rollout_steps(const Reference& reference, const RolloutSettings& settings) {
@@ -119,9 +119,8 @@ RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, cons
   controller.reset();
 
   RolloutResult result;
-  Metrics& mt = result.metrics;
-  double sum_abs = 0, sum_sq = 0;
-  Joints q, dq, tau, q_ref, dq_ref, tau_abs_sum = Joints::Zero();
+  MetricsAccumulator metrics;
+  Joints q, dq, tau, q_ref, dq_ref;
   const Joints speed_limit = robot.speed_max * settings.divergence_speed_factor;
   int k = 0;
   for (; k < steps; ++k) {
@@ -149,12 +148,7 @@ RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, cons
     else
       x = forward_kinematics(robot, q).p;
     const double ec = contour ? contour->distance(x) : 0.0;
-    sum_abs += ec;
-    sum_sq += ec * ec;
-    mt.ec_max_m = std::max(mt.ec_max_m, ec);
-    tau_abs_sum += tau.cwiseAbs();
-    mt.joint_speed_max_rad_s = mt.joint_speed_max_rad_s.cwiseMax(dq.cwiseAbs());
-    mt.tracking_error_max_rad = mt.tracking_error_max_rad.cwiseMax((q_ref - q).cwiseAbs());
+    metrics.add(ec, tau, dq, q_ref - q);
 
     if (log) {
       double* row = log->values.data() + std::size_t(k) * ncol;
@@ -206,21 +200,8 @@ RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, cons
     }
   }
 
-  mt.steps = k;
   result.end_time_s = k * dt;
-  const double n = std::max(k, 1);
-  mt.ec_mean_m = sum_abs / n;
-  mt.ec_std_m = std::sqrt(std::max(0.0, sum_sq / n - mt.ec_mean_m * mt.ec_mean_m));
-  mt.tau_mean_abs_Nm = tau_abs_sum / n;
-  if (result.status == RolloutStatus::Completed) {
-    mt.iae = sum_abs * dt;                                // paper eq. (6)
-    mt.ise = sum_sq * dt;                                 // paper eq. (7)
-    mt.msdae = mt.ec_mean_m + mt.ec_std_m + mt.ec_max_m;  // paper eq. (8)
-  } else {
-    // worse than any completed run, and worse the earlier the failure
-    const double penalty = kFailedFitness * (2.0 - double(k) / steps);
-    mt.iae = mt.ise = mt.msdae = penalty;
-  }
+  result.metrics = metrics.finish(result.status == RolloutStatus::Completed, k, steps, dt);
   return result;
 }
 

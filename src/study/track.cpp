@@ -121,8 +121,7 @@ TrackRun run_track(const PreparedTrack& p, const Scenario& scenario, const Gains
       make_controller(p.controller, *p.robot, p.reference, gains, scenario.controller_options);
   if (with_log) run.log.reserve(rollout_steps(p.reference, scenario.rollout));
   const auto start = std::chrono::steady_clock::now();
-  run.result = rollout(*p.model, *data, *p.robot, p.reference, &p.contour, *controller,
-                       scenario.rollout, with_log ? &run.log : nullptr);
+  run.result = rollout(p, *data, *controller, scenario.rollout, with_log ? &run.log : nullptr);
   run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return run;
 }

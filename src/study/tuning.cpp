@@ -92,9 +92,7 @@ double GainTuningProblem::fitness(const double* x, tune::Workspace& workspace) c
   const Gains g = space_.gains_from(x);
   auto controller = make_controller(prepared_.controller, *prepared_.robot, prepared_.reference, g,
                                     scenario_.controller_options);
-  const RolloutResult r =
-      rollout(*prepared_.model, data, *prepared_.robot,
-              prepared_.reference, &prepared_.contour, *controller, scenario_.rollout, nullptr);
+  const RolloutResult r = rollout(prepared_, data, *controller, scenario_.rollout);
   return r.metrics.fitness(fitness_);
 }
 

@@ -9,30 +9,14 @@
 #include <mujoco/mujoco.h>
 
 #include "urtrace/control/controllers.hpp"
+#include "urtrace/metrics/contour_metrics.hpp"
 #include "urtrace/path/contour.hpp"
+#include "urtrace/robot/mjcf.hpp"
 
 namespace urtrace {
 
 enum class RolloutStatus { Completed, Diverged, LimitViolated };
 const char* to_string(RolloutStatus status);
-
-/// Fitness given to a rollout that did not complete: larger than any completed run's IAE, ISE or
-/// MSDAE, and larger the earlier it failed, so optimisers see which failures came closer.
-constexpr double kFailedFitness = 1e6;
-
-/// Contour-error and effort figures of one rollout (paper eqs. 6-8, Tables 1 and 6).
-struct Metrics {
-  double iae = 0;    ///< ∫|e_c| dt [m·s]
-  double ise = 0;    ///< ∫e_c² dt [m²·s]
-  double msdae = 0;  ///< mean|e_c| + std|e_c| + max|e_c| [m]
-  double ec_max_m = 0, ec_mean_m = 0, ec_std_m = 0;
-  Joints tau_mean_abs_Nm = Joints::Zero();         ///< mean |τ| per joint
-  Joints joint_speed_max_rad_s = Joints::Zero();   ///< max |q̇| per joint
-  Joints tracking_error_max_rad = Joints::Zero();  ///< max |q_ref − q| per joint
-  int steps = 0;
-  /// Value of the named fitness ("iae", "ise", "msdae").
-  double fitness(const std::string& name) const;
-};
 
 struct RolloutSettings {
   double settle_s = 0.5;                ///< time simulated after the reference ends
@@ -62,6 +46,21 @@ struct RolloutResult {
 
 /// Number of control steps of a rollout over `reference` with `settings`.
 int rollout_steps(const Reference& reference, const RolloutSettings& settings);
+
+/// Everything a tracking rollout needs that does not change between rollouts: the robot, the
+/// plant, the contour and the reference (the Model of the Model/Data split; the mjData and the
+/// controller are each rollout's own). Build once, share between workers.
+struct TrackingModel {
+  const RobotModel* robot = nullptr;
+  MjModelPtr model;  ///< the MuJoCo plant
+  Contour contour;
+  Reference reference;
+  ControllerKind controller = ControllerKind::Pdc;
+};
+
+/// rollout() over a tracking model: the plant, robot, reference and contour are `model`'s.
+RolloutResult rollout(const TrackingModel& model, mjData& data, Controller& controller,
+                      const RolloutSettings& settings, RolloutLog* log = nullptr);
 
 /// Runs the closed loop from rest at the reference's first sample. `data` is reset first; `log`
 /// (optional) must have been reserved for rollout_steps() rows. The contour error is the distance

@@ -13,15 +13,8 @@
 
 namespace urtrace {
 
-/// Everything a rollout of a scenario needs that does not change between rollouts: the plant
-/// model, the contour and the reference. Build once, share between workers.
-struct PreparedTrack {
-  const RobotModel* robot = nullptr;
-  MjModelPtr model;
-  Contour contour;
-  Reference reference;
-  ControllerKind controller = ControllerKind::Pdc;
-};
+/// A scenario's tracking model (sim/rollout.hpp), as prepare_track() builds it.
+using PreparedTrack = TrackingModel;
 
 /// Builds the plant and the reference of `scenario` for `controller`; throws Error(Infeasible)
 /// when the contour is out of reach, too fast, or (for PDC) no master can follow it.

@@ -1,0 +1,39 @@
+#include "urtrace/metrics/contour_metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "urtrace/error.hpp"
+
+namespace urtrace {
+
+double Metrics::fitness(const std::string& name) const {
+  if (name == "iae") return iae;
+  if (name == "ise") return ise;
+  if (name == "msdae") return msdae;
+  throw_bad_setting("fitness", "unknown fitness '" + name + "' (known: iae, ise, msdae)");
+}
+
+Metrics MetricsAccumulator::finish(bool completed, int steps, int planned, double dt) const {
+  Metrics mt;
+  mt.steps = steps;
+  const double n = std::max(steps, 1);
+  mt.ec_max_m = ec_max_;
+  mt.ec_mean_m = sum_abs_ / n;
+  mt.ec_std_m = std::sqrt(std::max(0.0, sum_sq_ / n - mt.ec_mean_m * mt.ec_mean_m));
+  mt.tau_mean_abs_Nm = tau_abs_sum_ / n;
+  mt.joint_speed_max_rad_s = speed_max_;
+  mt.tracking_error_max_rad = tracking_max_;
+  if (completed) {
+    mt.iae = sum_abs_ * dt;                               // paper eq. (6)
+    mt.ise = sum_sq_ * dt;                                // paper eq. (7)
+    mt.msdae = mt.ec_mean_m + mt.ec_std_m + mt.ec_max_m;  // paper eq. (8)
+  } else {
+    // worse than any completed run, and worse the earlier the failure
+    const double penalty = kFailedFitness * (2.0 - double(steps) / planned);
+    mt.iae = mt.ise = mt.msdae = penalty;
+  }
+  return mt;
+}
+
+}  // namespace urtrace
