@@ -20,6 +20,8 @@ add_library(urtrace
   metrics/contour_metrics.cpp
   metrics/step_response.cpp
   study/scenario.cpp
+  study/scenario_registry.cpp
+  study/gains_file.cpp
   study/track.cpp
   study/step.cpp
   study/kinematics_json.cpp

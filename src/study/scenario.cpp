@@ -4,11 +4,10 @@
 #include <filesystem>
 #include <sstream>
 
-#include <toml++/toml.h>
-
+#include "../io/toml_reader.hpp"
+#include "scenario_tables.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
-#include "urtrace/study/builtin_scenarios.hpp"
 #include "urtrace/tune/algorithm.hpp"
 
 namespace urtrace {
@@ -18,153 +17,13 @@ std::string num(double v) {
   return format_number(v);
 }
 
-// reads typed, validated values out of one TOML document; every error names source, line, key
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  [[noreturn]] void fail(const toml::node* node, const std::string& what) const {
-    std::string where = source_;
-    if (node && node->source().begin.line > 0)
-      where += ":" + std::to_string(node->source().begin.line);
-    throw_bad_input(where + ": " + what);
-  }
-
-  void only_keys(const toml::table& t, const std::string& ctx,
-                 std::initializer_list<std::string_view> allowed) const {
-    for (auto&& [key, node] : t) {
-      bool ok = false;
-      for (auto a : allowed) ok |= key.str() == a;
-      if (ok) continue;
-      std::string list;
-      for (auto a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      fail(&node,
-           "unknown key '" + std::string(key.str()) + "' in " + ctx + " (allowed: " + list + ")");
-    }
-  }
-
-  const toml::table* table(const toml::table& t, std::string_view key, const std::string& ctx,
-                           bool required) const {
-    const toml::node* n = t.get(key);
-    if (!n) {
-      if (required) fail(&t, ctx + " needs a [" + std::string(key) + "] table");
-      return nullptr;
-    }
-    if (!n->is_table()) fail(n, ctx + " '" + std::string(key) + "' must be a table");
-    return n->as_table();
-  }
-
-  std::optional<double> number(const toml::table& t, std::string_view key,
-                               const std::string& ctx) const {
-    const toml::node* n = t.get(key);
-    if (!n) return std::nullopt;
-    if (!n->is_number()) fail(n, ctx + "." + std::string(key) + " must be a number");
-    const double v = n->value<double>().value();
-    if (!std::isfinite(v)) fail(n, ctx + "." + std::string(key) + " must be finite");
-    return v;
-  }
-
-  double positive(const toml::table& t, std::string_view key, const std::string& ctx,
-                  std::optional<double> fallback = std::nullopt) const {
-    const auto v = number(t, key, ctx);
-    if (!v && !fallback) fail(&t, ctx + " needs " + std::string(key));
-    const double x = v.value_or(fallback.value_or(0));
-    if (!(x > 0))
-      fail(t.get(key), ctx + "." + std::string(key) + " must be positive, got " + num(x));
-    return x;
-  }
-
-  std::vector<double> numbers(const toml::node& n, const std::string& what,
-                              std::size_t count) const {
-    const toml::array* a = n.as_array();
-    if (!a) fail(&n, what + " must be an array of numbers");
-    if (count && a->size() != count)
-      fail(&n, what + " must have " + std::to_string(count) + " values, got " +
-                   std::to_string(a->size()));
-    std::vector<double> v;
-    for (const toml::node& e : *a) {
-      if (!e.is_number()) fail(&e, what + " must hold numbers only");
-      v.push_back(e.value<double>().value());
-      if (!std::isfinite(v.back())) fail(&e, what + " must hold finite numbers");
-    }
-    return v;
-  }
-
-  std::optional<Vec3> vec3(const toml::table& t, std::string_view key,
-                           const std::string& ctx) const {
-    const toml::node* n = t.get(key);
-    if (!n) return std::nullopt;
-    const auto v = numbers(*n, ctx + "." + std::string(key), 3);
-    return Vec3(v[0], v[1], v[2]);
-  }
-
-  Vec3 required_vec3(const toml::table& t, std::string_view key, const std::string& ctx) const {
-    const auto v = vec3(t, key, ctx);
-    if (!v) fail(&t, ctx + " needs " + std::string(key));
-    return *v;
-  }
-
-  std::optional<Joints> joints(const toml::table& t, std::string_view key,
-                               const std::string& ctx) const {
-    const toml::node* n = t.get(key);
-    if (!n) return std::nullopt;
-    const auto v = numbers(*n, ctx + "." + std::string(key), 6);
-    return Joints(Eigen::Map<const Joints>(v.data()));
-  }
-
-  std::optional<std::string> string(const toml::table& t, std::string_view key,
-                                    const std::string& ctx) const {
-    const toml::node* n = t.get(key);
-    if (!n) return std::nullopt;
-    if (!n->is_string()) fail(n, ctx + "." + std::string(key) + " must be a string");
-    return n->value<std::string>().value();
-  }
-
-  std::optional<bool> boolean(const toml::table& t, std::string_view key,
-                              const std::string& ctx) const {
-    const toml::node* n = t.get(key);
-    if (!n) return std::nullopt;
-    if (!n->is_boolean()) fail(n, ctx + "." + std::string(key) + " must be true or false");
-    return n->value<bool>().value();
-  }
-
-  Gains gains(const toml::table& t, const std::string& ctx) const {
-    only_keys(t, ctx, {"kp", "kd", "ki", "controller"});
-    Gains g;
-    const char* names[3] = {"kp", "kd", "ki"};
-    Joints* dst[3] = {&g.kp, &g.kd, &g.ki};
-    for (int i = 0; i < 3; ++i) {
-      const auto v = joints(t, names[i], ctx);
-      if (!v) fail(&t, ctx + " needs " + names[i] + " (six values, one per joint)");
-      for (int j = 0; j < 6; ++j)
-        if ((*v)[j] < 0)
-          fail(t.get(names[i]), ctx + "." + names[i] + "[" + std::to_string(j + 1) +
-                                    "] must not be negative, got " + num((*v)[j]));
-      *dst[i] = *v;
-    }
-    return g;
-  }
-
-  toml::table parse(const std::string& text) const {
-    try {
-      return toml::parse(text, source_);
-    } catch (const toml::parse_error& e) {
-      throw_bad_input(source_ + ":" + std::to_string(e.source().begin.line) +
-                      ": malformed TOML: " + std::string(e.description()));
-    }
-  }
-
- private:
-  std::string source_;
-};
-
-ControllerKind controller_from(const Reader& r, const toml::node* n, const std::string& name) {
+ControllerKind controller_from(const TomlReader& r, const toml::node* n, const std::string& name) {
   if (name == "pdc") return ControllerKind::Pdc;
   if (name == "tdc") return ControllerKind::Tdc;
   r.fail(n, "unknown controller '" + name + "' (known: pdc, tdc)");
 }
 
-void read_contour(const Reader& r, const toml::table& t, ContourSpec& c) {
+void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c) {
   const std::string ctx = "[contour]";
   r.only_keys(t, ctx,
               {"type", "from_m", "to_m", "points_m", "center_m", "radius_m", "normal",
@@ -204,7 +63,7 @@ void read_contour(const Reader& r, const toml::table& t, ContourSpec& c) {
   }
 }
 
-void read_plan(const Reader& r, const toml::table& t, PlanSpec& p) {
+void read_plan(const TomlReader& r, const toml::table& t, PlanSpec& p) {
   const std::string ctx = "[plan]";
   r.only_keys(t, ctx,
               {"mode", "start_m", "goal_m", "field", "k_r", "k_a", "k_o", "influence_m", "gnron_n",
@@ -235,19 +94,21 @@ void read_plan(const Reader& r, const toml::table& t, PlanSpec& p) {
   p.field.influence_m = r.positive(t, "influence_m", ctx, p.field.influence_m);
   p.descent.step_m = r.positive(t, "step_m", ctx, p.descent.step_m);
   p.descent.tolerance_m = r.positive(t, "tolerance_m", ctx, p.descent.tolerance_m);
-  p.descent.max_iterations = int(r.positive(t, "max_iterations", ctx, p.descent.max_iterations));
+  p.descent.max_iterations =
+      int(r.integer(t, "max_iterations", ctx, 1, 100'000'000, p.descent.max_iterations));
   p.descent.margin_m = non_negative("margin_m", p.descent.margin_m);
-  p.descent.seed = (unsigned long long)non_negative("seed", double(p.descent.seed));
-  p.descent.escapes = int(non_negative("escapes", p.descent.escapes));
-  p.contour_samples = int(r.positive(t, "contour_samples", ctx, p.contour_samples));
-  p.grid_points = int(r.positive(t, "grid_points", ctx, p.grid_points));
+  p.descent.seed =
+      (unsigned long long)r.integer(t, "seed", ctx, 0, (1LL << 53), (long long)p.descent.seed);
+  p.descent.escapes = int(r.integer(t, "escapes", ctx, 0, 10'000, p.descent.escapes));
+  p.contour_samples = int(r.integer(t, "contour_samples", ctx, 1, 1'000'000, p.contour_samples));
+  p.grid_points = int(r.integer(t, "grid_points", ctx, 2, 2'000, p.grid_points));
   const std::string detour = r.string(t, "detour", ctx).value_or("across");
   if (detour != "across" && detour != "lift")
     r.fail(t.get("detour"), ctx + ".detour must be \"across\" or \"lift\", got \"" + detour + "\"");
   p.descent.lift_only = detour == "lift";
 }
 
-Obstacle read_obstacle(const Reader& r, const toml::table& t, int index) {
+Obstacle read_obstacle(const TomlReader& r, const toml::table& t, int index) {
   Obstacle o;
   o.name = r.string(t, "name", "[[obstacles]]").value_or("obstacle " + std::to_string(index));
   const std::string ctx = "obstacle '" + o.name + "'";
@@ -306,7 +167,7 @@ Contour ContourSpec::build() const {
 }
 
 Scenario parse_scenario(const std::string& text, const std::string& source) {
-  const Reader r(source);
+  const TomlReader r(source);
   const toml::table doc = r.parse(text);
   r.only_keys(doc, "the scenario",
               {"name", "description", "placement", "robot", "contour", "tool", "start",
@@ -383,7 +244,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       const std::string name(key.str());
       (void)controller_from(r, &node, name);
       if (!node.is_table()) r.fail(&node, "[gains." + name + "] must be a table");
-      s.gains[name] = r.gains(*node.as_table(), "[gains." + name + "]");
+      s.gains[name] = read_gains(r, *node.as_table(), "[gains." + name + "]");
     }
   }
 
@@ -506,82 +367,6 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     }
   }
   return s;
-}
-
-Scenario load_scenario(const std::string& name_or_path) {
-  for (const auto& [name, text] : builtin_scenario_texts())
-    if (name == name_or_path) {
-      Scenario s = parse_scenario(std::string(text), "built-in scenario " + std::string(name));
-      s.source = "built-in";
-      return s;
-    }
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(name_or_path, ec)) {
-    std::string names;
-    for (const auto& [name, text] : builtin_scenario_texts())
-      names += (names.empty() ? "" : ", ") + std::string(name);
-    throw_bad_input("scenario '" + name_or_path + "' is neither a built-in (" + names +
-                    ") nor a readable file");
-  }
-  return parse_scenario(read_file(name_or_path), name_or_path);
-}
-
-Gains load_gains_file(const std::string& path) {
-  const Reader r(path);
-  const toml::table doc = r.parse(read_file(path));
-  return r.gains(doc, path);
-}
-
-std::string gains_to_toml(const Gains& g, ControllerKind kind) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "# gains written by urtrace; read with `urtrace track --gains FILE`\n";
-  s << "controller = \"" << to_string(kind) << "\"\n";
-  const char* names[3] = {"kp", "kd", "ki"};
-  const Joints* src[3] = {&g.kp, &g.kd, &g.ki};
-  for (int i = 0; i < 3; ++i) {
-    s << names[i] << " = [";
-    for (int j = 0; j < 6; ++j) s << (j ? ", " : "") << (*src[i])[j];
-    s << "]\n";
-  }
-  return s.str();
-}
-
-std::string scenario_with_polyline(const Scenario& s, const std::vector<Vec3>& points,
-                                   double duration_s) {
-  toml::table doc = toml::parse(s.text, s.source);
-  doc.erase("contour");
-  doc.erase("plan");
-  doc.erase("obstacles");
-  doc.insert_or_assign("name", s.name + "-bent");
-  doc.insert_or_assign(
-      "description",
-      "the contour of " + s.name + " bent around its obstacles by urtrace plan --mode contour");
-  toml::array pts;
-  for (const Vec3& p : points) pts.push_back(toml::array{p.x(), p.y(), p.z()});
-  toml::table contour;
-  contour.insert("type", "polyline");
-  contour.insert("points_m", pts);
-  contour.insert("duration_s", duration_s);
-  doc.insert_or_assign("contour", contour);
-  std::ostringstream out;
-  out << "# written by urtrace plan --mode contour; run it with urtrace track\n" << doc << "\n";
-  return out.str();
-}
-
-std::vector<std::pair<std::string, std::string>> builtin_scenarios() {
-  std::vector<std::pair<std::string, std::string>> list;
-  for (const auto& [name, text] : builtin_scenario_texts()) {
-    const Scenario s = parse_scenario(std::string(text), std::string(name));
-    list.emplace_back(std::string(name), s.description);
-  }
-  return list;
-}
-
-std::string builtin_scenario_text(const std::string& name) {
-  for (const auto& [n, text] : builtin_scenario_texts())
-    if (n == name) return std::string(text);
-  throw_bad_input("no built-in scenario named '" + name + "' (see `urtrace scenarios`)");
 }
 
 }  // namespace urtrace
