@@ -2,7 +2,10 @@
 # the library and runs as the ctest test example_NN_name (it checks its own result and exits 0).
 # To add one, add its file stem here.
 set(URTRACE_EXAMPLE_NAMES
-    01_kinematics)
+    01_kinematics
+    02_track_circle
+    03_tune_gains
+    04_plan_whole_arm)
 
 foreach(name IN LISTS URTRACE_EXAMPLE_NAMES)
   add_executable(example_${name} ${name}.cpp)

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
 
 namespace urtrace {
 namespace {
@@ -196,7 +197,7 @@ void ControllerOptions::validate() const {
   if (!(master_speed_floor_rad_s > 0 && std::isfinite(master_speed_floor_rad_s)))
     throw_bad_setting("master_speed_floor_rad_s",
                       "master_speed_floor_rad_s must be positive and finite, got " +
-                          std::to_string(master_speed_floor_rad_s));
+                          format_number(master_speed_floor_rad_s));
 }
 
 std::unique_ptr<Controller> make_controller(ControllerKind kind, const RobotModel& robot,

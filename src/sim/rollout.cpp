@@ -55,15 +55,15 @@ void RolloutSettings::validate() const {
   // a day of settling is far beyond any use and keeps the step count within its integer
   if (!(settle_s >= 0 && settle_s <= 86400))
     throw_bad_setting("settle_s",
-                      "settle_s must lie in [0, 86400] s, got " + std::to_string(settle_s));
+                      "settle_s must lie in [0, 86400] s, got " + format_number(settle_s));
   if (!(divergence_error_rad > 0 && std::isfinite(divergence_error_rad)))
     throw_bad_setting("divergence_error_rad",
                       "divergence_error_rad must be positive and finite, got " +
-                          std::to_string(divergence_error_rad));
+                          format_number(divergence_error_rad));
   if (!(divergence_speed_factor > 0 && std::isfinite(divergence_speed_factor)))
     throw_bad_setting("divergence_speed_factor",
                       "divergence_speed_factor must be positive and finite, got " +
-                          std::to_string(divergence_speed_factor));
+                          format_number(divergence_speed_factor));
 }
 
 const std::vector<std::string>& log_columns() {

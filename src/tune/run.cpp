@@ -46,15 +46,20 @@ GenerationRecord from_json(const nlohmann::json& j) {
   return r;
 }
 
-// the first key whose values differ, for the resume error
-std::string first_difference(const nlohmann::json& a, const nlohmann::json& b) {
+// the first key whose values differ, as a dotted path, for the resume error
+std::string first_difference(const nlohmann::json& a, const nlohmann::json& b,
+                             const std::string& prefix = "") {
   for (auto it = a.begin(); it != a.end(); ++it) {
-    if (!b.contains(it.key())) return "'" + it.key() + "' is missing";
-    if (b.at(it.key()) != it.value())
-      return "'" + it.key() + "' was " + it.value().dump() + ", now " + b.at(it.key()).dump();
+    const std::string key = prefix + it.key();
+    if (!b.contains(it.key())) return "'" + key + "' is missing";
+    const nlohmann::json& other = b.at(it.key());
+    if (other == it.value()) continue;
+    if (it.value().is_object() && other.is_object())
+      return first_difference(it.value(), other, key + ".");
+    return "'" + key + "' was " + it.value().dump() + ", now " + other.dump();
   }
   for (auto it = b.begin(); it != b.end(); ++it)
-    if (!a.contains(it.key())) return "'" + it.key() + "' is new";
+    if (!a.contains(it.key())) return "'" + prefix + it.key() + "' is new";
   return "";
 }
 
