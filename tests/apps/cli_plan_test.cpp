@@ -23,6 +23,37 @@ using testing::read_json;
 using testing::run_cli;
 constexpr auto* write = &testing::write_temp;
 
+TEST(CliPlan, AResumeAfterTheObstaclesWereEditedIsRefused) {
+  // the checkpoint once fingerprinted only the scenario's name: editing an obstacle between
+  // Ctrl-C and --resume tuned half on one scene and half on another
+  const std::string text = run_cli("scenarios --show paper-apf").out;
+  const fs::path file = write("resume_apf.toml", text);
+  const fs::path out = fresh_dir("plan_resume_edit");
+  const std::string tune = " --tune --np 6 --generations 2 --threads 1 --quiet --out ";
+  auto r = run_cli("plan " + file.string() + tune + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  ASSERT_TRUE(fs::exists(out / "checkpoint.json"));
+  // a second fresh run into the same directory is refused, as tune's is
+  r = run_cli("plan " + file.string() + tune + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("--out: '" + out.string() + "' already holds a tuning checkpoint"),
+            std::string::npos)
+      << r.out;
+  // the same scene resumes; an edited one does not
+  r = run_cli("plan " + file.string() + tune + out.string() + " --resume");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  std::string edited = text;
+  const auto at = edited.find("radius_m = 0.05\n");
+  ASSERT_NE(at, std::string::npos);
+  edited.replace(at, 15, "radius_m = 0.051");  // one obstacle a millimetre larger
+  write("resume_apf.toml", edited);
+  r = run_cli("plan " + file.string() + tune + out.string() + " --resume");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("was written for another run: 'obstacles' was [{\"center_m\""),
+            std::string::npos)
+      << r.out;
+}
+
 TEST(CliPlan, PaperApfWritesPathSummaryAndPotential) {
   const fs::path out = fresh_dir("plan_paper");
   const auto r = run_cli("plan paper-apf --out " + out.string());

@@ -173,5 +173,26 @@ TEST(CliTune, CtrlCCheckpointsAndExits130AndResumeEndsAsAnUninterruptedRun) {
     EXPECT_EQ(la.substr(0, la.rfind(',')), lb.substr(0, lb.rfind(',')));
 }
 
+TEST(CliTune, AResumeAfterTheScenarioWasEditedIsRefusedNamingTheValue) {
+  // editing the duration, the rate, the armature or the feed-forward between Ctrl-C and --resume
+  // was once accepted: the checkpoint now holds a hash of the text and the effective settings
+  const std::string text = run_cli("scenarios --show paper-linear").out;
+  const fs::path file = write("resume_linear.toml", text);
+  const fs::path out = fresh_dir("tune_resume_edit");
+  const std::string tune = " --np 6 --generations 1 --threads 1 --quiet --out " + out.string();
+  ASSERT_EQ(run_cli("tune " + file.string() + tune).exit_code, 0);
+  std::string edited = text;
+  const auto at = edited.find("duration_s = 2.0");
+  ASSERT_NE(at, std::string::npos);
+  edited.replace(at, 16, "duration_s = 2.5");
+  write("resume_linear.toml", edited);
+  const auto r = run_cli("tune " + file.string() + tune + " --resume");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("was written for another run: 'scenario.contour.duration_s' was 2.0, now "
+                       "2.5"),
+            std::string::npos)
+      << r.out;
+}
+
 }  // namespace
 }  // namespace urtrace
