@@ -61,7 +61,9 @@ void add_tune_commands(CLI::App& app) {
     a.f = o->f_opt->count() ? o->f : d.f;
     if (o->seed < 0) throw_bad_input("--seed must not be negative, got " + std::to_string(o->seed));
     a.seed = o->seed_opt->count() ? std::uint64_t(o->seed) : d.seed;
-    r.fitness = o->fitness.empty() ? d.fitness : o->fitness;
+    r.fitness = o->fitness.empty() ? d.fitness : naming_flags({{"fitness", "--fitness"}}, [&] {
+      return parse_fitness(o->fitness);
+    });
     if (o->controller.empty())
       r.controller = s.controller;
     else if (o->controller == "pdc" || o->controller == "tdc")
@@ -82,7 +84,9 @@ void add_tune_commands(CLI::App& app) {
       std::size_t start = 0;
       while (start <= o->params.size()) {
         const std::size_t comma = o->params.find(',', start);
-        r.space.params.push_back(o->params.substr(start, comma - start));
+        const std::string name = o->params.substr(start, comma - start);
+        r.space.params.push_back(
+            naming_flags({{"params", "--params"}}, [&] { return parse_gain(name); }));
         if (comma == std::string::npos) break;
         start = comma + 1;
       }
@@ -119,7 +123,7 @@ void add_tune_commands(CLI::App& app) {
     }
     const auto& m = out.summary["metrics"];
     std::printf("%s %s tuned by %s: best %s %.6g (hand gains %.6g), ec_max %.3g um -> %s\n",
-                s.name.c_str(), to_string(r.controller), a.algorithm.c_str(), r.fitness.c_str(),
+                s.name.c_str(), to_string(r.controller), a.algorithm.c_str(), to_string(r.fitness),
                 out.tuning.run.best_f,
                 out.summary["tuning"]["hand_gains"].is_null()
                     ? NAN

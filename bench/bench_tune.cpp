@@ -70,7 +70,7 @@ void BM_TuningThroughput(benchmark::State& state) {
   const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
   GainSpace space;
   space.bounds = s.tune.bounds_for(ControllerKind::Pdc);
-  GainTuningProblem problem(s, p, "iae", space);
+  GainTuningProblem problem(s, p, Fitness::Iae, space);
   tune::ThreadPoolEvaluator e(threads);
   const auto workspace = problem.make_workspace();
   // one fixed batch of 60 candidates drawn in the box
@@ -107,7 +107,7 @@ void BM_PaperBudget(benchmark::State& state, const std::string& algorithm) {
   const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
   GainSpace space;
   space.bounds = s.tune.bounds_for(ControllerKind::Pdc);
-  GainTuningProblem problem(s, p, "iae", space);
+  GainTuningProblem problem(s, p, Fitness::Iae, space);
   std::vector<double> best;
   double seconds = 0;
   for (auto _ : state) {

@@ -14,7 +14,7 @@ int main() {
   const Scenario scenario = load_scenario("paper-linear");
 
   GainTuningRequest request;
-  request.fitness = "iae";
+  request.fitness = Fitness::Iae;
   request.controller = ControllerKind::Pdc;
   request.space.bounds = scenario.tune.bounds_for(request.controller);  // the scenario's box
   request.tuning.settings.algorithm = "de";

@@ -185,6 +185,24 @@ const char* to_string(ControllerKind kind) {
   return kind == ControllerKind::Tdc ? "tdc" : "pdc";
 }
 
+const char* to_string(Gain g) {
+  return g == Gain::Kp ? "kp" : g == Gain::Kd ? "kd" : "ki";
+}
+
+Gain parse_gain(const std::string& name) {
+  for (Gain g : {Gain::Kp, Gain::Kd, Gain::Ki})
+    if (name == to_string(g)) return g;
+  throw_bad_setting("params", "params: unknown gain '" + name + "' (known: kp, kd, ki)");
+}
+
+Joints& gain_row(Gains& g, Gain gain) {
+  return gain == Gain::Kp ? g.kp : gain == Gain::Kd ? g.kd : g.ki;
+}
+
+const Joints& gain_row(const Gains& g, Gain gain) {
+  return gain == Gain::Kp ? g.kp : gain == Gain::Kd ? g.kd : g.ki;
+}
+
 ControllerKind parse_controller_kind(const std::string& name) {
   if (name == "pdc") return ControllerKind::Pdc;
   if (name == "tdc") return ControllerKind::Tdc;

@@ -7,11 +7,26 @@
 
 namespace urtrace {
 
-double Metrics::fitness(const std::string& name) const {
-  if (name == "iae") return iae;
-  if (name == "ise") return ise;
-  if (name == "msdae") return msdae;
+const char* to_string(Fitness f) {
+  switch (f) {
+    case Fitness::Iae:
+      return "iae";
+    case Fitness::Ise:
+      return "ise";
+    case Fitness::Msdae:
+      return "msdae";
+  }
+  return "unknown";
+}
+
+Fitness parse_fitness(const std::string& name) {
+  for (Fitness f : {Fitness::Iae, Fitness::Ise, Fitness::Msdae})
+    if (name == to_string(f)) return f;
   throw_bad_setting("fitness", "unknown fitness '" + name + "' (known: iae, ise, msdae)");
+}
+
+double Metrics::fitness(Fitness f) const {
+  return f == Fitness::Iae ? iae : f == Fitness::Ise ? ise : msdae;
 }
 
 Metrics MetricsAccumulator::finish(bool completed, int steps, int planned, double dt) const {

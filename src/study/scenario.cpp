@@ -298,7 +298,11 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
                  "bounds_pdc", "bounds_tdc", "params"});
     TuneDefaults& d = s.tune;
     d.algorithm = r.string(*t, "algorithm", ctx).value_or(d.algorithm);
-    d.fitness = r.string(*t, "fitness", ctx).value_or(d.fitness);
+    if (const auto f = r.string(*t, "fitness", ctx)) try {
+        d.fitness = parse_fitness(*f);
+      } catch (const Error& e) {
+        r.fail(t->get("fitness"), e.renamed(ctx + ".fitness").what());
+      }
     auto whole = [&](const char* key, double fallback) {
       const double v = r.number(*t, key, ctx).value_or(fallback);
       if (v != std::floor(v) || v < 0 || v > 1e9)
@@ -352,7 +356,11 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       d.params.clear();
       for (const toml::node& e : *a) {
         if (!e.is_string()) r.fail(&e, ctx + ".params must hold strings");
-        d.params.push_back(e.value<std::string>().value());
+        try {
+          d.params.push_back(parse_gain(e.value<std::string>().value()));
+        } catch (const Error& err) {
+          r.fail(&e, err.renamed(ctx + ".params").what());
+        }
       }
     }
     // the library's own checks, named by file, line and key
@@ -360,7 +368,6 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     a.algorithm = d.algorithm, a.np = d.np, a.generations = d.generations, a.cr = d.cr, a.f = d.f;
     try {
       a.validate();
-      (void)Metrics{}.fitness(d.fitness);
     } catch (const Error& e) {
       const toml::node* n = t->get(e.field().empty() ? "fitness" : e.field());
       r.fail(n ? n : t, e.renamed(ctx + "." + (e.field().empty() ? "fitness" : e.field())).what());

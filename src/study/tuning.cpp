@@ -11,13 +11,6 @@
 namespace urtrace {
 namespace {
 
-Joints* gain_row(Gains& g, const std::string& name) {
-  if (name == "kp") return &g.kp;
-  if (name == "kd") return &g.kd;
-  if (name == "ki") return &g.ki;
-  throw_bad_input("--params: unknown gain '" + name + "' (known: kp, kd, ki)");
-}
-
 std::string num(double v) {
   return format_number(v, 4);
 }
@@ -27,45 +20,53 @@ std::string num(double v) {
 Gains GainSpace::gains_from(const double* x) const {
   Gains g = base;
   for (std::size_t p = 0; p < params.size(); ++p) {
-    Joints* row = gain_row(g, params[p]);
-    for (int j = 0; j < 6; ++j) (*row)[j] = x[6 * p + j];
+    Joints& row = gain_row(g, params[p]);
+    for (int j = 0; j < 6; ++j) row[j] = x[6 * p + j];
   }
   return g;
 }
 
 tune::Bounds GainSpace::box() const {
   tune::Bounds b;
-  Gains lo = bounds.lower, hi = bounds.upper;
-  for (const auto& p : params)
+  for (Gain p : params)
     for (int j = 0; j < 6; ++j) {
-      b.lower.push_back((*gain_row(lo, p))[j]);
-      b.upper.push_back((*gain_row(hi, p))[j]);
+      b.lower.push_back(gain_row(bounds.lower, p)[j]);
+      b.upper.push_back(gain_row(bounds.upper, p)[j]);
     }
   return b;
 }
 
+std::vector<std::string> GainSpace::param_names() const {
+  std::vector<std::string> names;
+  for (Gain p : params) names.push_back(to_string(p));
+  return names;
+}
+
 void GainSpace::validate() const {
-  if (params.empty()) throw_bad_input("--params: at least one of kp, kd, ki must be tuned");
-  const tune::Bounds b = box();  // also checks the names
+  if (params.empty())
+    throw_bad_setting("params", "params: at least one of kp, kd, ki must be tuned");
+  for (std::size_t i = 0; i < params.size(); ++i)
+    for (std::size_t k = 0; k < i; ++k)
+      if (params[i] == params[k])
+        throw_bad_setting("params",
+                          "params: " + std::string(to_string(params[i])) + " is named twice");
+  const tune::Bounds b = box();
   for (std::size_t i = 0; i < b.lower.size(); ++i) {
-    const std::string what = params[i / 6] + " of joint " + std::to_string(i % 6 + 1);
+    const std::string what =
+        std::string(to_string(params[i / 6])) + " of joint " + std::to_string(i % 6 + 1);
     if (!(b.lower[i] >= 0) || !std::isfinite(b.upper[i]))
-      throw_bad_input("--bounds: " + what +
-                      " must lie in a finite box with lower bound >= 0, got [" + num(b.lower[i]) +
-                      ", " + num(b.upper[i]) + "]");
+      throw_bad_setting("bounds", "bounds: " + what +
+                                      " must lie in a finite box with lower bound >= 0, got [" +
+                                      num(b.lower[i]) + ", " + num(b.upper[i]) + "]");
     if (!(b.lower[i] < b.upper[i]))
-      throw_bad_input("--bounds: the lower bound " + num(b.lower[i]) + " of " + what +
-                      " must lie below its upper bound " + num(b.upper[i]));
+      throw_bad_setting("bounds", "bounds: the lower bound " + num(b.lower[i]) + " of " + what +
+                                      " must lie below its upper bound " + num(b.upper[i]));
   }
 }
 
 GainTuningProblem::GainTuningProblem(const Scenario& scenario, const PreparedTrack& prepared,
-                                     std::string fitness, GainSpace space)
-    : scenario_(scenario),
-      prepared_(prepared),
-      fitness_(std::move(fitness)),
-      space_(std::move(space)) {
-  Metrics{}.fitness(fitness_);  // validates the name
+                                     Fitness fitness, GainSpace space)
+    : scenario_(scenario), prepared_(prepared), fitness_(fitness), space_(std::move(space)) {
   space_.validate();
 }
 
@@ -113,7 +114,6 @@ nlohmann::json scenario_fingerprint(const Scenario& s) {
 GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& req) {
   // every setting is checked before anything runs
   req.tuning.validate();
-  (void)Metrics{}.fitness(req.fitness);
   req.space.validate();
 
   const PreparedTrack prepared = prepare_track(scenario, req.controller);
@@ -125,8 +125,8 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
   tune::TuningRequest tuning = req.tuning;
   tuning.fingerprint = {{"scenario", scenario_fingerprint(scenario)},
                         {"controller", to_string(req.controller)},
-                        {"fitness", req.fitness},
-                        {"params", space.params},
+                        {"fitness", to_string(req.fitness)},
+                        {"params", space.param_names()},
                         {"bounds", {space.box().lower, space.box().upper}},
                         {"base_gains", gains_json(space.base)}};
   GainTuningResult out;
@@ -147,9 +147,9 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
   j["tuning"] = {
       {"algorithm", out.tuning.algorithm},
       {"seed", req.tuning.settings.seed},
-      {"fitness", req.fitness},
+      {"fitness", to_string(req.fitness)},
       {"best_fitness", run.best_f},
-      {"tuned_params", space.params},
+      {"tuned_params", space.param_names()},
       {"bounds",
        {{"lower", gains_json(space.bounds.lower)}, {"upper", gains_json(space.bounds.upper)}}},
       {"threads", out.tuning.threads},

@@ -25,7 +25,7 @@ TEST_P(Tuning, BeatsTheHandGainsWithASmallBudget) {
   r.tuning.settings.np = 12;
   r.tuning.settings.generations = 10;
   r.tuning.settings.seed = 1;
-  r.fitness = GetParam().fitness;
+  r.fitness = parse_fitness(GetParam().fitness);
   r.controller = ControllerKind::Pdc;
   r.space.bounds = s.tune.bounds_for(r.controller);
   r.tuning.threads = 2;
@@ -62,7 +62,7 @@ INSTANTIATE_TEST_SUITE_P(PaperContours, Tuning,
 
 TEST(GainSpace, MapsTheDecisionVectorAndKeepsUntunedGains) {
   GainSpace space;
-  space.params = {"kd", "kp"};
+  space.params = {Gain::Kd, Gain::Kp};
   space.base.ki.setConstant(7);
   std::vector<double> x(12);
   for (int i = 0; i < 12; ++i) x[i] = i;
@@ -85,14 +85,22 @@ TEST(GainSpace, BadBoundsAndParamsAreNamed) {
     space.validate();
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--bounds: the lower bound 50 of kd of joint 3 must lie "
+    EXPECT_EQ(e.field(), "bounds");
+    EXPECT_NE(std::string(e.what()).find("bounds: the lower bound 50 of kd of joint 3 must lie "
                                          "below its upper bound 20"),
               std::string::npos)
         << e.what();
   }
-  GainSpace p;
-  p.params = {"kq"};
-  EXPECT_THROW(p.validate(), Error);
+  EXPECT_THROW((void)parse_gain("kq"), Error);
+  // a gain named twice was once accepted
+  GainSpace twice;
+  twice.params = {Gain::Kp, Gain::Kp};
+  try {
+    twice.validate();
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("params: kp is named twice"), std::string::npos);
+  }
 }
 
 TEST(GainTuningProblem, FitnessIsTheRolloutsAndPureAcrossWorkers) {
@@ -100,7 +108,7 @@ TEST(GainTuningProblem, FitnessIsTheRolloutsAndPureAcrossWorkers) {
   const PreparedTrack p = prepare_track(s, ControllerKind::Tdc);
   GainSpace space;
   space.bounds = s.tune.bounds_for(ControllerKind::Tdc);
-  GainTuningProblem problem(s, p, "ise", space);
+  GainTuningProblem problem(s, p, Fitness::Ise, space);
   const auto w1 = problem.make_workspace(), w2 = problem.make_workspace();
   const Gains hand = scenario_gains(s, ControllerKind::Tdc);
   std::vector<double> x;

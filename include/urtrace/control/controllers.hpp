@@ -17,6 +17,15 @@ struct Gains {
   Joints kp = Joints::Zero(), kd = Joints::Zero(), ki = Joints::Zero();
 };
 
+/// The three gains of a PID.
+enum class Gain { Kp, Kd, Ki };
+const char* to_string(Gain gain);  ///< "kp", "kd", "ki"
+/// The gain named `name` (as to_string gives it); else Error(BadInput) naming the value.
+Gain parse_gain(const std::string& name);
+/// The row of `gains` holding `gain` for every joint.
+Joints& gain_row(Gains& gains, Gain gain);
+const Joints& gain_row(const Gains& gains, Gain gain);
+
 enum class ControllerKind { Tdc, Pdc };
 const char* to_string(ControllerKind kind);  ///< "tdc", "pdc"
 /// The controller named `name` (as to_string gives it); else Error(BadInput) naming the value.

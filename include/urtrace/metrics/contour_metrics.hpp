@@ -12,6 +12,12 @@ namespace urtrace {
 /// MSDAE, and larger the earlier it failed, so optimisers see which failures came closer.
 constexpr double kFailedFitness = 1e6;
 
+/// The contour-error fitness functions of the paper (eqs. 6-8).
+enum class Fitness { Iae, Ise, Msdae };
+const char* to_string(Fitness fitness);  ///< "iae", "ise", "msdae"
+/// The fitness named `name` (as to_string gives it); else Error(BadInput) naming the value.
+Fitness parse_fitness(const std::string& name);
+
 /// Contour-error and effort figures of one rollout.
 struct Metrics {
   double iae = 0;    ///< ∫|e_c| dt [m·s]
@@ -22,8 +28,7 @@ struct Metrics {
   Joints joint_speed_max_rad_s = Joints::Zero();   ///< max |q̇| per joint
   Joints tracking_error_max_rad = Joints::Zero();  ///< max |q_ref − q| per joint
   int steps = 0;
-  /// Value of the named fitness ("iae", "ise", "msdae"); Error(BadInput) for another name.
-  double fitness(const std::string& name) const;
+  double fitness(Fitness f) const;  ///< the value of fitness `f`
 };
 
 /// Sums of one rollout, step by step; allocation-free.
@@ -45,8 +50,7 @@ class MetricsAccumulator {
 
  private:
   double sum_abs_ = 0, sum_sq_ = 0, ec_max_ = 0;
-  Joints tau_abs_sum_ = Joints::Zero(), speed_max_ = Joints::Zero(),
-         tracking_max_ = Joints::Zero();
+  Joints tau_abs_sum_ = Joints::Zero(), speed_max_ = Joints::Zero(), tracking_max_ = Joints::Zero();
 };
 
 }  // namespace urtrace

@@ -38,14 +38,15 @@ struct GainBounds {
 
 /// Defaults of `urtrace tune` for a scenario (its [tune] table); the CLI's options override them.
 struct TuneDefaults {
-  std::string algorithm = "de", fitness = "iae";
+  std::string algorithm = "de";
+  Fitness fitness = Fitness::Iae;
   int np = 30, generations = 50;  ///< paper Table 3
   double cr = 0.9, f = 0.5;       ///< paper Table 3
   std::uint64_t seed = 1;
   GainBounds bounds;  ///< default: the paper's box [0, 10000] (Tables 4-5)
   /// Per-controller boxes ([tune.bounds_pdc], [tune.bounds_tdc]), over `bounds`.
   std::map<std::string, GainBounds> controller_bounds;
-  std::vector<std::string> params{"kp", "kd", "ki"};
+  std::vector<Gain> params{Gain::Kp, Gain::Kd, Gain::Ki};
   const GainBounds& bounds_for(ControllerKind kind) const;
 };
 

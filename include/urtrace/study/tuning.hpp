@@ -18,20 +18,23 @@ namespace urtrace {
 
 /// Which gains are tuned and in which box; the others keep their base values.
 struct GainSpace {
-  std::vector<std::string> params{"kp", "kd", "ki"};  ///< tuned for every joint, in this order
-  GainBounds bounds;                                  ///< default: the paper's [0, 10000]
-  Gains base;                                         ///< values of the gains not tuned
+  std::vector<Gain> params{Gain::Kp, Gain::Kd, Gain::Ki};  ///< tuned for every joint, in order
+  GainBounds bounds;                                       ///< default: the paper's [0, 10000]
+  Gains base;                                              ///< values of the gains not tuned
   std::size_t dimension() const { return 6 * params.size(); }
   Gains gains_from(const double* x) const;
   /// Lower and upper bound of every decision variable, in decision-vector order.
   tune::Bounds box() const;
+  /// Error(BadInput) naming `params` or `bounds` (the gain and joint) and the values.
   void validate() const;
+  /// The tuned gains' names, in order (for summaries).
+  std::vector<std::string> param_names() const;
 };
 
 /// The tuning problem: decision vector → gains → one rollout → the named fitness.
 class GainTuningProblem final : public tune::Problem {
  public:
-  GainTuningProblem(const Scenario& scenario, const PreparedTrack& prepared, std::string fitness,
+  GainTuningProblem(const Scenario& scenario, const PreparedTrack& prepared, Fitness fitness,
                     GainSpace space);
   std::size_t dimension() const override { return space_.dimension(); }
   tune::Bounds bounds() const override;
@@ -42,7 +45,7 @@ class GainTuningProblem final : public tune::Problem {
  private:
   const Scenario& scenario_;
   const PreparedTrack& prepared_;
-  std::string fitness_;
+  Fitness fitness_;
   GainSpace space_;
 };
 
@@ -50,7 +53,7 @@ class GainTuningProblem final : public tune::Problem {
 /// fingerprint tune_gains() fills in).
 struct GainTuningRequest {
   tune::TuningRequest tuning;
-  std::string fitness = "iae";
+  Fitness fitness = Fitness::Iae;
   ControllerKind controller = ControllerKind::Pdc;
   GainSpace space;
 };
