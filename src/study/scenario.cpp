@@ -147,49 +147,8 @@ Obstacle read_obstacle(const TomlReader& r, const toml::table& t, int index) {
   return o;
 }
 
-}  // namespace
-
-const GainBounds& TuneDefaults::bounds_for(ControllerKind kind) const {
-  const auto it = controller_bounds.find(to_string(kind));
-  return it == controller_bounds.end() ? bounds : it->second;
-}
-
-Contour ContourSpec::build() const {
-  switch (type) {
-    case ContourType::Line:
-      return make_line(points_m.at(0), points_m.at(1));
-    case ContourType::Circle:
-      return make_circle(center_m, radius_m, normal, start_angle_rad, ccw);
-    case ContourType::Polyline:
-      return make_polyline(points_m);
-  }
-  throw Error(ErrorKind::Internal, "unknown contour type");
-}
-
-Scenario parse_scenario(const std::string& text, const std::string& source) {
-  const TomlReader r(source);
-  const toml::table doc = r.parse(text);
-  r.only_keys(doc, "the scenario",
-              {"name", "description", "placement", "robot", "contour", "tool", "start",
-               "controller", "gains", "sim", "plant", "tune", "plan", "obstacles"});
-  Scenario s;
-  s.source = source;
-  s.text = text;
-  s.name = r.string(doc, "name", "scenario").value_or(std::filesystem::path(source).stem());
-  s.description = r.string(doc, "description", "scenario").value_or("");
-  s.placement = r.string(doc, "placement", "scenario").value_or("");
-  s.robot = r.string(doc, "robot", "scenario").value_or("ur5");
-  try {
-    (void)robot_model(s.robot);
-  } catch (const Error& e) {
-    r.fail(doc.get("robot"), e.what());
-  }
-
-  if (const toml::table* c = r.table(doc, "contour", "the scenario", false)) {
-    read_contour(r, *c, s.contour);
-    s.has_contour = true;
-  }
-
+// [tool]
+void read_tool(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "tool", "the scenario", false)) {
     r.only_keys(*t, "[tool]", {"rpy_rad", "rotvec_rad"});
     const auto rpy = r.vec3(*t, "rpy_rad", "[tool]");
@@ -202,13 +161,18 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     // default: the tool pointing straight down
     s.tool_rotation = rotation_from_rpy(Vec3(3.141592653589793, 0, 0));
   }
-  s.tool_rpy_rad = rpy_from_rotation(s.tool_rotation);
+}
 
+// [start]
+void read_start(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "start", "the scenario", false)) {
     r.only_keys(*t, "[start]", {"q_rad"});
     s.start_q = r.joints(*t, "q_rad", "[start]");
   }
+}
 
+// [controller]
+void read_controller(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "controller", "the scenario", false)) {
     const std::string ctx = "[controller]";
     r.only_keys(*t, ctx,
@@ -238,7 +202,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     o.integrator_starts_at_gravity =
         r.boolean(*t, "integrator_starts_at_gravity", ctx).value_or(false);
   }
+}
 
+// [gains]
+void read_gain_tables(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "gains", "the scenario", false)) {
     for (auto&& [key, node] : *t) {
       const std::string name(key.str());
@@ -247,7 +214,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       s.gains[name] = read_gains(r, *node.as_table(), "[gains." + name + "]");
     }
   }
+}
 
+// [sim]
+void read_sim(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "sim", "the scenario", false)) {
     const std::string ctx = "[sim]";
     r.only_keys(*t, ctx, {"rate_hz", "integrator", "settle_s"});
@@ -266,6 +236,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       r.fail(t->get("settle_s"), ctx + ".settle_s must not be negative, got " + num(settle));
     s.rollout.settle_s = settle;
   }
+}
+
+// [plant]
+void read_plant(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "plant", "the scenario", false)) {
     const std::string ctx = "[plant]";
     r.only_keys(*t, ctx, {"armature_kgm2", "damping_Nms"});
@@ -274,23 +248,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     if (s.plant.armature_kgm2 < 0 || s.plant.damping_Nms < 0)
       r.fail(t, ctx + " armature_kgm2 and damping_Nms must not be negative");
   }
-  if (const toml::table* t = r.table(doc, "plan", "the scenario", false)) {
-    read_plan(r, *t, s.plan);
-    s.has_plan = true;
-  }
-  if (const toml::node* n = doc.get("obstacles")) {
-    const toml::array* a = n->as_array();
-    if (!a) r.fail(n, "[[obstacles]] must be an array of tables");
-    int i = 0;
-    for (const toml::node& e : *a) {
-      ++i;
-      if (!e.is_table()) r.fail(&e, "[[obstacles]] must be an array of tables");
-      s.plan.obstacles.push_back(read_obstacle(r, *e.as_table(), i));
-    }
-  }
-  if (!s.has_contour && !s.has_plan)
-    r.fail(&doc, "the scenario needs a [contour] table (to track) or a [plan] table (to plan)");
+}
 
+// [tune]
+void read_tune(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "tune", "the scenario", false)) {
     const std::string ctx = "[tune]";
     r.only_keys(*t, ctx,
@@ -373,6 +334,80 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       r.fail(n ? n : t, e.renamed(ctx + "." + (e.field().empty() ? "fitness" : e.field())).what());
     }
   }
+}
+
+}  // namespace
+
+const GainBounds& TuneDefaults::bounds_for(ControllerKind kind) const {
+  const auto it = controller_bounds.find(to_string(kind));
+  return it == controller_bounds.end() ? bounds : it->second;
+}
+
+Contour ContourSpec::build() const {
+  switch (type) {
+    case ContourType::Line:
+      return make_line(points_m.at(0), points_m.at(1));
+    case ContourType::Circle:
+      return make_circle(center_m, radius_m, normal, start_angle_rad, ccw);
+    case ContourType::Polyline:
+      return make_polyline(points_m);
+  }
+  throw Error(ErrorKind::Internal, "unknown contour type");
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& source) {
+  const TomlReader r(source);
+  const toml::table doc = r.parse(text);
+  r.only_keys(doc, "the scenario",
+              {"name", "description", "placement", "robot", "contour", "tool", "start",
+               "controller", "gains", "sim", "plant", "tune", "plan", "obstacles"});
+  Scenario s;
+  s.source = source;
+  s.text = text;
+  s.name = r.string(doc, "name", "scenario").value_or(std::filesystem::path(source).stem());
+  s.description = r.string(doc, "description", "scenario").value_or("");
+  s.placement = r.string(doc, "placement", "scenario").value_or("");
+  s.robot = r.string(doc, "robot", "scenario").value_or("ur5");
+  try {
+    (void)robot_model(s.robot);
+  } catch (const Error& e) {
+    r.fail(doc.get("robot"), e.what());
+  }
+
+  if (const toml::table* c = r.table(doc, "contour", "the scenario", false)) {
+    read_contour(r, *c, s.contour);
+    s.has_contour = true;
+  }
+
+  read_tool(r, doc, s);
+  s.tool_rpy_rad = rpy_from_rotation(s.tool_rotation);
+
+  read_start(r, doc, s);
+
+  read_controller(r, doc, s);
+
+  read_gain_tables(r, doc, s);
+
+  read_sim(r, doc, s);
+  read_plant(r, doc, s);
+  if (const toml::table* t = r.table(doc, "plan", "the scenario", false)) {
+    read_plan(r, *t, s.plan);
+    s.has_plan = true;
+  }
+  if (const toml::node* n = doc.get("obstacles")) {
+    const toml::array* a = n->as_array();
+    if (!a) r.fail(n, "[[obstacles]] must be an array of tables");
+    int i = 0;
+    for (const toml::node& e : *a) {
+      ++i;
+      if (!e.is_table()) r.fail(&e, "[[obstacles]] must be an array of tables");
+      s.plan.obstacles.push_back(read_obstacle(r, *e.as_table(), i));
+    }
+  }
+  if (!s.has_contour && !s.has_plan)
+    r.fail(&doc, "the scenario needs a [contour] table (to track) or a [plan] table (to plan)");
+
+  read_tune(r, doc, s);
   return s;
 }
 
