@@ -221,7 +221,11 @@ void read_sim(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "sim", "the scenario", false)) {
     const std::string ctx = "[sim]";
     r.only_keys(*t, ctx, {"rate_hz", "integrator", "settle_s"});
-    s.plant.timestep_s = 1.0 / r.positive(*t, "rate_hz", ctx, 1000.0);
+    const double rate = r.positive(*t, "rate_hz", ctx, 1000.0);
+    // below 10 Hz a step is longer than MuJoCo's and the controllers' assumptions hold for
+    if (!(rate >= 10 && rate <= 1e6))
+      r.fail(t->get("rate_hz"), ctx + ".rate_hz must lie in [10, 1000000] Hz, got " + num(rate));
+    s.plant.timestep_s = 1.0 / rate;
     const std::string integrator = r.string(*t, "integrator", ctx).value_or("euler");
     try {
       s.plant.integrator = parse_integrator(integrator);
@@ -232,8 +236,8 @@ void read_sim(const TomlReader& r, const toml::table& doc, Scenario& s) {
                                        integrator + "\"");
     }
     const double settle = r.number(*t, "settle_s", ctx).value_or(s.rollout.settle_s);
-    if (settle < 0)
-      r.fail(t->get("settle_s"), ctx + ".settle_s must not be negative, got " + num(settle));
+    if (!(settle >= 0 && settle <= 86400))
+      r.fail(t->get("settle_s"), ctx + ".settle_s must lie in [0, 86400] s, got " + num(settle));
     s.rollout.settle_s = settle;
   }
 }
@@ -389,6 +393,19 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   read_gain_tables(r, doc, s);
 
   read_sim(r, doc, s);
+  // the samples a run holds, named where the user set the duration
+  if (s.has_contour) {
+    const double samples = (s.contour.duration_s + s.rollout.settle_s) / s.plant.timestep_s + 1;
+    if (samples > double(kMaxSamples)) {
+      const toml::table* c = doc.get("contour")->as_table();
+      r.fail(c->get("duration_s"),
+             "[contour].duration_s: " + num(s.contour.duration_s) + " s (and " +
+                 num(s.rollout.settle_s) + " s of settling) at " + num(1 / s.plant.timestep_s) +
+                 " Hz is more than " + std::to_string(kMaxSamples) +
+                 " samples (one hour at 1 kHz, about 2.2 GB of reference and log), the most "
+                 "urtrace holds");
+    }
+  }
   read_plant(r, doc, s);
   if (const toml::table* t = r.table(doc, "plan", "the scenario", false)) {
     read_plan(r, *t, s.plan);

@@ -132,6 +132,18 @@ TEST(Settings, TheScenarioReaderNamesTheFileLineAndKey) {
   EXPECT_NE(m.find("s.toml:47: [tune].np: de needs a population of at least 4, got 3"),
             std::string::npos)
       << m;
+  // these once ran as "completed" with no motion or no steps at all
+  m = message("duration_s = 2.0", "duration_s = 4294967.296");
+  EXPECT_NE(m.find("[contour].duration_s: 4.29497e+06 s (and 0.5 s of settling) at 1000 Hz is more "
+                   "than 3600000 samples"),
+            std::string::npos)
+      << m;
+  m = message("rate_hz = 1000.0", "rate_hz = 0.001");
+  EXPECT_NE(m.find("[sim].rate_hz must lie in [10, 1000000] Hz, got 0.001"), std::string::npos)
+      << m;
+  m = message("settle_s = 0.5", "settle_s = 1e308");
+  EXPECT_NE(m.find("[sim].settle_s must lie in [0, 86400] s, got 1e+308"), std::string::npos) << m;
+  EXPECT_EQ(m.rfind("s.toml:", 0), 0u) << m;
   m = message("integrator = \"euler\"", "integrator = \"RK4\"");
   EXPECT_NE(m.find("[sim].integrator must be \"euler\", \"rk4\" or \"implicit\", got \"RK4\""),
             std::string::npos)
