@@ -31,15 +31,26 @@ class SigintFlag {
 /// mean fitness, evaluations per second and the time left.
 void print_progress(const char* what, const tune::Progress& progress);
 
-/// Runs `work`; a bad-setting error about one of `flags`' fields (field → flag) is re-thrown
-/// naming the flag instead, so the user reads the option they typed.
+/// The CLI flag of each library setting a user sets on the command line (field → flag).
+inline const std::map<std::string, std::string>& setting_flags() {
+  static const std::map<std::string, std::string> flags{
+      {"np", "--np"},         {"generations", "--generations"}, {"cr", "--cr"},
+      {"f", "--f"},           {"algorithm", "--algorithm"},     {"fitness", "--fitness"},
+      {"params", "--params"}, {"bounds", "--bounds"},           {"threads", "--threads"},
+      {"resume", "--resume"}, {"checkpoint", "--out"},          {"tune", "--tune"},
+      {"mode", "--mode"},     {"controller", "--controller"}};
+  return flags;
+}
+
+/// Runs `work`; a bad-setting error about one of setting_flags()' fields is re-thrown naming the
+/// flag instead, so the user reads the option they typed.
 template <class Work>
-auto naming_flags(const std::map<std::string, std::string>& flags, Work work) {
+auto naming_flags(Work work) {
   try {
     return work();
   } catch (const Error& e) {
-    const auto it = flags.find(e.field());
-    if (e.kind() != ErrorKind::BadInput || it == flags.end()) throw;
+    const auto it = setting_flags().find(e.field());
+    if (e.kind() != ErrorKind::BadInput || it == setting_flags().end()) throw;
     throw e.renamed(it->second);
   }
 }

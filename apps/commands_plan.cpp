@@ -41,8 +41,7 @@ void add_plan_commands(CLI::App& app) {
   p->callback([o] {
     const Scenario s = load_scenario(o->scenario);
     PlanRequest r;
-    if (!o->mode.empty())
-      r.mode = naming_flags({{"mode", "--mode"}}, [&] { return parse_plan_mode(o->mode); });
+    if (!o->mode.empty()) r.mode = naming_flags([&] { return parse_plan_mode(o->mode); });
     r.tune = o->tune;
     tune::AlgorithmSettings& a = r.tuning.settings;
     a.algorithm = o->algorithm;
@@ -59,14 +58,7 @@ void add_plan_commands(CLI::App& app) {
     const PlanOutput out = [&] {
       const SigintFlag sigint;
       r.tuning.stop = sigint.flag();
-      return naming_flags({{"np", "--np"},
-                           {"generations", "--generations"},
-                           {"algorithm", "--algorithm"},
-                           {"threads", "--threads"},
-                           {"tune", "--tune"},
-                           {"resume", "--resume"},
-                           {"checkpoint", "--out"}},
-                          [&] { return plan(s, r); });
+      return naming_flags([&] { return plan(s, r); });
     }();
     write_plan(o->out, out);
     if (out.interrupted)

@@ -61,9 +61,8 @@ void add_tune_commands(CLI::App& app) {
     a.f = o->f_opt->count() ? o->f : d.f;
     if (o->seed < 0) throw_bad_input("--seed must not be negative, got " + std::to_string(o->seed));
     a.seed = o->seed_opt->count() ? std::uint64_t(o->seed) : d.seed;
-    r.fitness = o->fitness.empty() ? d.fitness : naming_flags({{"fitness", "--fitness"}}, [&] {
-      return parse_fitness(o->fitness);
-    });
+    r.fitness =
+        o->fitness.empty() ? d.fitness : naming_flags([&] { return parse_fitness(o->fitness); });
     if (o->controller.empty())
       r.controller = s.controller;
     else if (o->controller == "pdc" || o->controller == "tdc")
@@ -85,8 +84,7 @@ void add_tune_commands(CLI::App& app) {
       while (start <= o->params.size()) {
         const std::size_t comma = o->params.find(',', start);
         const std::string name = o->params.substr(start, comma - start);
-        r.space.params.push_back(
-            naming_flags({{"params", "--params"}}, [&] { return parse_gain(name); }));
+        r.space.params.push_back(naming_flags([&] { return parse_gain(name); }));
         if (comma == std::string::npos) break;
         start = comma + 1;
       }
@@ -101,18 +99,7 @@ void add_tune_commands(CLI::App& app) {
     const GainTuningResult out = [&] {
       const SigintFlag sigint;
       r.tuning.stop = sigint.flag();
-      return naming_flags({{"np", "--np"},
-                           {"generations", "--generations"},
-                           {"cr", "--cr"},
-                           {"f", "--f"},
-                           {"algorithm", "--algorithm"},
-                           {"fitness", "--fitness"},
-                           {"params", "--params"},
-                           {"bounds", "--bounds"},
-                           {"threads", "--threads"},
-                           {"resume", "--resume"},
-                           {"checkpoint", "--out"}},
-                          [&] { return tune_gains(s, r); });
+      return naming_flags([&] { return tune_gains(s, r); });
     }();
     write_tuning(o->out, out, r.controller);
     if (out.interrupted()) {

@@ -225,12 +225,30 @@ TEST(MasterSegments, APathWhoseLeaderChangesEveryFewSamplesIsRefused) {
 }
 
 TEST(MasterSegments, ALongSlowContourIsNotAStallingMaster) {
-  // the quintic start of a 300 s line moves the base by less than an ulp per sample
-  Scenario s = load_scenario("paper-linear");
-  s.contour.duration_s = 300;
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
-  ASSERT_EQ(p.reference.segments.size(), 1u);
-  EXPECT_LT(p.reference.path_q.size(), std::size_t(p.reference.samples()));
+  // the quintic start of a 300 s line moves the base by less than an ulp per sample: its first
+  // samples repeat the start to the last bit, or even step back by an ulp of IK round-off, while
+  // the tangent says the path goes on. Such samples are not a stalling master; they are dropped
+  Reference r;
+  Joints t = Joints::Constant(0.1);
+  t[0] = 1;
+  for (int k = 0; k < 50; ++k) {
+    // 20 samples that do not move (one a round-off step back), then motion
+    Joints q = Joints::Constant(1.0);
+    if (k == 7) q[0] = std::nextafter(1.0, 0.0);
+    if (k >= 20) q += 1e-4 * (k - 19) * t;
+    r.q.push_back(q);
+    r.x.push_back(Vec3(0.45, 0.001 * k, 0.3));
+    r.path_q.push_back(q);
+    r.path_tangent.push_back(t);
+    r.path_gravity.push_back(Joints::Zero());
+  }
+  choose_master_segments(r, 0);
+  ASSERT_EQ(r.segments.size(), 1u) << r.position_domain_error;
+  EXPECT_EQ(r.segments[0].master, 0);
+  // the nodes keep the start, then only samples that progress: strictly increasing in the master
+  ASSERT_EQ(r.path_q.size(), 31u);
+  for (std::size_t i = 1; i < r.path_q.size(); ++i) EXPECT_GT(r.path_q[i][0], r.path_q[i - 1][0]);
+  EXPECT_EQ(r.segments[0].end_sample, 49);
 }
 
 TEST(StepReference, IsSpeedLimitedAndSynchronised) {
