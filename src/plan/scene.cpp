@@ -134,7 +134,10 @@ double apf_fitness(const PlanResult& r, double straight_m, double margin_m) {
 
 double contour_fitness(const ContourFollowResult& r, double margin_m) {
   const double m = std::max(margin_m, 1e-9);
-  return r.deviation_mean_m / m + 100 * std::max(0.0, margin_m - r.plan.min_clearance_m) / m;
+  double f = r.deviation_mean_m / m + 100 * std::max(0.0, margin_m - r.plan.min_clearance_m) / m;
+  // a bent contour with a station that did not converge, or inside an obstacle, is no candidate
+  if (r.plan.status != PlanStatus::Reached) f += 100;
+  return f;
 }
 
 std::size_t FieldTuningProblem::dimension() const {

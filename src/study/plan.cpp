@@ -154,7 +154,8 @@ PlanOutput plan(const Scenario& s, const PlanRequest& req) {
   j["fitness"] = planned.fitness;
   j["fitness_definition"] =
       mode == PlanMode::Contour
-          ? "deviation_mean/margin + 100*max(0, margin - min_clearance)/margin"
+          ? "deviation_mean/margin + 100*max(0, margin - min_clearance)/margin + (not reached: "
+            "100)"
           : "L/L0 + 0.1*turning/pi + 100*max(0, margin - min_clearance)/margin "
             "+ (not reached: 10 + 10*final_error/L0)";
   j["obstacles"] = obstacles_json(s.plan.obstacles);

@@ -63,7 +63,7 @@ ScenePlan plan_scene(const PlanScene& scene, const FieldParameters& field);
 /// point and whole-arm: L/L0 + 0.1·turning/π + 100·max(0, margin − c_min)/margin, plus 10 +
 /// 10·e/L0 if the goal is not reached (L path length, L0 straight distance, c_min the smallest
 /// clearance, e the final error); contour: deviation_mean/margin + 100·max(0, margin −
-/// c_min)/margin.
+/// c_min)/margin, plus 100 unless every station converged outside the obstacles.
 double apf_fitness(const PlanResult& plan, double straight_m, double margin_m);
 double contour_fitness(const ContourFollowResult& result, double margin_m);
 
