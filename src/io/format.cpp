@@ -1,9 +1,11 @@
 #include "urtrace/io/format.hpp"
 
+#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <system_error>
@@ -47,27 +49,31 @@ std::vector<double> parse_number_list(std::string_view argument, std::string_vie
 }
 
 void write_file_atomic(const std::filesystem::path& path, std::string_view content) {
+  // a name of its own per call (the pid and a counter), so that two threads writing one path
+  // never share a temporary file
+  static std::atomic<unsigned long> serial{0};
   std::string name = ".";
   name += path.filename().string();
   name += ".tmp";
   name += std::to_string(::getpid());
+  name += "-";
+  name += std::to_string(serial.fetch_add(1));
   const auto tmp = path.parent_path() / name;
+  auto fail = [&](const std::string& what) {
+    std::error_code ignore;
+    std::filesystem::remove(tmp, ignore);
+    throw Error(ErrorKind::Internal, "cannot write " + path.string() + ": " + what);
+  };
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) fail(std::string("cannot create ") + tmp.string() + ": " + std::strerror(errno));
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ignore;
-      std::filesystem::remove(tmp, ignore);
-      throw Error(ErrorKind::Internal, "cannot write " + tmp.string());
-    }
+    out.close();
+    if (!out) fail(std::string("writing ") + tmp.string() + " failed: " + std::strerror(errno));
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw Error(ErrorKind::Internal, "cannot rename " + tmp.string() + " to " + path.string());
-  }
+  if (ec) fail("cannot rename " + tmp.string() + " to it: " + ec.message());
 }
 
 void ensure_directory(const std::filesystem::path& dir) {

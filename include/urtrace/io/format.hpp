@@ -15,8 +15,9 @@ namespace urtrace {
 std::vector<double> parse_number_list(std::string_view argument, std::string_view text,
                                       std::size_t count);
 
-/// Writes `content` to `path` through a temporary file in the same directory and a rename, so a
-/// reader sees either the old file or the whole new one; throws Error(Internal) on failure.
+/// Writes `content` to `path` through a temporary file in the same directory (one per call) and a
+/// rename, so a reader sees either the old file or the whole new one. On failure throws
+/// Error(Internal) "cannot write PATH: why", leaving the old file as it was and no temporary file.
 void write_file_atomic(const std::filesystem::path& path, std::string_view content);
 
 /// Creates `dir` (and parents) if missing; throws Error(BadInput) if it exists as a non-directory
