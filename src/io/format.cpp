@@ -31,11 +31,11 @@ std::vector<double> parse_number_list(std::string_view argument, std::string_vie
     if (item.empty())
       throw_bad_input(std::string(argument) + ": empty value in '" + std::string(text) + "'");
     char* end = nullptr;
-    errno = 0;
     const double v = std::strtod(item.c_str(), &end);
     if (end != item.c_str() + item.size())
       throw_bad_input(std::string(argument) + ": '" + item + "' is not a number");
-    if (!std::isfinite(v) || errno == ERANGE)
+    // an overflow is ±inf; an underflow (ERANGE too) is a denormal or zero, which is finite
+    if (!std::isfinite(v))
       throw_bad_input(std::string(argument) + ": '" + item + "' is not a finite number");
     values.push_back(v);
     if (comma == std::string_view::npos) break;
