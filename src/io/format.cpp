@@ -103,8 +103,13 @@ std::string format_double(double v) {
 
 std::string format_number(double v, int digits) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
+  const int n = std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  if (n < int(sizeof buf)) return buf;
+  // more digits than the buffer holds (%.50g is 52 characters)
+  std::string s(std::size_t(n) + 1, '\0');
+  std::snprintf(s.data(), s.size(), "%.*g", digits, v);
+  s.pop_back();
+  return s;
 }
 
 std::string format_point(const Eigen::Vector3d& p) {
