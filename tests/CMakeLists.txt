@@ -19,6 +19,7 @@ urtrace_test(test_metrics metrics/step_response_test.cpp)
 urtrace_test(test_sim sim/reference_test.cpp sim/rollout_test.cpp)
 urtrace_test(test_study study/scenario_test.cpp study/step_test.cpp study/tuning_test.cpp)
 urtrace_test(test_plan plan/obstacles_test.cpp plan/potential_field_test.cpp)
+urtrace_test(test_io io/format_test.cpp)
 urtrace_test(test_tune tune/algorithms_test.cpp)
 target_link_libraries(test_tune PRIVATE Pagmo::pagmo)
 urtrace_test(test_apps apps/cli_kinematics_test.cpp apps/cli_track_test.cpp apps/cli_tune_test.cpp
