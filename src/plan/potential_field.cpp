@@ -4,11 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
-#include <random>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include "../tune/random.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 
@@ -394,8 +394,7 @@ PlanResult plan_point(const FieldParameters& field, const DescentSettings& s, co
                       const Vec3& goal, const std::vector<Obstacle>& obstacles) {
   const auto t0 = Clock::now();
   PlanResult r;
-  std::mt19937_64 rng(s.seed);
-  std::normal_distribution<double> normal(0, 1);
+  tune::Engine rng(s.seed);  // portable draws: one seed, one path with any standard library
   const bool planar = planar_scene(start, goal, obstacles);
   Vec3 p = start;
   r.points.push_back(p);
@@ -423,7 +422,8 @@ PlanResult plan_point(const FieldParameters& field, const DescentSettings& s, co
     random_walk(
         p, s.escape_steps,
         [&](const Vec3& x) {
-          const Vec3 dir(normal(rng), normal(rng), planar ? 0.0 : normal(rng));
+          const double dx = tune::normal(rng, 0, 1), dy = tune::normal(rng, 0, 1);
+          const Vec3 dir(dx, dy, planar ? 0.0 : tune::normal(rng, 0, 1));
           return Vec3(x + 2 * s.step_m * dir.normalized());
         },
         [&](const Vec3& x) { return point_clearance(obstacles, x) > 0; }, r.points);
@@ -456,8 +456,7 @@ PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
                           const std::vector<Obstacle>& obstacles) {
   const auto t0 = Clock::now();
   PlanResult r;
-  std::mt19937_64 rng(s.seed);
-  std::normal_distribution<double> normal(0, 1);
+  tune::Engine rng(s.seed);  // portable draws: one seed, one path with any standard library
   Joints q = q_start;
   r.q.push_back(q);
   StallMonitor monitor(s, (q - q_goal).norm());
@@ -501,7 +500,7 @@ PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
         q, s.escape_steps,
         [&](const Joints& x) {
           Joints dir;
-          for (int j = 0; j < 6; ++j) dir[j] = normal(rng);
+          for (int j = 0; j < 6; ++j) dir[j] = tune::normal(rng, 0, 1);
           return Joints(
               (x + 2 * s.step_m * dir.normalized()).cwiseMax(robot.q_min).cwiseMin(robot.q_max));
         },

@@ -2,15 +2,21 @@
 
 #include <cmath>
 #include <numbers>
-#include <random>
 
+#include "../tune/random.hpp"
 #include "urtrace/plan/potential_field.hpp"
 
 namespace urtrace {
 
 std::vector<ArmScene> random_arm_scenes(const RobotModel& robot, std::uint64_t seed, int count) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0, 1);
+  // portable draws (tune/random.hpp): the scenes of a seed are the same with any standard library
+  tune::Engine rng(seed);
+  auto u = [](tune::Engine& e) { return tune::uniform01(e); };
+  // three uniforms in a fixed order (a constructor's arguments are evaluated in any order)
+  auto u3 = [&](double lo, double span) {
+    const double x = lo + span * u(rng), y = lo + span * u(rng), z = lo + span * u(rng);
+    return Vec3(x, y, z);
+  };
   const Mat3 down = rotation_from_rpy(Vec3(std::numbers::pi, 0, 0));
   auto tool_point = [&] {
     const double r = 0.3 + 0.4 * u(rng), a = 2 * std::numbers::pi * u(rng);
@@ -36,22 +42,23 @@ std::vector<ArmScene> random_arm_scenes(const RobotModel& robot, std::uint64_t s
     home << std::atan2(a.y(), a.x()) + std::numbers::pi, -std::numbers::pi / 2,
         std::numbers::pi / 2, -std::numbers::pi / 2, -std::numbers::pi / 2, 0;
     if (!solve(a, home, sc.q_start) || !solve(b, sc.q_start, sc.q_goal)) continue;
-    const int n = 1 + int(u(rng) * 3);
+    const int n = 1 + int(tune::uniform_index(rng, 3));
     for (int i = 0; i < n; ++i) {
       Obstacle o;
       o.name = "o" + std::to_string(i + 1);
-      const Vec3 c = a + u(rng) * (b - a) + Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) * 0.4) * 0.3;
-      const int kind = int(u(rng) * 3);
+      const double along = u(rng), dx = u(rng) - 0.5, dy = u(rng) - 0.5, dz = 0.4 * u(rng);
+      const Vec3 c = a + along * (b - a) + 0.3 * Vec3(dx, dy, dz);
+      const std::size_t kind = tune::uniform_index(rng, 3);
       if (kind == 0) {
         o.type = ObstacleType::Sphere, o.center_m = c, o.radius_m = 0.03 + 0.05 * u(rng);
       } else if (kind == 1) {
         o.type = ObstacleType::Capsule, o.radius_m = 0.02 + 0.03 * u(rng);
-        const Vec3 d =
-            Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5).normalized() * (0.05 + 0.1 * u(rng));
+        const Vec3 axis = u3(-0.5, 1).normalized();
+        const Vec3 d = axis * (0.05 + 0.1 * u(rng));
         o.from_m = c - d, o.to_m = c + d;
       } else {
         o.type = ObstacleType::Box, o.center_m = c;
-        o.half_extents_m = Vec3(0.02 + 0.05 * u(rng), 0.02 + 0.05 * u(rng), 0.02 + 0.05 * u(rng));
+        o.half_extents_m = u3(0.02, 0.05);
       }
       sc.obstacles.push_back(o);
     }
