@@ -7,11 +7,13 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <system_error>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "urtrace/robot/robot_model.hpp"
 
@@ -45,16 +47,32 @@ inline CliRun run_cli(const std::string& args) {
   return r;
 }
 
-/// An empty (removed) directory under the test's temporary directory.
+/// This test process's own directory under the test's temporary directory, removed at exit: tests
+/// that ctest runs in parallel (and other checkouts' suites) never share a file name in /tmp.
+inline const std::filesystem::path& scratch_dir() {
+  struct Dir {
+    std::filesystem::path path = std::filesystem::path(::testing::TempDir()) /
+                                 ("urtrace-test-" + std::to_string(::getpid()));
+    Dir() { std::filesystem::create_directories(path); }
+    ~Dir() {
+      std::error_code ignore;
+      std::filesystem::remove_all(path, ignore);
+    }
+  };
+  static const Dir dir;
+  return dir.path;
+}
+
+/// An empty (removed) directory in the scratch directory.
 inline std::filesystem::path fresh_dir(const std::string& name) {
-  const std::filesystem::path d = std::filesystem::path(::testing::TempDir()) / ("urtrace_" + name);
+  const std::filesystem::path d = scratch_dir() / ("urtrace_" + name);
   std::filesystem::remove_all(d);
   return d;
 }
 
-/// Writes `text` to a file of that name under the test's temporary directory.
+/// Writes `text` to a file of that name in the scratch directory.
 inline std::filesystem::path write_temp(const std::string& name, const std::string& text) {
-  const std::filesystem::path p = std::filesystem::path(::testing::TempDir()) / name;
+  const std::filesystem::path p = scratch_dir() / name;
   std::ofstream(p) << text;
   return p;
 }
