@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "mujoco_guard.hpp"
 #include "support.hpp"
 #include "urtrace/robot/kinematics.hpp"
 
@@ -16,6 +17,7 @@ TEST(Mjcf, ForwardKinematicsEqualsMuJoCoSitePose) {
     const RobotModel& robot = robot_model(name);
     const MjModelPtr m = load_robot(robot);
     const MjDataPtr d = make_data(*m);
+    const testing::MujocoWarningGuard guard(*d);
     const int site = mj_name2id(m.get(), mjOBJ_SITE, "flange");
     ASSERT_GE(site, 0);
     double worst_p = 0, worst_r = 0;
@@ -36,6 +38,7 @@ TEST(Mjcf, ForwardKinematicsEqualsMuJoCoSitePose) {
 }
 
 TEST(Mjcf, MotorsCarryTheTorqueLimitsAndMassesTheTable) {
+  const testing::MujocoWarningGuard guard;
   const RobotModel& robot = robot_model("ur5");
   const MjModelPtr m = load_robot(robot);
   ASSERT_EQ(m->nu, 6);

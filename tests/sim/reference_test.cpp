@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "mujoco_guard.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/robot/mjcf.hpp"
 #include "urtrace/study/track.hpp"
@@ -23,6 +24,7 @@ std::string infeasible_message(const Scenario& s, ControllerKind kind) {
 }
 
 TEST(ContourReference, ForwardKinematicsOfEverySampleLiesOnTheContour) {
+  const testing::MujocoWarningGuard guard;
   for (const char* name : {"paper-linear", "paper-circular"}) {
     const Scenario s = load_scenario(name);
     const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
@@ -43,6 +45,7 @@ TEST(ContourReference, ForwardKinematicsOfEverySampleLiesOnTheContour) {
 }
 
 TEST(ContourReference, VelocitiesAreTheDerivativeOfThePositions) {
+  const testing::MujocoWarningGuard guard;
   const Scenario s = load_scenario("paper-circular");
   const PreparedTrack p = prepare_track(s, ControllerKind::Tdc);
   const Reference& r = p.reference;
@@ -56,6 +59,7 @@ TEST(ContourReference, VelocitiesAreTheDerivativeOfThePositions) {
 }
 
 TEST(ContourReference, CircleKeepsTheBaseMonotonicAndInsideItsLimits) {
+  const testing::MujocoWarningGuard guard;
   // DESIGN.md decision 4: for this circle the base runs from about -3.36 to 2.92 rad
   const PreparedTrack p = prepare_track(load_scenario("paper-circular"), ControllerKind::Pdc);
   EXPECT_NEAR(p.reference.q.front()[0], -3.36, 0.01);
@@ -93,6 +97,7 @@ TEST(ContourReference, CircleKeepsTheBaseMonotonicAndInsideItsLimits) {
 }
 
 TEST(ContourReference, UnreachablePointIsNamedWithItsTime) {
+  const testing::MujocoWarningGuard guard;
   const std::string m =
       infeasible_message(load_scenario("paper-table1-literal"), ControllerKind::Pdc);
   EXPECT_NE(m.find("contour point (0.4900, 0.4900, 1.0472) m at t = 0.000 s is unreachable: out "
@@ -102,6 +107,7 @@ TEST(ContourReference, UnreachablePointIsNamedWithItsTime) {
 }
 
 TEST(ContourReference, TooFastIsRefusedNamingJointAndTime) {
+  const testing::MujocoWarningGuard guard;
   Scenario s = load_scenario("paper-circular");
   s.contour.duration_s = 4.0;  // peak base speed 1.77 × 9/4 = 4 rad/s > π
   const std::string m = infeasible_message(s, ControllerKind::Tdc);
@@ -109,6 +115,7 @@ TEST(ContourReference, TooFastIsRefusedNamingJointAndTime) {
 }
 
 TEST(ContourReference, PdcRefusesAMasterThatReverses) {
+  const testing::MujocoWarningGuard guard;
   Scenario s = load_scenario("paper-linear");
   s.contour.type = ContourType::Polyline;
   s.contour.points_m = {Vec3(0.45, -0.138, 0.3), Vec3(0.45, 0.138, 0.3), Vec3(0.45, 0.0, 0.3)};
@@ -124,6 +131,7 @@ TEST(ContourReference, PdcRefusesAMasterThatReverses) {
 }
 
 TEST(MasterSegments, AutoKeepsTheBaseOnThePaperCircle) {
+  const testing::MujocoWarningGuard guard;
   // the base and wrist 3 both turn by 2π (wrist 3 holds the tool's orientation): the tie goes
   // to the base, the paper's master
   Scenario s = load_scenario("paper-circular");
@@ -137,6 +145,7 @@ TEST(MasterSegments, AutoKeepsTheBaseOnThePaperCircle) {
 }
 
 TEST(MasterSegments, AutoTakesTheLargestMonotonicTravel) {
+  const testing::MujocoWarningGuard guard;
   // a vertical line: the base barely turns; the master is whichever joint the samples show
   // moving one way only and furthest
   Scenario s = load_scenario("ur5-small-circle");
@@ -162,6 +171,7 @@ TEST(MasterSegments, AutoTakesTheLargestMonotonicTravel) {
 }
 
 TEST(MasterSegments, ASmallCircleIsSplitBetweenMastersThatEachMoveOneWay) {
+  const testing::MujocoWarningGuard guard;
   const Scenario s = load_scenario("ur5-small-circle");
   const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
   const Reference& r = p.reference;
@@ -199,6 +209,7 @@ TEST(MasterSegments, ASmallCircleIsSplitBetweenMastersThatEachMoveOneWay) {
 }
 
 TEST(MasterSegments, APathWhoseLeaderChangesEveryFewSamplesIsRefused) {
+  const testing::MujocoWarningGuard guard;
   // every 3 ms the lead passes between joints 1 and 2, each reversing in turn; the others wobble
   // too: no joint moves one way throughout, and no master could lead for 10 ms
   Reference r;
@@ -225,6 +236,7 @@ TEST(MasterSegments, APathWhoseLeaderChangesEveryFewSamplesIsRefused) {
 }
 
 TEST(MasterSegments, ALongSlowContourIsNotAStallingMaster) {
+  const testing::MujocoWarningGuard guard;
   // the quintic start of a 300 s line moves the base by less than an ulp per sample
   Scenario s = load_scenario("paper-linear");
   s.contour.duration_s = 300;
@@ -234,6 +246,7 @@ TEST(MasterSegments, ALongSlowContourIsNotAStallingMaster) {
 }
 
 TEST(StepReference, IsSpeedLimitedAndSynchronised) {
+  const testing::MujocoWarningGuard guard;
   const RobotModel& robot = robot_model("ur5");
   const MjModelPtr m = load_robot(robot);
   Joints a = Joints::Zero(), b = Joints::Zero();

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "mujoco_guard.hpp"
 #include "urtrace/study/track.hpp"
 
 namespace urtrace {
@@ -18,6 +19,7 @@ struct Case {
 class BuiltInGains : public ::testing::TestWithParam<Case> {};
 
 TEST_P(BuiltInGains, CompleteTheContourWellBelowOneMillimetre) {
+  const testing::MujocoWarningGuard guard;
   const Scenario s = load_scenario(GetParam().scenario);
   const PreparedTrack p = prepare_track(s, GetParam().controller);
   const TrackRun run = run_track(p, s, scenario_gains(s, GetParam().controller), true);
@@ -70,6 +72,7 @@ double ec_max(const Scenario& s, ControllerKind kind) {
 }
 
 TEST(PositionDomain, AFallingMasterTracksAsWellAsARisingOne) {
+  const testing::MujocoWarningGuard guard;
   // the circle clockwise and the line backwards: the base master falls instead of rising
   Scenario circle = load_scenario("paper-circular");
   const double ccw = ec_max(circle, ControllerKind::Pdc);
@@ -101,6 +104,7 @@ void PrintTo(const AutoCase& c, std::ostream* os) {
 class AutoMaster : public ::testing::TestWithParam<AutoCase> {};
 
 TEST_P(AutoMaster, PdcTracksAboutAsCloselyAsTdc) {
+  const testing::MujocoWarningGuard guard;
   const AutoCase& c = GetParam();
   Scenario s = load_scenario("ur5-small-circle");
   s.contour.type = c.type;
@@ -136,6 +140,7 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<AutoCase>& i) { return std::string(i.param.name); });
 
 TEST(PositionDomain, AnOutAndBackLineHandsTheLeadOverAtItsCusp) {
+  const testing::MujocoWarningGuard guard;
   // the tool runs along y and comes back: the base reverses at the vertex, where it hands the
   // lead over to itself moving the other way. The quintic timing runs over the whole polyline,
   // so the reference's velocity reverses within one sample there: both controllers leave a
@@ -159,6 +164,7 @@ TEST(PositionDomain, AnOutAndBackLineHandsTheLeadOverAtItsCusp) {
 }
 
 TEST(Rollout, IsBitForBitDeterministic) {
+  const testing::MujocoWarningGuard guard;
   const Scenario s = load_scenario("paper-linear");
   const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
   const Gains g = scenario_gains(s, ControllerKind::Pdc);
@@ -172,6 +178,7 @@ TEST(Rollout, IsBitForBitDeterministic) {
 }
 
 TEST(Rollout, AbsurdGainsChatterAtTheTorqueLimitsButStayFiniteAndScoreWorse) {
+  const testing::MujocoWarningGuard guard;
   // torque saturation bounds even absurd gains: the arm chatters near the reference
   for (ControllerKind kind : {ControllerKind::Pdc, ControllerKind::Tdc}) {
     const Scenario s = load_scenario("paper-circular");
@@ -191,6 +198,7 @@ TEST(Rollout, AbsurdGainsChatterAtTheTorqueLimitsButStayFiniteAndScoreWorse) {
 }
 
 TEST(Rollout, GainsThatCannotHoldTheContourDivergeWithFiniteWorstMetrics) {
+  const testing::MujocoWarningGuard guard;
   for (ControllerKind kind : {ControllerKind::Pdc, ControllerKind::Tdc}) {
     for (bool feedforward : {false, true}) {
       Scenario s = load_scenario("paper-circular");
@@ -210,6 +218,7 @@ TEST(Rollout, GainsThatCannotHoldTheContourDivergeWithFiniteWorstMetrics) {
 }
 
 TEST(Rollout, EarlierFailuresScoreWorse) {
+  const testing::MujocoWarningGuard guard;
   Scenario s = load_scenario("paper-circular");
   const PreparedTrack p = prepare_track(s, ControllerKind::Tdc);
   // zero gains: without feed-forward the arm falls at once; with it, it holds until the
