@@ -209,7 +209,7 @@ class ContourPlanner final : public Planner {
 };
 
 bool same_bits(const double* a, const double* b, std::size_t n) {
-  return std::memcmp(a, b, n * sizeof(double)) == 0;
+  return n == 0 || std::memcmp(a, b, n * sizeof(double)) == 0;  // (an empty vector's data is null)
 }
 
 bool same_path(const Outcome& a, const Outcome& b) {
