@@ -1,9 +1,11 @@
 #include "urtrace/io/format.hpp"
 
+#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <system_error>
@@ -29,11 +31,11 @@ std::vector<double> parse_number_list(std::string_view argument, std::string_vie
     if (item.empty())
       throw_bad_input(std::string(argument) + ": empty value in '" + std::string(text) + "'");
     char* end = nullptr;
-    errno = 0;
     const double v = std::strtod(item.c_str(), &end);
     if (end != item.c_str() + item.size())
       throw_bad_input(std::string(argument) + ": '" + item + "' is not a number");
-    if (!std::isfinite(v) || errno == ERANGE)
+    // an overflow is ±inf; an underflow (ERANGE too) is a denormal or zero, which is finite
+    if (!std::isfinite(v))
       throw_bad_input(std::string(argument) + ": '" + item + "' is not a finite number");
     values.push_back(v);
     if (comma == std::string_view::npos) break;
@@ -47,27 +49,31 @@ std::vector<double> parse_number_list(std::string_view argument, std::string_vie
 }
 
 void write_file_atomic(const std::filesystem::path& path, std::string_view content) {
+  // a name of its own per call (the pid and a counter), so that two threads writing one path
+  // never share a temporary file
+  static std::atomic<unsigned long> serial{0};
   std::string name = ".";
   name += path.filename().string();
   name += ".tmp";
   name += std::to_string(::getpid());
+  name += "-";
+  name += std::to_string(serial.fetch_add(1));
   const auto tmp = path.parent_path() / name;
+  auto fail = [&](const std::string& what) {
+    std::error_code ignore;
+    std::filesystem::remove(tmp, ignore);
+    throw Error(ErrorKind::Internal, "cannot write " + path.string() + ": " + what);
+  };
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) fail(std::string("cannot create ") + tmp.string() + ": " + std::strerror(errno));
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ignore;
-      std::filesystem::remove(tmp, ignore);
-      throw Error(ErrorKind::Internal, "cannot write " + tmp.string());
-    }
+    out.close();
+    if (!out) fail(std::string("writing ") + tmp.string() + " failed: " + std::strerror(errno));
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw Error(ErrorKind::Internal, "cannot rename " + tmp.string() + " to " + path.string());
-  }
+  if (ec) fail("cannot rename " + tmp.string() + " to it: " + ec.message());
 }
 
 void ensure_directory(const std::filesystem::path& dir) {
@@ -97,8 +103,13 @@ std::string format_double(double v) {
 
 std::string format_number(double v, int digits) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
+  const int n = std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  if (n < int(sizeof buf)) return buf;
+  // more digits than the buffer holds (%.50g is 52 characters)
+  std::string s(std::size_t(n) + 1, '\0');
+  std::snprintf(s.data(), s.size(), "%.*g", digits, v);
+  s.pop_back();
+  return s;
 }
 
 std::string format_point(const Eigen::Vector3d& p) {
