@@ -98,7 +98,7 @@ void BM_WholeArmApfAgainstRrtConnect(benchmark::State& state) {
   const auto scenes = random_arm_scenes(robot, 2026, 100);
   const ArmPlanSettings arm = whole_arm_settings(load_scenario("ur5-whole-arm").plan);
   const FieldParameters& f = arm.field;
-  const DescentSettings& d = arm.descent;
+  const JointDescentSettings& d = arm.descent;
   const double margin = d.margin_m, budget = 1.0;
   std::vector<double> apf_t, apf_l, apf_c, rrt_t, rrt_l, rrt_c;
   int apf_ok = 0, rrt_ok = 0, apf_shorter = 0, both = 0;

@@ -30,7 +30,7 @@ void BM_WholeArmRandomScenes(benchmark::State& state) {
   const auto scenes = random_arm_scenes(robot, 2026, 100);
   const ArmPlanSettings arm = whole_arm_settings(load_scenario("ur5-whole-arm").plan);
   const FieldParameters& f = arm.field;
-  const DescentSettings& d = arm.descent;
+  const JointDescentSettings& d = arm.descent;
   std::vector<double> times, lengths;
   int ok = 0, straight_ok = 0;
   for (auto _ : state) {

@@ -385,6 +385,19 @@ void DescentSettings::validate() const {
   at_least("equilibrium_max_iterations", equilibrium_max_iterations, 1);
 }
 
+void JointDescentSettings::validate() const {
+  if (!(step_rad > 0 && std::isfinite(step_rad)))
+    throw_bad_setting("step_rad",
+                      "step_rad must be positive and finite, got " + format_number(step_rad));
+  if (!(tolerance_rad > 0 && std::isfinite(tolerance_rad)))
+    throw_bad_setting("tolerance_rad", "tolerance_rad must be positive and finite, got " +
+                                           format_number(tolerance_rad));
+  DescentSettings d;  // the rest are the point descent's
+  d.max_iterations = max_iterations, d.margin_m = margin_m, d.stall_window = stall_window;
+  d.escapes = escapes, d.escape_steps = escape_steps;
+  d.validate();
+}
+
 const char* to_string(PlanStatus s) {
   switch (s) {
     case PlanStatus::Reached:
@@ -493,10 +506,20 @@ double arm_clearance(const RobotModel& robot, const Joints& q,
 }
 
 PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
-                          const DescentSettings& s, const Joints& q_start, const Joints& q_goal,
-                          const std::vector<Obstacle>& obstacles) {
+                          const JointDescentSettings& joint, const Joints& q_start,
+                          const Joints& q_goal, const std::vector<Obstacle>& obstacles) {
   field.validate();
-  s.validate();
+  joint.validate();
+  // the descent's machinery (stall monitor, escapes) is the point planner's, in joint space
+  DescentSettings s;
+  s.step_m = joint.step_rad;
+  s.tolerance_m = joint.tolerance_rad;
+  s.max_iterations = joint.max_iterations;
+  s.margin_m = joint.margin_m;
+  s.stall_window = joint.stall_window;
+  s.escapes = joint.escapes;
+  s.escape_steps = joint.escape_steps;
+  s.seed = joint.seed;
   const auto t0 = Clock::now();
   PlanResult r;
   tune::Engine rng(s.seed);  // portable draws: one seed, one path with any standard library

@@ -117,10 +117,18 @@ ScenePlan plan_scene(const PlanScene& sc, const FieldParameters& field) {
 }
 
 ArmPlanSettings whole_arm_settings(const PlanSpec& plan) {
-  ArmPlanSettings a{plan.field, plan.descent};
+  ArmPlanSettings a;
+  a.field = plan.field;
   a.field.kind = FieldKind::Khatib;
-  a.descent.step_m = std::min(plan.descent.step_m * 5, 0.02);  // joint-space steps [rad]
-  a.descent.tolerance_m = 1e-3;
+  const DescentSettings& d = plan.descent;
+  a.descent.step_rad = std::min(d.step_m * 5, 0.02);
+  a.descent.tolerance_rad = 1e-3;
+  a.descent.max_iterations = d.max_iterations;
+  a.descent.margin_m = d.margin_m;
+  a.descent.stall_window = d.stall_window;
+  a.descent.escapes = d.escapes;
+  a.descent.escape_steps = d.escape_steps;
+  a.descent.seed = d.seed;
   return a;
 }
 

@@ -136,8 +136,8 @@ class WholeArmPlanner final : public Planner {
   Outcome plan(const Scene& s, unsigned long long seed) const override {
     FieldParameters f;
     f.kind = FieldKind::Khatib, f.k_a = 1.0, f.gnron_n = 2, f.k_o = 0.002, f.influence_m = 0.12;
-    DescentSettings d;
-    d.step_m = 0.01, d.tolerance_m = 1e-3, d.max_iterations = 4000, d.margin_m = kMargin;
+    JointDescentSettings d;
+    d.step_rad = 0.01, d.tolerance_rad = 1e-3, d.max_iterations = 4000, d.margin_m = kMargin;
     d.seed = seed;
     Joints a, b;
     ends(s, a, b);

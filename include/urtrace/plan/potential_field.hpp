@@ -58,6 +58,21 @@ struct DescentSettings {
   void validate() const;
 };
 
+/// Settings of the whole-arm descent, which runs in joint space: its steps and its goal tolerance
+/// are joint-space distances.
+struct JointDescentSettings {
+  double step_rad = 0.01;       ///< length of one step in joint space [rad]
+  double tolerance_rad = 1e-3;  ///< goal reached within this joint-space distance [rad]
+  int max_iterations = 5000;
+  double margin_m = 0.02;       ///< the arm's clearance below which a path counts as unsafe [m]
+  int stall_window = 60;        ///< steps over which progress is measured
+  int escapes = 8;              ///< random-walk escapes tried at a local minimum
+  int escape_steps = 40;        ///< steps of one random walk
+  unsigned long long seed = 1;  ///< of the random walks
+  /// Error(BadInput) naming the field and the value unless every setting is in its range.
+  void validate() const;
+};
+
 /// A planned path and its figures.
 struct PlanResult {
   PlanStatus status = PlanStatus::MaxIterations;
@@ -94,7 +109,7 @@ double arm_clearance(const RobotModel& robot, const Joints& q,
 /// (Khatib, range influence_m) from the obstacles acting on the closest point of every link's
 /// capsule, mapped to the joints through that point's positional Jacobian.
 PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
-                          const DescentSettings& settings, const Joints& q_start,
+                          const JointDescentSettings& settings, const Joints& q_start,
                           const Joints& q_goal, const std::vector<Obstacle>& obstacles);
 
 /// Contour following: an attraction point moving along `contour` pulls the tool while obstacles

@@ -17,7 +17,8 @@ struct ArmScene {
 /// `count` scenes for `robot`: start and goal flange positions drawn at 0.3-0.7 m from the base
 /// axis and 0.1-0.5 m high, tool pointing down, solved on the elbow-up branch; one to three
 /// obstacles (spheres, capsules, boxes) drawn around the segment between the two tool positions;
-/// scenes whose start or goal configuration touches an obstacle are drawn again.
+/// scenes whose start or goal configuration comes closer than 30 mm to an obstacle (the arm's
+/// capsules) are drawn again. Portable: one seed gives the same scenes with any standard library.
 std::vector<ArmScene> random_arm_scenes(const RobotModel& robot, std::uint64_t seed, int count);
 
 }  // namespace urtrace

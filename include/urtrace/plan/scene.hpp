@@ -72,7 +72,7 @@ double contour_fitness(const ContourFollowResult& result, double margin_m);
 /// reached within 1e-3 rad.
 struct ArmPlanSettings {
   FieldParameters field;
-  DescentSettings descent;
+  JointDescentSettings descent;
 };
 ArmPlanSettings whole_arm_settings(const PlanSpec& plan);
 
