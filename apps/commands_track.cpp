@@ -15,10 +15,8 @@
 namespace urtrace::cli {
 namespace {
 
-ControllerKind controller_from(const std::string& name, const char* option) {
-  if (name == "pdc") return ControllerKind::Pdc;
-  if (name == "tdc") return ControllerKind::Tdc;
-  throw_bad_input(std::string(option) + ": unknown controller '" + name + "' (known: pdc, tdc)");
+ControllerKind controller_from(const std::string& name) {
+  return naming_flags([&] { return parse_controller_kind(name); });
 }
 
 struct TrackOptions {
@@ -100,14 +98,16 @@ void add_track_commands(CLI::App& app) {
     Scenario s = load_scenario(t->scenario);
     if (!t->master.empty()) s.master_joint = master_from(t->master);
     TrackRequest request;
-    if (!t->controller.empty()) request.controller = controller_from(t->controller, "--controller");
+    if (!t->controller.empty()) request.controller = controller_from(t->controller);
+    // feasibility first: an unreachable contour is the error a user needs, gains or not
+    const PreparedTrack prepared = prepare_track(s, request.controller.value_or(s.controller));
     if (!t->gains.empty()) {
-      // feasibility first: an unreachable contour is the error a user needs, gains or not
-      (void)prepare_track(s, request.controller.value_or(s.controller));
       request.gains = load_gains_file(t->gains);
       request.gains_source = t->gains;
     }
-    print_track_line(track_to_dir(s, request, t->out), t->out);
+    const TrackResult result = track(s, prepared, request);
+    write_track(t->out, result);
+    print_track_line(result.summary, t->out);
   });
 
   // step responses (paper Figs. 9-10)
@@ -153,7 +153,7 @@ void add_track_commands(CLI::App& app) {
     if (st->controller == "both")
       kinds = {ControllerKind::Pdc, ControllerKind::Tdc};
     else
-      kinds = {controller_from(st->controller, "--controller")};
+      kinds = {controller_from(st->controller)};
     const auto runs = run_step_responses(s, start, target, shape, st->duration_s, kinds);
     const std::filesystem::path out(st->out);
     ensure_directory(out);

@@ -63,12 +63,9 @@ void add_tune_commands(CLI::App& app) {
     a.seed = o->seed_opt->count() ? std::uint64_t(o->seed) : d.seed;
     r.fitness =
         o->fitness.empty() ? d.fitness : naming_flags([&] { return parse_fitness(o->fitness); });
-    if (o->controller.empty())
-      r.controller = s.controller;
-    else if (o->controller == "pdc" || o->controller == "tdc")
-      r.controller = o->controller == "pdc" ? ControllerKind::Pdc : ControllerKind::Tdc;
-    else
-      throw_bad_input("--controller: unknown controller '" + o->controller + "' (known: pdc, tdc)");
+    r.controller = o->controller.empty()
+                       ? s.controller
+                       : naming_flags([&] { return parse_controller_kind(o->controller); });
     r.space.bounds = d.bounds_for(r.controller);
     if (!o->bounds.empty()) {
       const auto b = parse_number_list("--bounds", o->bounds, 2);

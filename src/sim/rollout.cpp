@@ -50,7 +50,6 @@ const char* to_string(RolloutStatus status) {
   return "unknown";
 }
 
-
 void RolloutSettings::validate() const {
   // a day of settling is far beyond any use and keeps the step count within its integer
   if (!(settle_s >= 0 && settle_s <= 86400))

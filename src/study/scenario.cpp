@@ -18,9 +18,11 @@ std::string num(double v) {
 }
 
 ControllerKind controller_from(const TomlReader& r, const toml::node* n, const std::string& name) {
-  if (name == "pdc") return ControllerKind::Pdc;
-  if (name == "tdc") return ControllerKind::Tdc;
-  r.fail(n, "unknown controller '" + name + "' (known: pdc, tdc)");
+  try {
+    return parse_controller_kind(name);
+  } catch (const Error& e) {
+    r.fail(n, e.what());
+  }
 }
 
 void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c) {

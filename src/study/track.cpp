@@ -54,9 +54,11 @@ nlohmann::json scenario_json(const Scenario& s) {
 }
 
 TrackResult track(const Scenario& s, const TrackRequest& request) {
-  const ControllerKind kind = request.controller.value_or(s.controller);
-  // feasibility first: an unreachable contour is the error a user needs, gains or not
-  const PreparedTrack prepared = prepare_track(s, kind);
+  return track(s, prepare_track(s, request.controller.value_or(s.controller)), request);
+}
+
+TrackResult track(const Scenario& s, const PreparedTrack& prepared, const TrackRequest& request) {
+  const ControllerKind kind = prepared.controller;
   TrackResult r;
   r.gains = request.gains ? *request.gains : scenario_gains(s, kind);
   r.gains_source = request.gains ? request.gains_source

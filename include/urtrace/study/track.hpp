@@ -55,6 +55,9 @@ struct TrackResult {
 
 /// Tracks the scenario's contour once: nothing written, nothing printed.
 TrackResult track(const Scenario& scenario, const TrackRequest& request = {});
+/// The same on a track prepared already (its controller is the one run).
+TrackResult track(const Scenario& scenario, const PreparedTrack& prepared,
+                  const TrackRequest& request);
 
 /// Writes a track's run directory (log.csv, summary.json), each atomically.
 void write_track(const std::filesystem::path& dir, const TrackResult& result);

@@ -36,7 +36,9 @@ class Problem {
   virtual std::size_t dimension() const = 0;
   virtual Bounds bounds() const = 0;
   /// A fresh workspace for one worker (the default holds nothing).
-  virtual std::unique_ptr<Workspace> make_workspace() const { return std::make_unique<Workspace>(); }
+  virtual std::unique_ptr<Workspace> make_workspace() const {
+    return std::make_unique<Workspace>();
+  }
   /// Fitness of x (dimension() values), using `workspace` (from make_workspace()) as scratch.
   virtual double fitness(const double* x, Workspace& workspace) const = 0;
 };
