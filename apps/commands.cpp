@@ -53,6 +53,11 @@ const std::atomic<bool>* SigintFlag::flag() const {
   return &sigint_seen;
 }
 
+void print_note(const char* what, const std::string& line) {
+  if (quiet) return;
+  std::fprintf(stderr, "%s: %s\n", what, line.c_str());
+}
+
 void print_progress(const char* what, const tune::Progress& p) {
   if (quiet) return;
   const tune::GenerationRecord& r = p.record;

@@ -30,15 +30,31 @@ class SigintFlag {
 /// One progress line of a tuning on stderr (unless --quiet): generation, evaluations, best and
 /// mean fitness, evaluations per second and the time left.
 void print_progress(const char* what, const tune::Progress& progress);
+/// One line "what: line" on stderr, unless --quiet.
+void print_note(const char* what, const std::string& line);
 
 /// The CLI flag of each library setting a user sets on the command line (field → flag).
 inline const std::map<std::string, std::string>& setting_flags() {
   static const std::map<std::string, std::string> flags{
-      {"np", "--np"},         {"generations", "--generations"}, {"cr", "--cr"},
-      {"f", "--f"},           {"algorithm", "--algorithm"},     {"fitness", "--fitness"},
-      {"params", "--params"}, {"bounds", "--bounds"},           {"threads", "--threads"},
-      {"resume", "--resume"}, {"checkpoint", "--out"},          {"tune", "--tune"},
-      {"mode", "--mode"},     {"controller", "--controller"}};
+      {"np", "--np"},
+      {"generations", "--generations"},
+      {"cr", "--cr"},
+      {"f", "--f"},
+      {"algorithm", "--algorithm"},
+      {"fitness", "--fitness"},
+      {"params", "--params"},
+      {"bounds", "--bounds"},
+      {"threads", "--threads"},
+      {"resume", "--resume"},
+      {"checkpoint", "--out"},
+      {"tune", "--tune"},
+      {"mode", "--mode"},
+      {"controller", "--controller"},
+      {"target_fitness", "--target-fitness"},
+      {"max_seconds", "--max-seconds"},
+      {"stall_generations", "--stall-generations"},
+      {"stall_tolerance", "--stall-tolerance"},
+      {"include_scenario_gains", "--include-scenario-gains"}};
   return flags;
 }
 

@@ -16,13 +16,13 @@ namespace {
 
 struct TuneOptions {
   std::string scenario, fitness, algorithm, bounds, params, controller, out;
-  int np = 0, generations = 0, threads = 0;
-  double cr = 0, f = 0;
+  int np = 0, generations = 0, threads = 0, stall_generations = 0;
+  double cr = 0, f = 0, target_fitness = 0, max_seconds = 0, stall_tolerance = 1e-3;
   long long seed = 0;
-  bool resume = false;
+  bool resume = false, include_scenario_gains = false;
   // which of the scenario's [tune] values the command line overrides
   CLI::Option *np_opt = nullptr, *generations_opt = nullptr, *cr_opt = nullptr, *f_opt = nullptr,
-              *seed_opt = nullptr;
+              *seed_opt = nullptr, *target_opt = nullptr;
 };
 
 }  // namespace
@@ -46,6 +46,17 @@ void add_tune_commands(CLI::App& app) {
                 "gains to tune for every joint, e.g. kp,kd (default kp,kd,ki)");
   t->add_option("--controller", o->controller, "pdc or tdc (default: the scenario's)");
   t->add_option("--threads", o->threads, "worker threads (default: every core)");
+  o->target_opt = t->add_option("--target-fitness", o->target_fitness,
+                                "stop once the best fitness is at or below this value");
+  t->add_option("--max-seconds", o->max_seconds,
+                "stop after the first generation that ends past this many seconds");
+  t->add_option("--stall-generations", o->stall_generations,
+                "stop once the best improved by less than --stall-tolerance over this many "
+                "generations (default 0: never)");
+  t->add_option("--stall-tolerance", o->stall_tolerance,
+                "relative improvement that counts as progress (default 1e-3)");
+  t->add_flag("--include-scenario-gains", o->include_scenario_gains,
+              "put the scenario's own gains into the initial population");
   t->add_flag("--resume", o->resume, "continue the run whose checkpoint is in --out");
   t->add_option("--out", o->out, "directory for gains.toml, history.csv, summary.json, ...")
       ->required();
@@ -89,6 +100,11 @@ void add_tune_commands(CLI::App& app) {
     if (o->threads < 0)
       throw_bad_input("--threads must be at least 1, got " + std::to_string(o->threads));
     r.tuning.threads = o->threads;
+    if (o->target_opt->count()) r.tuning.criteria.target_fitness = o->target_fitness;
+    r.tuning.criteria.max_seconds = o->max_seconds;
+    r.tuning.criteria.stall_generations = o->stall_generations;
+    r.tuning.criteria.stall_tolerance = o->stall_tolerance;
+    r.space.include_base = o->include_scenario_gains;
     r.tuning.resume = o->resume;
     r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";
     r.tuning.on_progress = [](const tune::Progress& p) { print_progress("tune", p); };
@@ -105,6 +121,10 @@ void add_tune_commands(CLI::App& app) {
                       std::to_string(out.tuning.run.history.back().generation) +
                       "; the checkpoint is in " + o->out + ": continue with --resume");
     }
+    const tune::RunResult& run = out.tuning.run;
+    if (run.stop_reason != tune::StopReason::Budget)
+      print_note("tune", "stopped: " + run.stop_detail);
+    if (!out.warning.empty()) print_note("tune", "warning: " + out.warning);
     const auto& m = out.summary["metrics"];
     std::printf("%s %s tuned by %s: best %s %.6g (hand gains %.6g), ec_max %.3g um -> %s\n",
                 s.name.c_str(), to_string(r.controller), a.algorithm.c_str(), to_string(r.fitness),

@@ -7,3 +7,7 @@ target_link_libraries(urtrace_bench PRIVATE urtrace benchmark::benchmark_main Pa
                                             urtrace_warnings)
 target_include_directories(urtrace_bench SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(urtrace_bench PRIVATE ${OMPL_LIBRARIES})
+
+# the time-to-target table of every tuner (README "Tuning speed"; `make bench-tuners`)
+add_executable(urtrace_time_to_target time_to_target.cpp)
+target_link_libraries(urtrace_time_to_target PRIVATE urtrace urtrace_warnings)

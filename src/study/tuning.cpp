@@ -1,5 +1,6 @@
 #include "urtrace/study/tuning.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,14 @@ std::string num(double v) {
   return format_number(v, 4);
 }
 
+nlohmann::json criteria_json(const tune::StopCriteria& c) {
+  return {{"target_fitness", c.target_fitness ? nlohmann::json(*c.target_fitness) : nullptr},
+          {"max_seconds", c.max_seconds > 0 ? nlohmann::json(c.max_seconds) : nullptr},
+          {"stall_generations",
+           c.stall_generations > 0 ? nlohmann::json(c.stall_generations) : nullptr},
+          {"stall_tolerance", c.stall_tolerance}};
+}
+
 }  // namespace
 
 Gains GainSpace::gains_from(const double* x) const {
@@ -24,6 +33,17 @@ Gains GainSpace::gains_from(const double* x) const {
     for (int j = 0; j < 6; ++j) row[j] = x[6 * p + j];
   }
   return g;
+}
+
+tune::Vector GainSpace::vector_from(const Gains& g) const {
+  const tune::Bounds b = box();
+  tune::Vector x;
+  for (Gain p : params)
+    for (int j = 0; j < 6; ++j) {
+      const std::size_t i = x.size();
+      x.push_back(std::clamp(gain_row(g, p)[j], b.lower[i], b.upper[i]));
+    }
+  return x;
 }
 
 tune::Bounds GainSpace::box() const {
@@ -97,6 +117,11 @@ double GainTuningProblem::fitness(const double* x, tune::Workspace& workspace) c
   return r.metrics.fitness(fitness_);
 }
 
+std::vector<tune::Vector> GainTuningProblem::initial_guesses() const {
+  if (!space_.include_base) return {};
+  return {space_.vector_from(space_.base)};
+}
+
 std::string paper_layout(const Joints& v) {
   std::string s = "diag{";
   for (int j = 0; j < 6; ++j) s += (j ? ", " : "") + num(v[j]);
@@ -120,6 +145,10 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
   GainSpace space = req.space;
   const auto it = scenario.gains.find(to_string(req.controller));
   if (it != scenario.gains.end()) space.base = it->second;
+  if (space.include_base && it == scenario.gains.end())
+    throw_bad_setting("include_scenario_gains",
+                      "include_scenario_gains: scenario '" + scenario.name + "' has no [gains." +
+                          to_string(req.controller) + "] table to start from");
   GainTuningProblem problem(scenario, prepared, req.fitness, space);
 
   tune::TuningRequest tuning = req.tuning;
@@ -128,7 +157,8 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
                         {"fitness", to_string(req.fitness)},
                         {"params", space.param_names()},
                         {"bounds", {space.box().lower, space.box().upper}},
-                        {"base_gains", gains_json(space.base)}};
+                        {"base_gains", gains_json(space.base)},
+                        {"include_scenario_gains", space.include_base}};
   GainTuningResult out;
   out.tuning = tune::run_tuning(problem, tuning);
   if (out.interrupted()) return out;
@@ -142,6 +172,14 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
     hand = {{"gains", gains_json(it->second)},
             {"fitness",
              run_track(prepared, scenario, it->second, false).result.metrics.fitness(req.fitness)}};
+
+  // a tuning that ends worse than where the user started says so
+  if (!hand.is_null() && run.best_f > hand["fitness"].get<double>())
+    out.warning = "the tuned gains' " + std::string(to_string(req.fitness)) + " " +
+                  format_number(run.best_f, 4) + " is worse than the scenario's own gains' " +
+                  format_number(hand["fitness"].get<double>(), 4) +
+                  ": give the tuner more generations, or start it from the scenario's gains "
+                  "(--include-scenario-gains)";
 
   nlohmann::json j = track_summary(scenario, prepared, out.gains, "tuned", out.best);
   j["tuning"] = {
@@ -158,7 +196,15 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
       {"elapsed_s", run.elapsed_s},
       {"evaluations_per_s", run.elapsed_s > 0 ? double(run.evaluations) / run.elapsed_s : 0.0},
       {"hand_gains", hand},
+      {"beats_hand_gains", hand.is_null()
+                               ? nlohmann::json(nullptr)
+                               : nlohmann::json(run.best_f <= hand["fitness"].get<double>())},
+      {"include_scenario_gains", space.include_base},
+      {"stop_reason", tune::to_string(run.stop_reason)},
+      {"stop_detail", run.stop_detail},
+      {"stop_criteria", criteria_json(req.tuning.criteria)},
       {"resumed", req.tuning.resume}};
+  if (!out.warning.empty()) j["tuning"]["warning"] = out.warning;
   j["gains_paper_layout"] = {{"kp", paper_layout(out.gains.kp)},
                              {"kd", paper_layout(out.gains.kd)},
                              {"ki", paper_layout(out.gains.ki)}};

@@ -10,6 +10,7 @@ namespace urtrace::tune {
 
 void TuningRequest::validate() const {
   settings.validate();
+  criteria.validate();
   if (threads < 0)
     throw_bad_setting("threads", "threads must be at least 1, got " + std::to_string(threads));
   if (resume && checkpoint.empty())
@@ -40,6 +41,7 @@ Tuning run_tuning(Problem& problem, const TuningRequest& request) {
   options.resume = request.resume;
   options.fingerprint = request.fingerprint;
   options.stop = request.stop;
+  options.criteria = request.criteria;
   if (request.on_progress) {
     const long budget = request.settings.budget();
     const int generations = request.settings.generations;

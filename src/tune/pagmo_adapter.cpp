@@ -22,6 +22,7 @@
 #include <pagmo/problem.hpp>
 #include <pagmo/s11n.hpp>
 
+#include "population.hpp"
 #include "urtrace/error.hpp"
 
 namespace urtrace::tune {
@@ -86,9 +87,13 @@ class PagmoAlgorithm final : public Algorithm {
     udp.problem = &problem;
     udp.evaluator = &evaluator;
     udp.stream = &stream_;
-    // pagmo's population draws its members uniformly in the bounds with its own seeded engine
-    pop_ = pagmo::population(pagmo::problem{udp}, std::size_t(settings_.np),
+    // pagmo's population draws its members uniformly in the bounds with its own seeded engine;
+    // the problem's initial guesses complete it
+    const std::vector<Vector> guesses = checked_guesses(problem, udp.box);
+    const std::size_t k = std::min(guesses.size(), std::size_t(settings_.np));
+    pop_ = pagmo::population(pagmo::problem{udp}, std::size_t(settings_.np) - k,
                              static_cast<unsigned>(settings_.seed));
+    for (std::size_t i = 0; i < k; ++i) pop_.push_back(guesses[i]);
     track(pop_.get_f());
     refresh();
   }
@@ -142,6 +147,7 @@ class PagmoAlgorithm final : public Algorithm {
   }
 
   bool resumable() const override { return !one_call_; }
+  bool stoppable() const override { return !one_call_; }
 
   nlohmann::json save() const override {
     if (one_call_) return {{"restart", true}};

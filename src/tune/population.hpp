@@ -9,6 +9,19 @@
 
 namespace urtrace::tune {
 
+/// The problem's initial guesses, each checked against the dimension and the bounds.
+inline std::vector<Vector> checked_guesses(const Problem& problem, const Bounds& b) {
+  std::vector<Vector> guesses = problem.initial_guesses();
+  for (const Vector& g : guesses) {
+    if (g.size() != problem.dimension())
+      throw Error(ErrorKind::Internal, "an initial guess does not match the problem's dimension");
+    for (std::size_t j = 0; j < g.size(); ++j)
+      if (!(g[j] >= b.lower[j] && g[j] <= b.upper[j]))
+        throw Error(ErrorKind::Internal, "an initial guess lies outside the bounds");
+  }
+  return guesses;
+}
+
 struct PopulationState {
   std::vector<Vector> x;
   std::vector<double> f;
@@ -27,7 +40,8 @@ struct PopulationState {
     return b;
   }
 
-  // paper eq. (15): x = x_min + rand(0, 1) (x_max - x_min)
+  // paper eq. (15): x = x_min + rand(0, 1) (x_max - x_min); the problem's initial guesses then
+  // replace the first members (every member is still drawn, so the engine's stream is the same)
   void initialise(Problem& problem, BatchEvaluator& evaluator, Engine& engine, int np,
                   const Bounds& b) {
     if (b.lower.size() != problem.dimension() || b.upper.size() != problem.dimension())
@@ -36,6 +50,8 @@ struct PopulationState {
     for (auto& v : x)
       for (std::size_t j = 0; j < v.size(); ++j)
         v[j] = b.lower[j] + uniform01(engine) * (b.upper[j] - b.lower[j]);
+    const std::vector<Vector> guesses = checked_guesses(problem, b);
+    for (std::size_t i = 0; i < guesses.size() && i < x.size(); ++i) x[i] = guesses[i];
     evaluator.evaluate(problem, x, f);
     for (std::size_t i = 0; i < x.size(); ++i) note_best(x[i], f[i]);
   }

@@ -63,10 +63,48 @@ std::string first_difference(const nlohmann::json& a, const nlohmann::json& b,
   return "";
 }
 
+std::string num(double v) {
+  return format_number(v, 6);
+}
+
 }  // namespace
+
+void StopCriteria::validate() const {
+  if (target_fitness && !std::isfinite(*target_fitness))
+    throw_bad_setting("target_fitness",
+                      "target_fitness must be a finite number, got " + num(*target_fitness));
+  if (!(max_seconds >= 0) || !std::isfinite(max_seconds))
+    throw_bad_setting("max_seconds",
+                      "max_seconds must be a finite number of seconds >= 0 (0: no "
+                      "limit), got " +
+                          num(max_seconds));
+  if (stall_generations < 0)
+    throw_bad_setting("stall_generations", "stall_generations must be at least 0 (0: never), got " +
+                                               std::to_string(stall_generations));
+  if (!(stall_tolerance >= 0 && stall_tolerance < 1))
+    throw_bad_setting("stall_tolerance",
+                      "stall_tolerance must lie in [0, 1), got " + num(stall_tolerance));
+}
+
+const char* to_string(StopReason r) {
+  switch (r) {
+    case StopReason::Budget:
+      return "budget";
+    case StopReason::Target:
+      return "target_fitness";
+    case StopReason::Time:
+      return "max_seconds";
+    case StopReason::Stall:
+      return "stall";
+    case StopReason::Interrupted:
+      return "interrupted";
+  }
+  return "budget";
+}
 
 RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluator& evaluator,
                            const AlgorithmSettings& settings, const RunOptions& options) {
+  options.criteria.validate();
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   double elapsed_before = 0;
@@ -112,6 +150,9 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
   }
   const bool restored = options.resume && algorithm.resumable();
 
+  const auto since_start = [&] {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+  };
   auto elapsed = [&] {
     return elapsed_before + std::chrono::duration<double>(Clock::now() - start).count();
   };
@@ -135,19 +176,64 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
     if (options.on_generation) options.on_generation(result.history.back());
   };
 
+  // a criterion that holds after the latest generation, with its one-line reason
+  const StopCriteria& c = options.criteria;
+  auto criterion_met = [&]() -> bool {
+    const GenerationRecord& last = result.history.back();
+    if (c.target_fitness && last.best <= *c.target_fitness) {
+      result.stop_reason = StopReason::Target;
+      result.stop_detail = "the best fitness " + num(last.best) + " reached the target " +
+                           num(*c.target_fitness) + " at generation " +
+                           std::to_string(last.generation);
+      return true;
+    }
+    if (c.stall_generations > 0 && result.history.size() > std::size_t(c.stall_generations)) {
+      // one row per generation, so this one is stall_generations generations earlier
+      const GenerationRecord& then =
+          result.history[result.history.size() - 1 - std::size_t(c.stall_generations)];
+      const double gain = (then.best - last.best) / std::max(std::abs(then.best), 1e-300);
+      if (gain < c.stall_tolerance) {
+        result.stop_reason = StopReason::Stall;
+        result.stop_detail = "the best fitness improved by " + num(gain * 100) + " % over " +
+                             std::to_string(c.stall_generations) + " generations (to generation " +
+                             std::to_string(last.generation) + "), less than the stall tolerance " +
+                             num(c.stall_tolerance * 100) + " %";
+        return true;
+      }
+    }
+    if (c.max_seconds > 0 && since_start() >= c.max_seconds) {
+      result.stop_reason = StopReason::Time;
+      result.stop_detail = "max_seconds " + num(c.max_seconds) + " s passed at generation " +
+                           std::to_string(last.generation);
+      return true;
+    }
+    return false;
+  };
+
   if (!restored) {
     algorithm.initialise(problem, evaluator);
     finish_generation();
   }
   while (!algorithm.finished(generation)) {
+    if (algorithm.stoppable() && criterion_met()) break;
     if (options.stop && options.stop->load()) {
       result.interrupted = true;
+      result.stop_reason = StopReason::Interrupted;
+      result.stop_detail = "interrupted after generation " + std::to_string(generation);
       break;
     }
     algorithm.evolve(problem, evaluator);
     ++generation;
     finish_generation();
   }
+  if (result.stop_reason == StopReason::Budget)
+    result.stop_detail = "the budget of " + std::to_string(settings.budget()) +
+                         " evaluations is spent" +
+                         (c.any() && !algorithm.stoppable()
+                              ? " (" + settings.algorithm +
+                                    " runs every generation in one call: the stopping criteria "
+                                    "were not checked)"
+                              : std::string());
   result.best_x = algorithm.best_x();
   result.best_f = algorithm.best_f();
   result.evaluations = evaluations();

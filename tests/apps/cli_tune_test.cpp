@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "support.hpp"
+#include "urtrace/io/format.hpp"
 
 namespace urtrace {
 namespace {
@@ -70,6 +71,72 @@ TEST(CliTune, QuietSilencesProgress) {
   EXPECT_EQ(r.out.find("tune: generation"), std::string::npos) << r.out;
 }
 
+TEST(CliTune, ATuningThatLosesToTheScenarioGainsSaysSoAndCanStartFromThem) {
+  // 40 evaluations of the paper's DE end worse than the hand gains (IAE 1.92e-5)
+  const fs::path lost = fresh_dir("tune_lost");
+  const auto r = run_cli("tune paper-linear --np 10 --generations 3 --out " + lost.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = read_json(lost / "summary.json");
+  const double best = j["tuning"]["best_fitness"], hand = j["tuning"]["hand_gains"]["fitness"];
+  ASSERT_GT(best, hand) << "the case must lose to the hand gains";
+  EXPECT_EQ(j["tuning"]["beats_hand_gains"], false);
+  EXPECT_NE(r.out.find("tune: warning: the tuned gains' iae"), std::string::npos) << r.out;
+  EXPECT_NE(j["tuning"]["warning"].get<std::string>().find("--include-scenario-gains"),
+            std::string::npos);
+
+  // the same run with the scenario's gains in its initial population cannot end worse
+  const fs::path seeded = fresh_dir("tune_seeded");
+  const auto s = run_cli(
+      "tune paper-linear --np 10 --generations 3 --include-scenario-gains "
+      "--out " +
+      seeded.string());
+  ASSERT_EQ(s.exit_code, 0) << s.out;
+  const auto k = read_json(seeded / "summary.json");
+  EXPECT_LE(k["tuning"]["best_fitness"].get<double>(), hand);
+  EXPECT_EQ(k["tuning"]["beats_hand_gains"], true);
+  EXPECT_EQ(k["tuning"]["include_scenario_gains"], true);
+  EXPECT_FALSE(k["tuning"].contains("warning"));
+  EXPECT_EQ(s.out.find("warning"), std::string::npos) << s.out;
+  // its generation 0 holds the hand gains: its best is at most theirs from the start
+  const std::string history = read_file(seeded / "history.csv");
+  const auto row = history.substr(history.find('\n') + 1);
+  EXPECT_LE(std::stod(row.substr(row.find(',', row.find(',') + 1) + 1)), hand) << history;
+}
+
+TEST(CliTune, ATargetFitnessEndsTheRunWithItsReasonAndResumeRunsOnToTheBudget) {
+  const fs::path out = fresh_dir("tune_target");
+  const std::string base = "tune paper-linear --np 8 --generations 6 --threads 2 --out ";
+  const fs::path whole_dir = fresh_dir("tune_whole");
+  const auto whole = run_cli(base + whole_dir.string());
+  ASSERT_EQ(whole.exit_code, 0) << whole.out;
+  const auto w = read_json(whole_dir / "summary.json");
+  // the target: the whole run's best after generation 2 (from its history)
+  const std::string h = read_file(whole_dir / "history.csv");
+  std::vector<double> best;
+  std::size_t at = h.find('\n') + 1;
+  while (at < h.size()) {
+    const std::size_t second = h.find(',', h.find(',', at) + 1);
+    best.push_back(std::stod(h.substr(second + 1)));
+    at = h.find('\n', at) + 1;
+  }
+  ASSERT_EQ(best.size(), 7u);
+  const double target = best[2];
+  const auto r = run_cli(base + out.string() + " --target-fitness " + format_double(target));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("tune: stopped: the best fitness"), std::string::npos) << r.out;
+  const auto j = read_json(out / "summary.json");
+  EXPECT_EQ(j["tuning"]["stop_reason"], "target_fitness");
+  EXPECT_LE(j["tuning"]["best_fitness"].get<double>(), target);
+  EXPECT_LE(j["tuning"]["generations"].get<int>(), 2);
+  // resumed without a target, it runs on to the whole run's result
+  const auto again = run_cli(base + out.string() + " --resume");
+  ASSERT_EQ(again.exit_code, 0) << again.out;
+  const auto k = read_json(out / "summary.json");
+  EXPECT_EQ(k["tuning"]["stop_reason"], "budget");
+  EXPECT_EQ(k["tuning"]["best_fitness"], w["tuning"]["best_fitness"]);
+  EXPECT_EQ(read_file(out / "gains.toml"), read_file(whole_dir / "gains.toml"));
+}
+
 struct Bad {
   const char* args;
   const char* message;
@@ -104,7 +171,11 @@ INSTANTIATE_TEST_SUITE_P(
                       Bad{"--params kp,kx", "--params: unknown gain 'kx' (known: kp, kd, ki)"},
                       Bad{"--threads=-1", "--threads must be at least 1, got -1"},
                       Bad{"--controller mpc", "--controller: unknown controller 'mpc'"},
-                      Bad{"--resume", "--resume: no checkpoint at"}),
+                      Bad{"--resume", "--resume: no checkpoint at"},
+                      Bad{"--max-seconds=-3", "--max-seconds must be a finite number of seconds"},
+                      Bad{"--stall-generations=-1", "--stall-generations must be at least 0"},
+                      Bad{"--stall-tolerance 2", "--stall-tolerance must lie in [0, 1), got 2"},
+                      Bad{"--target-fitness inf", "--target-fitness must be a finite number"}),
     [](const ::testing::TestParamInfo<Bad>& i) { return "case" + std::to_string(i.index); });
 
 // runs urtrace in a child process, returns its pid

@@ -152,6 +152,115 @@ TEST_P(EveryAlgorithm, NanAndInfinityScoreWorstAndTheRunGoesOn) {
   for (const auto& h : r.history) EXPECT_TRUE(std::isfinite(h.mean));
 }
 
+// the history up to and including generation g of `whole`, number for number
+void expect_prefix(const RunResult& whole, const RunResult& part, int g) {
+  ASSERT_EQ(part.history.size(), std::size_t(g + 1));
+  for (int k = 0; k <= g; ++k) {
+    EXPECT_EQ(part.history[k].best, whole.history[k].best) << "generation " << k;
+    EXPECT_EQ(part.history[k].evaluations, whole.history[k].evaluations) << "generation " << k;
+  }
+  EXPECT_EQ(part.best_f, whole.history[g].best);
+}
+
+TEST_P(EveryAlgorithm, EachStoppingCriterionStopsWhereItShouldAndResumesIntoTheWholeRun) {
+  TestFunction f("rastrigin", 3, -5.12, 5.12);
+  const auto s = settings(GetParam(), 12, 20, 3);
+  if (!make_algorithm(s)->stoppable()) GTEST_SKIP() << GetParam() << " runs in one call";
+  const RunResult whole = solve(f, s, 2);
+  ASSERT_GT(whole.history.size(), 12u);
+  const std::string cp = ::testing::TempDir() + "/stop_" + GetParam() + ".json";
+  auto resumed_whole = [&] {
+    RunOptions r;
+    r.checkpoint = cp;
+    r.resume = true;
+    const RunResult again = solve(f, s, 1, r);
+    EXPECT_EQ(again.stop_reason, StopReason::Budget);
+    EXPECT_TRUE(same_history(whole, again)) << "a stopped run resumes into the whole run";
+  };
+
+  // target: the whole run's best at generation 8; the stop is at the first generation at or below
+  const double target = whole.history[8].best;
+  int at = 0;
+  while (whole.history[std::size_t(at)].best > target) ++at;
+  std::filesystem::remove(cp);
+  RunOptions o;
+  o.checkpoint = cp;
+  o.criteria.target_fitness = target;
+  const RunResult t = solve(f, s, 2, o);
+  EXPECT_EQ(t.stop_reason, StopReason::Target);
+  expect_prefix(whole, t, at);
+  resumed_whole();
+
+  // stall: the first generation g >= 3 whose best improved by less than 20 % on generation g-3
+  const int window = 3;
+  const double tolerance = 0.2;
+  int stall = -1;
+  for (int g = window; g < int(whole.history.size()) && stall < 0; ++g) {
+    const double then = whole.history[std::size_t(g - window)].best,
+                 now = whole.history[std::size_t(g)].best;
+    if ((then - now) / std::max(std::abs(then), 1e-300) < tolerance) stall = g;
+  }
+  ASSERT_GE(stall, window) << "the case should stall somewhere";
+  std::filesystem::remove(cp);
+  o.criteria = {};
+  o.criteria.stall_generations = window;
+  o.criteria.stall_tolerance = tolerance;
+  const RunResult st = solve(f, s, 2, o);
+  EXPECT_EQ(st.stop_reason, StopReason::Stall);
+  expect_prefix(whole, st, stall);
+  resumed_whole();
+
+  // time: a limit passed as soon as the initial population is evaluated
+  std::filesystem::remove(cp);
+  o.criteria = {};
+  o.criteria.max_seconds = 1e-9;
+  const RunResult ti = solve(f, s, 2, o);
+  EXPECT_EQ(ti.stop_reason, StopReason::Time);
+  expect_prefix(whole, ti, 0);
+  resumed_whole();
+}
+
+TEST_P(EveryAlgorithm, InitialGuessesJoinTheInitialPopulationWithinItsBudget) {
+  // the sphere's optimum as the user's guess: generation 0 already holds it
+  struct Guessed final : Problem {
+    std::size_t dimension() const override { return 4; }
+    Bounds bounds() const override { return {Vector(4, -5), Vector(4, 5)}; }
+    double fitness(const double* x, Workspace&) const override {
+      return x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
+    }
+    std::vector<Vector> initial_guesses() const override { return {Vector(4, 0.0)}; }
+  } p;
+  const auto s = settings(GetParam(), 12, 3, 11);
+  const RunResult r = solve(p, s, 2);
+  EXPECT_EQ(r.history[0].best, 0.0);
+  EXPECT_EQ(r.history[0].evaluations, 12);
+  EXPECT_EQ(r.best_f, 0.0);
+  EXPECT_EQ(r.best_x, Vector(4, 0.0));
+  TestFunction plain("sphere", 4, -5, 5);
+  EXPECT_GT(solve(plain, s, 2).history[0].best, 0.0) << "without the guess, generation 0 differs";
+}
+
+TEST(StopCriteria, BadCriteriaNameTheSettingAndValue) {
+  StopCriteria c;
+  c.target_fitness = NAN;
+  EXPECT_THROW(c.validate(), Error);
+  c = {};
+  c.max_seconds = -1;
+  try {
+    c.validate();
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.field(), "max_seconds");
+    EXPECT_NE(std::string(e.what()).find("got -1"), std::string::npos) << e.what();
+  }
+  c = {};
+  c.stall_generations = -2;
+  EXPECT_THROW(c.validate(), Error);
+  c = {};
+  c.stall_tolerance = 1.5;
+  EXPECT_THROW(c.validate(), Error);
+}
+
 INSTANTIATE_TEST_SUITE_P(All, EveryAlgorithm, ::testing::ValuesIn(algorithm_names()),
                          [](const ::testing::TestParamInfo<std::string>& i) {
                            std::string n = i.param;

@@ -21,8 +21,12 @@ struct GainSpace {
   std::vector<Gain> params{Gain::Kp, Gain::Kd, Gain::Ki};  ///< tuned for every joint, in order
   GainBounds bounds;                                       ///< default: the paper's [0, 10000]
   Gains base;                                              ///< values of the gains not tuned
+  /// Put `base` (the scenario's gains, clipped to the bounds) into the initial population.
+  bool include_base = false;
   std::size_t dimension() const { return 6 * params.size(); }
   Gains gains_from(const double* x) const;
+  /// The decision vector of `g`'s tuned gains, each clipped to its bounds.
+  tune::Vector vector_from(const Gains& g) const;
   /// Lower and upper bound of every decision variable, in decision-vector order.
   tune::Bounds box() const;
   /// Error(BadInput) naming `params` or `bounds` (the gain and joint) and the values.
@@ -41,6 +45,8 @@ class GainTuningProblem final : public tune::Problem {
   /// An mjData of the prepared plant.
   std::unique_ptr<tune::Workspace> make_workspace() const override;
   double fitness(const double* x, tune::Workspace& workspace) const override;
+  /// The base gains when the space includes them.
+  std::vector<tune::Vector> initial_guesses() const override;
 
  private:
   const Scenario& scenario_;
@@ -63,6 +69,8 @@ struct GainTuningResult {
   Gains gains;             ///< the best gains (the run's best decision vector)
   TrackRun best;           ///< their rollout, with its log (empty if interrupted)
   nlohmann::json summary;  ///< summary.json (null if interrupted)
+  /// Non-empty when the tuned gains are worse than the scenario's own (summary: tuning.warning).
+  std::string warning;
   bool interrupted() const { return tuning.run.interrupted; }
 };
 

@@ -52,6 +52,9 @@ class Algorithm {
   /// False if the state cannot be saved mid-run: a resumed run then starts again from the seed
   /// (and, being deterministic, ends with the same result).
   virtual bool resumable() const { return true; }
+  /// False if evolve() runs every generation at once (pagmo-pso) and later calls only replay
+  /// them: stopping criteria cannot then save anything, and are not checked.
+  virtual bool stoppable() const { return true; }
   /// Complete state (population, memories, random engine), exact to the last bit.
   virtual nlohmann::json save() const = 0;
   virtual void restore(const nlohmann::json& state) = 0;

@@ -37,6 +37,7 @@ struct TuningRequest {
   nlohmann::json fingerprint;
   std::function<void(const Progress&)> on_progress;
   const std::atomic<bool>* stop = nullptr;  ///< stop after the next checkpoint once true
+  StopCriteria criteria;                    ///< end early (not part of the fingerprint)
   void validate() const;
 };
 

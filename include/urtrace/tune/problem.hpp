@@ -41,6 +41,9 @@ class Problem {
   }
   /// Fitness of x (dimension() values), using `workspace` (from make_workspace()) as scratch.
   virtual double fitness(const double* x, Workspace& workspace) const = 0;
+  /// Decision vectors the initial population must contain (a user's starting point, say), each
+  /// inside bounds(); they take the place of random members. Default: none.
+  virtual std::vector<Vector> initial_guesses() const { return {}; }
 };
 
 /// Evaluates a batch of decision vectors; result i belongs to xs[i] whatever the schedule.
