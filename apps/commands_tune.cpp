@@ -34,10 +34,15 @@ void add_tune_commands(CLI::App& app) {
   t->add_option("scenario", o->scenario, "built-in name or TOML file")->required();
   t->add_option("--fitness", o->fitness, "iae, ise or msdae (default: the scenario's [tune])");
   t->add_option("--algorithm", o->algorithm,
-                "de, de-best, shade, lshade, pagmo-sade, pagmo-pso, pagmo-sga, pagmo-cmaes");
-  o->np_opt = t->add_option("--np", o->np, "population size (paper: 30)");
-  o->generations_opt =
-      t->add_option("--generations", o->generations, "generations after the first (paper: 50)");
+                "lshade (recommended: the default where the scenario names none), de (the "
+                "paper's), de-best, shade, pagmo-sade, pagmo-pso, pagmo-sga, pagmo-cmaes");
+  o->np_opt = t->add_option("--np", o->np,
+                             "population size (default: the scenario's, else 18 for lshade, 30 "
+                             "for the others: the paper's)");
+  o->generations_opt = t->add_option(
+      "--generations", o->generations,
+      "generations after the first (default: the scenario's, else 84 for lshade, 50 for the "
+      "others: the paper's)");
   o->cr_opt = t->add_option("--cr", o->cr, "crossover probability of de, de-best (paper: 0.9)");
   o->f_opt = t->add_option("--f", o->f, "scale factor of de, de-best (paper: 0.5)");
   o->seed_opt = t->add_option("--seed", o->seed, "random seed (a whole number >= 0)");
@@ -66,8 +71,9 @@ void add_tune_commands(CLI::App& app) {
     const TuneDefaults& d = s.tune;
     tune::AlgorithmSettings& a = r.tuning.settings;
     a.algorithm = o->algorithm.empty() ? d.algorithm : o->algorithm;
-    a.np = o->np_opt->count() ? o->np : d.np;
-    a.generations = o->generations_opt->count() ? o->generations : d.generations;
+    const tune::Sizing size = d.sizing(a.algorithm);
+    a.np = o->np_opt->count() ? o->np : size.np;
+    a.generations = o->generations_opt->count() ? o->generations : size.generations;
     a.cr = o->cr_opt->count() ? o->cr : d.cr;
     a.f = o->f_opt->count() ? o->f : d.f;
     if (o->seed < 0) throw_bad_input("--seed must not be negative, got " + std::to_string(o->seed));

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -100,6 +101,77 @@ void BM_TuningThroughput(benchmark::State& state) {
   state.counters["parallel_efficiency"] = (bare / threads) / wall;
 }
 BENCHMARK(BM_TuningThroughput)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Where the two-thread efficiency goes, on two sets of 240 paper-linear candidates: drawn in the
+// box (most diverge early: a first generation) and the hand gains scaled by U[0.8, 1.2] each (all
+// complete: a late generation). In one run:
+//  - bare: every candidate after another on one thread (the reference cost);
+//  - free: two threads taking candidates from one shared counter until all are done, one join at
+//    the end: the machine's own ceiling for two rollouts at once (caches, memory, clock);
+//  - pool: the ThreadPoolEvaluator in batches of 30 (one generation each), as a tuning runs.
+// Efficiency = (bare / 2) / wall; what pool loses against free is the generation barrier (a
+// worker idles while the other finishes the batch's last rollout) and the dispatch.
+void BM_ParallelEfficiencyBreakdown(benchmark::State& state) {
+  const bool late = state.range(0) == 1;
+  const Scenario s = load_scenario("paper-linear");
+  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  GainSpace space;
+  space.bounds = s.tune.bounds_for(ControllerKind::Pdc);
+  space.base = s.gains.at("pdc");
+  GainTuningProblem problem(s, p, Fitness::Iae, space);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(0, 1);
+  const tune::Bounds b = problem.bounds();
+  const tune::Vector hand = space.vector_from(space.base);
+  std::vector<tune::Vector> xs(240, tune::Vector(problem.dimension()));
+  for (auto& x : xs)
+    for (std::size_t j = 0; j < x.size(); ++j)
+      x[j] = late ? std::clamp(hand[j] * (0.8 + 0.4 * u(rng)), b.lower[j], b.upper[j])
+                  : b.lower[j] + u(rng) * (b.upper[j] - b.lower[j]);
+  const auto seconds = [](auto&& work) {
+    const auto t0 = Clock::now();
+    work();
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  std::vector<std::unique_ptr<tune::Workspace>> ws;
+  ws.push_back(problem.make_workspace());
+  ws.push_back(problem.make_workspace());
+  tune::ThreadPoolEvaluator pool(2);
+  double bare = 0, free = 0, pooled = 0;
+  std::vector<double> f;
+  for (auto _ : state) {
+    bare += seconds([&] {
+      for (const auto& x : xs) benchmark::DoNotOptimize(problem.fitness(x.data(), *ws[0]));
+    });
+    free += seconds([&] {
+      std::atomic<std::size_t> next{0};
+      auto work = [&](int w) {
+        for (std::size_t i = next++; i < xs.size(); i = next++)
+          benchmark::DoNotOptimize(problem.fitness(xs[i].data(), *ws[std::size_t(w)]));
+      };
+      std::thread other(work, 1);
+      work(0);
+      other.join();
+    });
+    pooled += seconds([&] {
+      for (std::size_t g = 0; g < xs.size(); g += 30) {
+        const std::vector<tune::Vector> batch(xs.begin() + std::ptrdiff_t(g),
+                                              xs.begin() + std::ptrdiff_t(g + 30));
+        pool.evaluate(problem, batch, f);
+      }
+    });
+  }
+  state.counters["bare_ms_per_rollout"] = 1e3 * bare / double(state.iterations() * xs.size());
+  state.counters["free_efficiency"] = (bare / 2) / free;
+  state.counters["pool_efficiency"] = (bare / 2) / pooled;
+  state.counters["barrier_and_dispatch_share"] = (pooled - free) / pooled;
+}
+BENCHMARK(BM_ParallelEfficiencyBreakdown)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(3)
+    ->UseRealTime();
 
 // the paper's budget on paper-linear, 5 seeds, median best IAE
 void BM_PaperBudget(benchmark::State& state, const std::string& algorithm) {

@@ -3,8 +3,11 @@
 // median final fitness over the seeds of this same run; for each tuner and seed the table gives
 // the evaluations and seconds until its best first reached the target, and its final fitness.
 //
-//   urtrace_time_to_target [--seeds N] [--threads T] [--contours a,b] [--algorithms a,b]
-//                          [--np N] [--csv FILE]
+//   urtrace_time_to_target [--seeds N] [--threads T] [--contours a,b] [--tuners a,b:NP,...]
+//                          [--csv FILE]
+//
+// A tuner is an algorithm name, at NP 30 × 51 generations (the paper's sizing), or NAME:NP at the
+// same budget of 1530 evaluations (urtrace's recommended tuner is lshade:18, its default sizing).
 //
 // The evaluations are exact per seed; the seconds are wall time of this machine in this run. The
 // table's ratios compare with the paper's DE in the same run.
@@ -72,9 +75,12 @@ std::string fmt(double v, int digits = 3) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int seeds = 5, threads = 2, np = 0;
+  int seeds = 5, threads = 2;
   std::vector<std::string> contours{"paper-linear", "paper-circular"};
   std::vector<std::string> algorithms = tune::algorithm_names();
+  const tune::Sizing recommended = tune::default_sizing(tune::kRecommendedAlgorithm);
+  algorithms.push_back(std::string(tune::kRecommendedAlgorithm) + ":" +
+                       std::to_string(recommended.np));
   std::string csv_path;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
@@ -82,11 +88,9 @@ int main(int argc, char** argv) {
       seeds = std::atoi(v.c_str());
     else if (a == "--threads")
       threads = std::atoi(v.c_str());
-    else if (a == "--np")
-      np = std::atoi(v.c_str());
     else if (a == "--contours")
       contours = split(v);
-    else if (a == "--algorithms")
+    else if (a == "--tuners")
       algorithms = split(v);
     else if (a == "--csv")
       csv_path = v;
@@ -112,10 +116,11 @@ int main(int argc, char** argv) {
     for (const std::string& algorithm : algorithms)
       for (int seed = 1; seed <= seeds; ++seed) {
         tune::TuningRequest req;
-        req.settings.algorithm = algorithm;
-        if (np > 0 && algorithm != "de") {  // the paper's budget, NP 30 × 51, with another NP
-          req.settings.np = np;
-          req.settings.generations = 1530 / np - 1;
+        const std::size_t colon = algorithm.find(':');
+        req.settings.algorithm = algorithm.substr(0, colon);
+        if (colon != std::string::npos) {  // the paper's budget, NP 30 × 51, with another NP
+          req.settings.np = std::atoi(algorithm.c_str() + colon + 1);
+          req.settings.generations = 1530 / req.settings.np - 1;
         }
         req.settings.seed = std::uint64_t(seed);
         req.threads = threads;
@@ -147,8 +152,7 @@ int main(int argc, char** argv) {
         const Run& r = runs[algorithm][k];
         finals.push_back(r.final_f);
         whole.push_back(r.seconds);
-        const int run_np = np > 0 && algorithm != "de" ? np : 30;
-        const auto hit = reached(r, target, algorithm == "pagmo-pso", run_np);
+        const auto hit = reached(r, target, algorithm == "pagmo-pso", 30);
         csv += name + "," + algorithm + "," + std::to_string(k + 1) + "," +
                format_double(r.final_f) + "," + std::to_string(r.evaluations) + "," +
                format_double(r.seconds) + "," + format_double(target) + "," +

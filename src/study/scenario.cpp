@@ -278,6 +278,9 @@ void read_tune(const TomlReader& r, const toml::table& doc, Scenario& s) {
     };
     d.np = int(whole("np", d.np));
     d.generations = int(whole("generations", d.generations));
+    if (t->get("np") && d.np == 0) r.fail(t->get("np"), ctx + ".np must be at least 1, got 0");
+    if (t->get("generations") && d.generations == 0)
+      r.fail(t->get("generations"), ctx + ".generations must be at least 1, got 0");
     d.seed = std::uint64_t(whole("seed", double(d.seed)));
     d.cr = r.number(*t, "cr", ctx).value_or(d.cr);
     d.f = r.number(*t, "f", ctx).value_or(d.f);
@@ -332,7 +335,9 @@ void read_tune(const TomlReader& r, const toml::table& doc, Scenario& s) {
     }
     // the library's own checks, named by file, line and key
     tune::AlgorithmSettings a;
-    a.algorithm = d.algorithm, a.np = d.np, a.generations = d.generations, a.cr = d.cr, a.f = d.f;
+    const tune::Sizing size = d.sizing(d.algorithm);
+    a.algorithm = d.algorithm, a.np = size.np, a.generations = size.generations, a.cr = d.cr,
+    a.f = d.f;
     try {
       a.validate();
     } catch (const Error& e) {
@@ -343,6 +348,13 @@ void read_tune(const TomlReader& r, const toml::table& doc, Scenario& s) {
 }
 
 }  // namespace
+
+tune::Sizing TuneDefaults::sizing(const std::string& used) const {
+  tune::Sizing size = tune::default_sizing(used);
+  if (np > 0) size.np = np;
+  if (generations > 0) size.generations = generations;
+  return size;
+}
 
 const GainBounds& TuneDefaults::bounds_for(ControllerKind kind) const {
   const auto it = controller_bounds.find(to_string(kind));

@@ -43,6 +43,11 @@ void AlgorithmSettings::validate() const {
   if (!(f > 0 && f <= 2)) throw_bad_setting("f", "f must lie in (0, 2], got " + num(f));
 }
 
+Sizing default_sizing(const std::string& algorithm) {
+  if (algorithm == "lshade") return {18, 84};
+  return {30, 50};
+}
+
 std::string parse_algorithm(const std::string& name) {
   for (const auto& n : algorithm_names())
     if (n == name) return n;

@@ -137,5 +137,21 @@ TEST(Gains, RoundTripThroughToml) {
   EXPECT_EQ(back.ki, g.ki);
 }
 
+TEST(TuneDefaults, AScenarioWithoutATuneTableGetsTheRecommendedTunerAtThePapersBudget) {
+  const Scenario plain = load_scenario("ur5-small-circle");  // no [tune] table
+  EXPECT_EQ(plain.tune.algorithm, "lshade");
+  const tune::Sizing l = plain.tune.sizing("lshade"), d = plain.tune.sizing("de");
+  EXPECT_EQ(l.np, 18);
+  EXPECT_EQ(l.generations, 84);
+  EXPECT_EQ(long(l.np) * (l.generations + 1), 1530) << "the paper's budget";
+  EXPECT_EQ(d.np, 30);
+  EXPECT_EQ(d.generations, 50);
+  // the paper's scenarios ask for the paper's DE, NP 30 x 51, whatever algorithm then runs
+  const Scenario paper = load_scenario("paper-linear");
+  EXPECT_EQ(paper.tune.algorithm, "de");
+  EXPECT_EQ(paper.tune.sizing("lshade").np, 30);
+  EXPECT_EQ(paper.tune.sizing("de").generations, 50);
+}
+
 }  // namespace
 }  // namespace urtrace

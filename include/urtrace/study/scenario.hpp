@@ -15,6 +15,7 @@
 #include "urtrace/robot/kinematics.hpp"
 #include "urtrace/robot/mjcf.hpp"
 #include "urtrace/sim/rollout.hpp"
+#include "urtrace/tune/algorithm.hpp"
 
 namespace urtrace {
 
@@ -38,9 +39,13 @@ struct GainBounds {
 
 /// Defaults of `urtrace tune` for a scenario (its [tune] table); the CLI's options override them.
 struct TuneDefaults {
-  std::string algorithm = "de";
+  std::string algorithm = tune::kRecommendedAlgorithm;
   Fitness fitness = Fitness::Iae;
-  int np = 30, generations = 50;  ///< paper Table 3
+  /// 0 where the scenario names none: `sizing()` then gives the algorithm's own
+  int np = 0, generations = 0;
+  /// np and generations for the algorithm that runs: the scenario's where it names them, else
+  /// tune::default_sizing(algorithm) (so NP 18 × 85 for the recommended L-SHADE, 30 × 51 for DE).
+  tune::Sizing sizing(const std::string& algorithm) const;
   double cr = 0.9, f = 0.5;       ///< paper Table 3
   std::uint64_t seed = 1;
   GainBounds bounds;  ///< default: the paper's box [0, 10000] (Tables 4-5)

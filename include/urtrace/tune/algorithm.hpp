@@ -28,6 +28,19 @@ struct AlgorithmSettings {
   long budget() const { return long(np) * (generations + 1); }
 };
 
+/// urtrace's recommended tuner, the default wherever a user does not ask for one (the paper's
+/// scenarios ask for the paper's DE): L-SHADE with a population of 18 (README "Tuning speed").
+constexpr const char* kRecommendedAlgorithm = "lshade";
+
+/// A population and generation count.
+struct Sizing {
+  int np = 30, generations = 50;
+};
+/// An algorithm's own sizing, all at the paper's budget of 1530 evaluations: NP 18 × 85 for
+/// lshade (measured fastest to good gains on both paper contours), NP 30 × 51 (paper Table 3)
+/// for every other.
+Sizing default_sizing(const std::string& algorithm);
+
 /// Every name AlgorithmSettings::algorithm accepts.
 const std::vector<std::string>& algorithm_names();
 /// `name` if it is one of algorithm_names(); else Error(BadInput) listing them.
