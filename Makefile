@@ -51,13 +51,14 @@ demo: build
 	$(BUILD)/apps/urtrace demo --out demo-out
 
 bench: build
-	$(BUILD)/bench/urtrace_bench --benchmark_filter='-PaperBudget|WholeArmRandomScenes' \
+	$(BUILD)/bench/urtrace_bench --benchmark_filter='-WholeArmRandomScenes' \
 	  --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 	$(BUILD)/bench/urtrace_bench --benchmark_filter='WholeArmRandomScenes'
 
-# the README's tuner comparison: every algorithm at the paper's budget, 5 seeds (about 6 minutes)
+# the README's tuner comparison: every tuner at the paper's budget on both paper contours, 5 seeds,
+# time to the paper DE's median result (about 20 minutes on a quiet 2-core machine)
 bench-tuners: build
-	$(BUILD)/bench/urtrace_bench --benchmark_filter='PaperBudget'
+	$(BUILD)/bench/urtrace_time_to_target --csv $(BUILD)/time_to_target.csv
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')

@@ -1,8 +1,8 @@
 // Tuning benchmarks, each against a baseline in the same run:
 //  - optimiser overhead per evaluation on a trivial function, urtrace's DE against pagmo2's de;
 //  - throughput of the tuning problem with 1 and 2 threads against the bare rollout cost;
-//  - at the paper's budget (NP 30, 50 generations: 1530 evaluations), the median over 5 seeds of
-//    the best IAE on paper-linear for every algorithm (the README's comparison table).
+//  - where the two-thread efficiency goes (the machine's ceiling, the generation barrier).
+// Every tuner at the paper's budget, with its time to good gains, is bench/time_to_target.cpp.
 
 #include <algorithm>
 #include <chrono>
@@ -172,56 +172,5 @@ BENCHMARK(BM_ParallelEfficiencyBreakdown)
     ->Unit(benchmark::kSecond)
     ->Iterations(3)
     ->UseRealTime();
-
-// the paper's budget on paper-linear, 5 seeds, median best IAE
-void BM_PaperBudget(benchmark::State& state, const std::string& algorithm) {
-  const Scenario s = load_scenario("paper-linear");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
-  GainSpace space;
-  space.bounds = s.tune.bounds_for(ControllerKind::Pdc);
-  GainTuningProblem problem(s, p, Fitness::Iae, space);
-  std::vector<double> best;
-  double seconds = 0;
-  for (auto _ : state) {
-    best.clear();
-    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-      tune::AlgorithmSettings a;
-      a.algorithm = algorithm;
-      a.seed = seed;
-      auto alg = tune::make_algorithm(a);
-      tune::ThreadPoolEvaluator e(2);
-      const auto r = tune::run_optimisation(problem, *alg, e, a, {});
-      best.push_back(r.best_f);
-      seconds += r.elapsed_s;
-    }
-  }
-  std::sort(best.begin(), best.end());
-  state.counters["median_best_iae"] = best[2];
-  state.counters["min_best_iae"] = best.front();
-  state.counters["max_best_iae"] = best.back();
-  state.counters["s_per_run"] = seconds / double(5 * state.iterations());
-}
-BENCHMARK_CAPTURE(BM_PaperBudget, de, std::string("de"))->Iterations(1)->Unit(benchmark::kSecond);
-BENCHMARK_CAPTURE(BM_PaperBudget, de_best, std::string("de-best"))
-    ->Iterations(1)
-    ->Unit(benchmark::kSecond);
-BENCHMARK_CAPTURE(BM_PaperBudget, shade, std::string("shade"))
-    ->Iterations(1)
-    ->Unit(benchmark::kSecond);
-BENCHMARK_CAPTURE(BM_PaperBudget, lshade, std::string("lshade"))
-    ->Iterations(1)
-    ->Unit(benchmark::kSecond);
-BENCHMARK_CAPTURE(BM_PaperBudget, pagmo_sade, std::string("pagmo-sade"))
-    ->Iterations(1)
-    ->Unit(benchmark::kSecond);
-BENCHMARK_CAPTURE(BM_PaperBudget, pagmo_pso, std::string("pagmo-pso"))
-    ->Iterations(1)
-    ->Unit(benchmark::kSecond);
-BENCHMARK_CAPTURE(BM_PaperBudget, pagmo_sga, std::string("pagmo-sga"))
-    ->Iterations(1)
-    ->Unit(benchmark::kSecond);
-BENCHMARK_CAPTURE(BM_PaperBudget, pagmo_cmaes, std::string("pagmo-cmaes"))
-    ->Iterations(1)
-    ->Unit(benchmark::kSecond);
 
 }  // namespace
