@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/study/plan.hpp"
 
 namespace urtrace::cli {
@@ -55,12 +56,14 @@ void add_plan_commands(CLI::App& app) {
     r.tuning.resume = o->resume;
     r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";
     r.tuning.on_progress = [](const tune::Progress& g) { print_progress("plan --tune", g); };
+    RunDirectory dir(o->out, o->tune ? "plan --tune" : "plan");
     const PlanOutput out = [&] {
       const SigintFlag sigint;
       r.tuning.stop = sigint.flag();
       return naming_flags([&] { return plan(s, r); });
     }();
     write_plan(o->out, out);
+    dir.commit();
     if (out.interrupted)
       throw Error(ErrorKind::Interrupted,
                   "interrupted; the checkpoint is in " + o->out + ": continue with --resume");

@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/study/step.hpp"
 #include "urtrace/study/track.hpp"
 
@@ -102,11 +103,13 @@ void add_track_commands(CLI::App& app) {
     // feasibility first: an unreachable contour is the error a user needs, gains or not
     const PreparedTrack prepared = prepare_track(s, request.controller.value_or(s.controller));
     if (!t->gains.empty()) {
-      request.gains = load_gains_file(t->gains);
+      request.gains = load_gains_file(t->gains, request.controller.value_or(s.controller));
       request.gains_source = t->gains;
     }
+    RunDirectory dir(t->out, "track");
     const TrackResult result = track(s, prepared, request);
     write_track(t->out, result);
+    dir.commit();
     print_track_line(result.summary, t->out);
   });
 
@@ -156,12 +159,15 @@ void add_track_commands(CLI::App& app) {
       kinds = {controller_from(st->controller)};
     const auto runs = run_step_responses(s, start, target, shape, st->duration_s, kinds);
     const std::filesystem::path out(st->out);
-    ensure_directory(out);
+    RunDirectory dir(out, "step");
+    // summary.json marks a complete run: removed first, written last
+    begin_run_outputs(out);
     for (const auto& r : runs)
       write_file_atomic(out / ("step_" + std::string(to_string(r.controller)) + ".csv"),
                         log_csv(r.log));
     const auto summary = step_summary(s, start, runs);
     write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
+    dir.commit();
     for (const auto& r : runs)
       for (int j = 0; j < 6; ++j) {
         const auto& f = r.figures[j];
@@ -183,13 +189,15 @@ void add_track_commands(CLI::App& app) {
       ->capture_default_str();
   dm->callback([demo_out] {
     const std::filesystem::path root(*demo_out);
+    RunDirectory dir(root, "demo");
     for (const char* name : {"paper-linear", "paper-circular"}) {
       const Scenario s = load_scenario(name);
       for (ControllerKind kind : {ControllerKind::Pdc, ControllerKind::Tdc}) {
-        const auto dir = root / (std::string(name) + "-" + to_string(kind));
+        const auto sub = root / (std::string(name) + "-" + to_string(kind));
         TrackRequest request;
         request.controller = kind;
-        print_track_line(track_to_dir(s, request, dir), dir);
+        print_track_line(track_to_dir(s, request, sub), sub);
+        dir.commit();
       }
     }
   });

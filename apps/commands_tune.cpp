@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/study/tuning.hpp"
 
 namespace urtrace::cli {
@@ -93,12 +94,14 @@ void add_tune_commands(CLI::App& app) {
     r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";
     r.tuning.on_progress = [](const tune::Progress& p) { print_progress("tune", p); };
 
+    RunDirectory dir(o->out, "tune");
     const GainTuningResult out = [&] {
       const SigintFlag sigint;
       r.tuning.stop = sigint.flag();
       return naming_flags([&] { return tune_gains(s, r); });
     }();
     write_tuning(o->out, out, r.controller);
+    dir.commit();
     if (out.interrupted()) {
       throw Error(ErrorKind::Interrupted,
                   "interrupted after generation " +

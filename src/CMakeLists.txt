@@ -34,10 +34,12 @@ add_library(urtrace
   tune/algorithm.cpp
   tune/differential_evolution.cpp
   tune/pagmo_adapter.cpp
+  tune/checkpoint.cpp
   tune/run.cpp
   tune/driver.cpp
   study/tuning.cpp
   io/format.cpp
+  io/run_directory.cpp
   ${URTRACE_SCENARIOS_CPP})
 add_library(urtrace::urtrace ALIAS urtrace)
 

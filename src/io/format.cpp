@@ -1,6 +1,5 @@
 #include "urtrace/io/format.hpp"
 
-#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -10,6 +9,7 @@
 #include <sstream>
 #include <system_error>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "urtrace/error.hpp"
@@ -49,31 +49,43 @@ std::vector<double> parse_number_list(std::string_view argument, std::string_vie
 }
 
 void write_file_atomic(const std::filesystem::path& path, std::string_view content) {
-  // a name of its own per call (the pid and a counter), so that two threads writing one path
-  // never share a temporary file
-  static std::atomic<unsigned long> serial{0};
-  std::string name = ".";
-  name += path.filename().string();
-  name += ".tmp";
-  name += std::to_string(::getpid());
-  name += "-";
-  name += std::to_string(serial.fetch_add(1));
-  const auto tmp = path.parent_path() / name;
-  auto fail = [&](const std::string& what) {
-    std::error_code ignore;
-    std::filesystem::remove(tmp, ignore);
+  // mkstemp: a fresh name per call (O_CREAT | O_EXCL), so no planted file or symlink at the
+  // temporary name is ever opened, and two writers never share one; rename() then replaces the
+  // final name itself, never a file a symlink there points to
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  std::string tmp = (dir / ("." + path.filename().string() + kTemporaryMarker + "XXXXXX")).string();
+  auto fail = [&](const std::string& what, bool created) {
+    if (created) ::unlink(tmp.c_str());
     throw Error(ErrorKind::Internal, "cannot write " + path.string() + ": " + what);
   };
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail(std::string("cannot create ") + tmp.string() + ": " + std::strerror(errno));
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.close();
-    if (!out) fail(std::string("writing ") + tmp.string() + " failed: " + std::strerror(errno));
+  const int fd = ::mkstemp(tmp.data());
+  if (fd < 0)
+    fail(std::string("cannot create a temporary file in ") + dir.string() + ": " +
+             std::strerror(errno),
+         false);
+  ::fchmod(fd, 0644);
+  const char* p = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = errno;
+      ::close(fd);
+      fail(std::string("writing ") + tmp + " failed: " + std::strerror(err), true);
+    }
+    p += n, left -= std::size_t(n);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) fail("cannot rename " + tmp.string() + " to it: " + ec.message());
+  if (::close(fd) != 0)
+    fail(std::string("closing ") + tmp + " failed: " + std::strerror(errno), true);
+  if (::rename(tmp.c_str(), path.c_str()) != 0)
+    fail("cannot rename " + tmp + " to it: " + std::strerror(errno), true);
+}
+
+bool is_temporary_name(const std::string& name) {
+  const auto at = name.rfind(kTemporaryMarker);
+  return !name.empty() && name[0] == '.' && at != std::string::npos &&
+         name.size() == at + std::strlen(kTemporaryMarker) + 6;
 }
 
 void ensure_directory(const std::filesystem::path& dir) {
@@ -85,6 +97,15 @@ void ensure_directory(const std::filesystem::path& dir) {
   }
   std::filesystem::create_directories(dir, ec);
   if (ec) throw_bad_input("--out: cannot create directory '" + dir.string() + "': " + ec.message());
+}
+
+void begin_run_outputs(const std::filesystem::path& dir) {
+  ensure_directory(dir);
+  std::error_code ec;
+  std::filesystem::remove(dir / "summary.json", ec);
+  if (ec)
+    throw Error(ErrorKind::Internal,
+                "cannot remove " + (dir / "summary.json").string() + ": " + ec.message());
 }
 
 std::string read_file(const std::filesystem::path& path) {

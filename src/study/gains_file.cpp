@@ -35,6 +35,19 @@ Gains load_gains_file(const std::string& path) {
   return read_gains(r, doc, path);
 }
 
+Gains load_gains_file(const std::string& path, ControllerKind controller) {
+  const TomlReader r(path);
+  const toml::table doc = r.parse(read_file(path));
+  Gains g = read_gains(r, doc, path);
+  if (const auto c = r.string(doc, "controller", "gains file"))
+    if (*c != to_string(controller))
+      r.fail(doc.get("controller"),
+             "controller: the gains are for " + *c + ", the run uses " + to_string(controller) +
+                 " (PDC and TDC gains differ in meaning): choose --controller " + *c +
+                 " or gains written for " + to_string(controller));
+  return g;
+}
+
 std::string gains_to_toml(const Gains& g, ControllerKind kind) {
   std::ostringstream s;
   s.precision(17);

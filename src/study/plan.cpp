@@ -193,7 +193,8 @@ PlanOutput plan(const Scenario& s, const PlanRequest& req) {
 }
 
 void write_plan(const std::filesystem::path& dir, const PlanOutput& out) {
-  ensure_directory(dir);
+  // summary.json marks a complete run: removed first, written last
+  begin_run_outputs(dir);
   if (!out.history.empty()) write_file_atomic(dir / "history.csv", tune::history_csv(out.history));
   if (out.interrupted) return;
   write_file_atomic(dir / "path.csv", out.path_csv);

@@ -77,7 +77,9 @@ std::vector<StepRun> run_step_responses(const Scenario& s, const Joints& start,
     throw_bad_input("--duration-s must be positive and finite, got " + std::to_string(duration_s));
   const MjModelPtr model = load_robot(robot, s.plant);
   std::vector<Gains> gains;
-  for (ControllerKind kind : controllers) gains.push_back(scenario_gains(s, kind));
+  for (ControllerKind kind : controllers)
+    gains.push_back(
+        scenario_gains(s, kind, "add one to the scenario (step takes its gains from it)"));
   const Joints target = shape == StepShape::Step
                             ? true_step_target(robot, *model, start, requested, gains)
                             : requested;
@@ -143,7 +145,7 @@ nlohmann::json step_summary(const Scenario& s, const Joints& start,
     nlohmann::json c;
     c["status"] = to_string(r.result.status);
     if (!r.result.detail.empty()) c["detail"] = r.result.detail;
-    c["gains"] = gains_json(scenario_gains(s, r.controller));
+    c["gains"] = gains_json(scenario_gains(s, r.controller, "add one to the scenario"));
     nlohmann::json joints = nlohmann::json::array();
     for (int i = 0; i < 6; ++i) {
       const StepFigures& f = r.figures[i];

@@ -107,11 +107,11 @@ PreparedTrack prepare_track(const Scenario& scenario, ControllerKind controller)
   return p;
 }
 
-Gains scenario_gains(const Scenario& scenario, ControllerKind controller) {
+Gains scenario_gains(const Scenario& scenario, ControllerKind controller, const char* remedy) {
   const auto it = scenario.gains.find(to_string(controller));
   if (it == scenario.gains.end())
     throw_bad_input("scenario '" + scenario.name + "' has no [gains." + to_string(controller) +
-                    "] table: give --gains FILE");
+                    "] table: " + remedy);
   return it->second;
 }
 
@@ -214,7 +214,8 @@ std::string log_csv(const RolloutLog& log) {
 
 void write_track_dir(const std::filesystem::path& dir, const std::string& log_text,
                      const nlohmann::json& summary) {
-  ensure_directory(dir);
+  // summary.json marks a complete run: removed first, written last
+  begin_run_outputs(dir);
   write_file_atomic(dir / "log.csv", log_text);
   write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");
 }

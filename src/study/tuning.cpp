@@ -168,7 +168,8 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
 
 void write_tuning(const std::filesystem::path& dir, const GainTuningResult& r,
                   ControllerKind controller) {
-  ensure_directory(dir);
+  // summary.json marks a complete run: removed first, written last
+  begin_run_outputs(dir);
   write_file_atomic(dir / "history.csv", tune::history_csv(r.tuning.run.history));
   if (r.interrupted()) return;
   write_file_atomic(dir / "gains.toml", gains_to_toml(r.gains, controller));

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "checkpoint.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 
@@ -10,6 +11,11 @@ namespace urtrace::tune {
 namespace {
 
 constexpr const char* kFormat = "urtrace-checkpoint-1";
+
+// value() of a non-string "format" would throw: compare as JSON
+nlohmann::json json_string() {
+  return "";
+}
 
 GenerationRecord record(const Algorithm& a, int generation, long evaluations, double elapsed) {
   GenerationRecord r;
@@ -92,9 +98,10 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
       throw_bad_input("--resume: '" + options.checkpoint.string() +
                       "' is not a checkpoint: " + e.what());
     }
-    if (cp.value("format", "") != kFormat)
+    if (!cp.is_object() || cp.value("format", json_string()) != kFormat)
       throw_bad_input("--resume: '" + options.checkpoint.string() +
                       "' is not a urtrace checkpoint");
+    validate_checkpoint_header(cp, options.checkpoint);
     const std::string diff =
         first_difference(cp.at("fingerprint").at("settings"), fingerprint.at("settings"));
     const std::string pdiff =
@@ -103,6 +110,7 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
       throw_bad_input("--resume: the checkpoint '" + options.checkpoint.string() +
                       "' was written for another run: " + (diff.empty() ? pdiff : diff));
     if (algorithm.resumable()) {
+      validate_checkpoint(cp, settings, problem, options.checkpoint);
       algorithm.restore(cp.at("algorithm"));
       for (const auto& r : cp.at("history")) result.history.push_back(from_json(r));
       generation = result.history.back().generation;

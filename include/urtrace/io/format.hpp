@@ -15,10 +15,22 @@ namespace urtrace {
 std::vector<double> parse_number_list(std::string_view argument, std::string_view text,
                                       std::size_t count);
 
-/// Writes `content` to `path` through a temporary file in the same directory (one per call) and a
-/// rename, so a reader sees either the old file or the whole new one. On failure throws
-/// Error(Internal) "cannot write PATH: why", leaving the old file as it was and no temporary file.
+/// What every temporary file's name holds: `.NAME.tmp-XXXXXX` (mkstemp's six characters).
+inline constexpr const char* kTemporaryMarker = ".tmp-";
+
+/// Writes `content` to `path` through a temporary file in the same directory, created with mkstemp
+/// (O_CREAT | O_EXCL: never an existing file or symlink), and a rename over `path` (which
+/// replaces a symlink there instead of following it), so a reader sees either the old file or the
+/// whole new one. On failure throws Error(Internal) "cannot write PATH: why", leaving the old file
+/// as it was and no temporary file.
 void write_file_atomic(const std::filesystem::path& path, std::string_view content);
+
+/// True for a name write_file_atomic() gives its temporaries (`.NAME.tmp-XXXXXX`).
+bool is_temporary_name(const std::string& name);
+
+/// Prepares `dir` for a run's outputs: creates it (ensure_directory) and removes its
+/// summary.json, the marker of a complete run that every writer writes last.
+void begin_run_outputs(const std::filesystem::path& dir);
 
 /// Creates `dir` (and parents) if missing; throws Error(BadInput) if it exists as a non-directory
 /// or cannot be created.

@@ -80,6 +80,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source);
 
 /// Gains from a TOML file with kp, kd, ki arrays of six values (and optionally `controller`).
 Gains load_gains_file(const std::string& path);
+/// The same, for a run of `controller`: a file whose `controller` key names another is refused
+/// (Error(BadInput) with file, line and both names), since PDC and TDC gains differ in meaning.
+Gains load_gains_file(const std::string& path, ControllerKind controller);
 
 /// TOML text of gains, as load_gains_file() reads them back.
 std::string gains_to_toml(const Gains& gains, ControllerKind kind);

@@ -21,7 +21,8 @@ using PreparedTrack = TrackingModel;
 PreparedTrack prepare_track(const Scenario& scenario, ControllerKind controller);
 
 /// The scenario's gains for `controller`; throws Error(BadInput) if it has none.
-Gains scenario_gains(const Scenario& scenario, ControllerKind controller);
+Gains scenario_gains(const Scenario& scenario, ControllerKind controller,
+                     const char* remedy = "give --gains FILE");
 
 struct TrackRun {
   RolloutResult result;
