@@ -2,3 +2,5 @@ add_executable(urtrace_cli main.cpp commands.cpp commands_track.cpp commands_tun
 set_target_properties(urtrace_cli PROPERTIES OUTPUT_NAME urtrace)
 target_link_libraries(urtrace_cli PRIVATE urtrace CLI11::CLI11 nlohmann_json::nlohmann_json
                                           urtrace_warnings)
+# `cmake --install` puts the CLI beside the library
+install(TARGETS urtrace_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -92,13 +92,21 @@ void add_kinematics_commands(CLI::App& app) {
     const RobotModel& robot = robot_model(ik->robot);
     const BaseFrame frame = frame_from(ik->frame);
     const auto v = parse_number_list("--pose", ik->pose, 6);
+    for (int i = 0; i < 6; ++i) {
+      const double limit = i < 3 ? kMaxLengthM : kMaxAngleRad;
+      if (std::abs(v[std::size_t(i)]) > limit)
+        throw_bad_input("--pose: value " + std::to_string(i + 1) + " = " +
+                        format_number(v[std::size_t(i)]) + (i < 3 ? " m" : " rad") +
+                        " lies beyond ±" + format_number(limit) + (i < 3 ? " m" : " rad"));
+    }
     Pose target;
     target.p = Vec3(v[0], v[1], v[2]);
     const Vec3 r(v[3], v[4], v[5]);
     target.R = ik->rpy ? rotation_from_rpy(r) : rotation_from_rotvec(r);
     IkOptions options;
     if (!ik->seed.empty()) options.seed = joints_from("--seed", ik->seed);
-    const IkResult result = inverse_kinematics(robot, pose_from_frame(target, frame), options);
+    const IkResult result = naming_flags(
+        [&] { return inverse_kinematics(robot, pose_from_frame(target, frame), options); });
     std::cout << ik_json(robot, target, frame, result).dump(2) << "\n";
     if (result.status == IkStatus::Unreachable)
       throw_infeasible("pose unreachable: " + result.reason);

@@ -33,12 +33,23 @@ void print_progress(const char* what, const tune::Progress& progress);
 
 /// The CLI flag of each library setting a user sets on the command line (field → flag).
 inline const std::map<std::string, std::string>& setting_flags() {
-  static const std::map<std::string, std::string> flags{
-      {"np", "--np"},         {"generations", "--generations"}, {"cr", "--cr"},
-      {"f", "--f"},           {"algorithm", "--algorithm"},     {"fitness", "--fitness"},
-      {"params", "--params"}, {"bounds", "--bounds"},           {"threads", "--threads"},
-      {"resume", "--resume"}, {"checkpoint", "--out"},          {"tune", "--tune"},
-      {"mode", "--mode"},     {"controller", "--controller"}};
+  static const std::map<std::string, std::string> flags{{"np", "--np"},
+                                                        {"generations", "--generations"},
+                                                        {"cr", "--cr"},
+                                                        {"f", "--f"},
+                                                        {"algorithm", "--algorithm"},
+                                                        {"fitness", "--fitness"},
+                                                        {"params", "--params"},
+                                                        {"bounds", "--bounds"},
+                                                        {"threads", "--threads"},
+                                                        {"resume", "--resume"},
+                                                        {"checkpoint", "--out"},
+                                                        {"tune", "--tune"},
+                                                        {"mode", "--mode"},
+                                                        {"controller", "--controller"},
+                                                        {"seed", "--seed"},
+                                                        {"pose", "--pose"},
+                                                        {"out", "--out"}};
   return flags;
 }
 

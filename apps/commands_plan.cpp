@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
 #include "urtrace/io/run_directory.hpp"
 #include "urtrace/study/plan.hpp"
 
@@ -69,10 +70,10 @@ void add_plan_commands(CLI::App& app) {
                   "interrupted; the checkpoint is in " + o->out + ": continue with --resume");
     const auto& j = out.summary;
     std::printf("%s %s: %s, length %.4f m, min clearance %.4f m, final error %.4g m -> %s\n",
-                s.name.c_str(), j["mode"].get<std::string>().c_str(),
+                printable(s.name).c_str(), j["mode"].get<std::string>().c_str(),
                 j["status"].get<std::string>().c_str(), j["path_length_m"].get<double>(),
                 j["min_clearance_m"].get<double>(), j["final_error_m"].get<double>(),
-                o->out.c_str());
+                printable(o->out).c_str());
   });
 }
 

@@ -48,11 +48,11 @@ nlohmann::json track_to_dir(const Scenario& s, const TrackRequest& request,
 
 void print_track_line(const nlohmann::json& j, const std::filesystem::path& out) {
   const auto& m = j["metrics"];
-  std::cout << j["scenario"]["name"].get<std::string>() << " " << j["controller"].get<std::string>()
-            << ": " << j["status"].get<std::string>() << ", ec_max "
-            << micro(m["ec_max_m"].get<double>()) << ", ec_mean "
+  std::cout << printable(j["scenario"]["name"].get<std::string>()) << " "
+            << j["controller"].get<std::string>() << ": " << j["status"].get<std::string>()
+            << ", ec_max " << micro(m["ec_max_m"].get<double>()) << ", ec_mean "
             << micro(m["ec_mean_m"].get<double>()) << ", IAE " << m["iae"].get<double>()
-            << " m s -> " << out.string() << "\n";
+            << " m s -> " << printable(out.string()) << "\n";
 }
 
 // --master auto|N as kAutoMaster or a 0-based joint
@@ -157,7 +157,14 @@ void add_track_commands(CLI::App& app) {
       kinds = {ControllerKind::Pdc, ControllerKind::Tdc};
     else
       kinds = {controller_from(st->controller)};
-    const auto runs = run_step_responses(s, start, target, shape, st->duration_s, kinds);
+    const auto runs = [&] {
+      try {
+        return run_step_responses(s, start, target, shape, st->duration_s, kinds);
+      } catch (const Error& e) {
+        if (e.field() == "duration_s") throw e.renamed("--duration-s");
+        throw;
+      }
+    }();
     const std::filesystem::path out(st->out);
     RunDirectory dir(out, "step");
     // summary.json marks a complete run: removed first, written last

@@ -110,12 +110,12 @@ void add_tune_commands(CLI::App& app) {
     }
     const auto& m = out.summary["metrics"];
     std::printf("%s %s tuned by %s: best %s %.6g (hand gains %.6g), ec_max %.3g um -> %s\n",
-                s.name.c_str(), to_string(r.controller), a.algorithm.c_str(), to_string(r.fitness),
-                out.tuning.run.best_f,
+                printable(s.name).c_str(), to_string(r.controller), a.algorithm.c_str(),
+                to_string(r.fitness), out.tuning.run.best_f,
                 out.summary["tuning"]["hand_gains"].is_null()
                     ? NAN
                     : out.summary["tuning"]["hand_gains"]["fitness"].get<double>(),
-                m["ec_max_m"].get<double>() * 1e6, o->out.c_str());
+                m["ec_max_m"].get<double>() * 1e6, printable(o->out).c_str());
   });
 }
 

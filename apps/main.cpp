@@ -8,8 +8,26 @@
 
 #include "commands.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
 #include "urtrace/robot/mjcf.hpp"
 #include "urtrace/version.hpp"
+
+namespace {
+
+// one line on stderr, with the user's strings in it escaped
+int report(const std::string& message, int code) {
+  std::fprintf(stderr, "urtrace: %s\n", urtrace::printable(message).c_str());
+  return code;
+}
+
+// the first argument that is no option: the command a user typed
+std::string first_word(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (argv[i][0] != '-') return argv[i];
+  return "";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   urtrace::install_mujoco_message_handlers();
@@ -33,14 +51,18 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "urtrace: %s\n", e.what());
-    return 2;
+    const std::string word = first_word(argc, argv);
+    if (app.get_subcommands().empty() && !word.empty()) {
+      std::string known;
+      for (const CLI::App* sub : app.get_subcommands({}))
+        known += (known.empty() ? "" : ", ") + sub->get_name();
+      return report("unknown command '" + word + "' (known: " + known + ")", 2);
+    }
+    return report(e.what(), 2);
   } catch (const urtrace::Error& e) {
-    std::fprintf(stderr, "urtrace: %s\n", e.what());
-    return e.exit_code();
+    return report(e.what(), e.exit_code());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "urtrace: internal error: %s\n", e.what());
-    return 1;
+    return report(std::string("internal error: ") + e.what(), 1);
   }
   return 0;
 }

@@ -15,6 +15,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/robot/kinematics.hpp"
 #include "urtrace/robot/robot_model.hpp"
 
 namespace urtrace {
@@ -63,7 +64,9 @@ class TomlReader {
     // an integer literal beyond ±2^53 has no exact double: toml++ gives none, take the nearest
     const double v =
         n->is_integer() ? double(n->value<std::int64_t>().value()) : n->value<double>().value();
-    if (!std::isfinite(v)) fail(n, ctx + "." + std::string(key) + " must be finite");
+    if (!std::isfinite(v))
+      fail(n, ctx + "." + std::string(key) + " must be finite, got " + format_number(v));
+    bounded(n, ctx + "." + std::string(key), v);
     return v;
   }
 
@@ -102,7 +105,9 @@ class TomlReader {
       if (!e.is_number()) fail(&e, what + " must hold numbers only");
       v.push_back(e.is_integer() ? double(e.value<std::int64_t>().value())
                                  : e.value<double>().value());
-      if (!std::isfinite(v.back())) fail(&e, what + " must hold finite numbers");
+      if (!std::isfinite(v.back()))
+        fail(&e, what + " must hold finite numbers, got " + format_number(v.back()));
+      bounded(&e, what, v.back());
     }
     return v;
   }
@@ -155,6 +160,22 @@ class TomlReader {
   }
 
  private:
+  // lengths (keys ending in _m) and angles (_rad) within what the arithmetic keeps exact
+  void bounded(const toml::node* n, const std::string& what, double v) const {
+    auto ends = [&](std::string_view suffix) {
+      const auto at = what.rfind(suffix);
+      return at != std::string::npos &&
+             (at + suffix.size() == what.size() || what[at + suffix.size()] == '[' ||
+              what[at + suffix.size()] == ' ');
+    };
+    if (ends("_m") && !(std::abs(v) <= kMaxLengthM))
+      fail(n, what + " = " + format_number(v) + " m lies beyond ±" + format_number(kMaxLengthM) +
+                  " m, far outside any arm's reach");
+    if (ends("_rad") && !(std::abs(v) <= kMaxAngleRad))
+      fail(n, what + " = " + format_number(v) + " rad lies beyond ±" + format_number(kMaxAngleRad) +
+                  " rad (a double holds no finer angle there)");
+  }
+
   std::string source_;
 };
 

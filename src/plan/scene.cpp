@@ -50,6 +50,9 @@ PlanScene make_scene(const PlanSpec& p, PlanMode mode, const SceneInputs& in) {
   sc.spec = &p;
   sc.mode = mode;
   for (const Obstacle& o : p.obstacles) o.validate();
+  // no obstacle, no clearance to report (and nothing for a potential field to do)
+  if (p.obstacles.empty())
+    throw_bad_setting("obstacles", "obstacles: a plan needs at least one obstacle");
   if (mode == PlanMode::Contour) {
     if (!in.contour) throw_bad_input("plan --mode contour: the scenario has no [contour]");
     sc.contour = in.contour;
@@ -57,10 +60,11 @@ PlanScene make_scene(const PlanSpec& p, PlanMode mode, const SceneInputs& in) {
     refuse_inside(p.obstacles, sc.contour->point_at(sc.contour->length_m()), "the contour's end");
     return sc;
   }
-  if (!p.goal_m) throw_bad_input("[plan] needs goal_m");
+  if (!p.goal_m)
+    throw_bad_setting("goal_m", std::string("goal_m: ") + to_string(mode) + " mode needs a goal");
   sc.goal = *p.goal_m;
   if (mode == PlanMode::Point) {
-    if (!p.start_m) throw_bad_input("[plan] needs start_m");
+    if (!p.start_m) throw_bad_setting("start_m", "start_m: point mode needs a start");
     sc.start = *p.start_m;
     refuse_inside(p.obstacles, sc.start, "the start");
     refuse_inside(p.obstacles, sc.goal, "the goal");
@@ -72,7 +76,8 @@ PlanScene make_scene(const PlanSpec& p, PlanMode mode, const SceneInputs& in) {
   if (in.start_q) {
     sc.q_start = *in.start_q;
   } else {
-    if (!p.start_m) throw_bad_input("[plan] whole-arm needs [start] q_rad or start_m");
+    if (!p.start_m)
+      throw_bad_setting("start_m", "start_m: whole-arm mode needs start_m or [start] q_rad");
     IkOptions o;
     o.seed = default_seed(*p.start_m);
     const IkResult ik = inverse_kinematics(robot, {*p.start_m, in.tool_rotation}, o);

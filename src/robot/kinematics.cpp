@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 
 namespace urtrace {
@@ -148,6 +149,14 @@ std::string IkBranch::label() const {
 }
 
 IkResult inverse_kinematics(const RobotModel& m, const Pose& pose, const IkOptions& options) {
+  if (!pose.p.allFinite() || !pose.R.allFinite())
+    throw_bad_setting("pose", "pose: every entry must be finite");
+  if (options.seed)
+    for (int j = 0; j < 6; ++j)
+      if (!(std::abs((*options.seed)[j]) <= kMaxAngleRad))
+        throw_bad_setting("seed", "seed: q" + std::to_string(j + 1) + " = " +
+                                      format_number((*options.seed)[j]) + " rad lies beyond ±" +
+                                      format_number(kMaxAngleRad) + " rad");
   IkResult out;
   Failure failure;
   bool wrist_singular = false;

@@ -51,6 +51,10 @@ void ContourReferenceSpec::validate() const {
   if (!(duration_s > 0 && std::isfinite(duration_s)))
     throw_bad_setting("duration_s",
                       "duration_s must be positive and finite, got " + num(duration_s));
+  if (duration_s < dt_s)
+    throw_bad_setting("duration_s", "duration_s: " + num(duration_s) +
+                                        " s is shorter than one control period (" + num(dt_s) +
+                                        " s): a contour needs two samples at least");
   if (duration_s / dt_s + 1 > double(kMaxSamples))
     throw_bad_setting("duration_s", "duration_s: " + num(duration_s) + " s at " + num(1 / dt_s) +
                                         " Hz is more than " + std::to_string(kMaxSamples) +
@@ -296,6 +300,10 @@ Reference make_step_reference(const RobotModel& robot, const mjModel& plant, con
   double move_s = 0;
   if (shape == StepShape::Ramp)
     for (int j = 0; j < 6; ++j) move_s = std::max(move_s, std::abs(delta[j]) / robot.speed_max[j]);
+  if (!(duration_s > 0 && duration_s / dt_s + 1 <= double(kMaxSamples)))
+    throw_bad_setting("duration_s", "duration_s: " + num(duration_s) + " s at " + num(1 / dt_s) +
+                                        " Hz is not a positive run of at most " +
+                                        std::to_string(kMaxSamples) + " samples");
   const int arrival = std::max(1, static_cast<int>(std::ceil(move_s / dt_s - 1e-9)));
   const int n = std::max(static_cast<int>(std::llround(duration_s / dt_s)), arrival) + 1;
   Reference ref;

@@ -84,7 +84,35 @@ nlohmann::json obstacles_json(const std::vector<Obstacle>& obstacles) {
 
 }  // namespace
 
+namespace {
+
+// the [plan] keys a planner's settings error can be about
+bool is_plan_key(const std::string& field) {
+  for (const char* k :
+       {"start_m", "goal_m", "k_r", "k_a", "k_o", "influence_m", "gnron_n", "step_m", "tolerance_m",
+        "max_iterations", "margin_m", "escapes", "contour_samples", "grid_points"})
+    if (field == k) return true;
+  return false;
+}
+
+PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req);
+
+}  // namespace
+
 PlanOutput plan(const Scenario& s, const PlanRequest& req) {
+  try {
+    return plan_unnamed(s, req);
+  } catch (const Error& e) {
+    if (e.kind() != ErrorKind::BadInput) throw;
+    if (e.field() == "obstacles") throw e.renamed(s.source + ": [[obstacles]]");
+    if (!is_plan_key(e.field())) throw;
+    throw e.renamed(scenario_key_location(s, "plan", e.field()));
+  }
+}
+
+namespace {
+
+PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
   if (!s.has_plan) throw_bad_input("scenario '" + s.name + "' has no [plan] table");
   const PlanMode mode = req.mode.value_or(s.plan.mode);
   if (req.tune && mode == PlanMode::WholeArm)
@@ -191,6 +219,8 @@ PlanOutput plan(const Scenario& s, const PlanRequest& req) {
   }
   return out;
 }
+
+}  // namespace
 
 void write_plan(const std::filesystem::path& dir, const PlanOutput& out) {
   // summary.json marks a complete run: removed first, written last

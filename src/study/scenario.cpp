@@ -39,7 +39,10 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c) {
     c.center_m = r.required_vec3(t, "center_m", ctx);
     c.radius_m = r.positive(t, "radius_m", ctx);
     c.normal = r.vec3(t, "normal", ctx).value_or(Vec3::UnitZ());
-    if (!(c.normal.norm() > 1e-9)) r.fail(t.get("normal"), ctx + ".normal must be non-zero");
+    if (!(c.normal.norm() > 1e-9) || !(c.normal.cwiseAbs().maxCoeff() <= 1e3))
+      r.fail(t.get("normal"), ctx + ".normal must be non-zero with components within ±1000, got (" +
+                                  num(c.normal.x()) + ", " + num(c.normal.y()) + ", " +
+                                  num(c.normal.z()) + ")");
     c.start_angle_rad = r.number(t, "start_angle_rad", ctx).value_or(0.0);
     const std::string dir = r.string(t, "direction", ctx).value_or("ccw");
     if (dir != "ccw" && dir != "cw")
@@ -361,6 +364,21 @@ Contour ContourSpec::build() const {
   throw Error(ErrorKind::Internal, "unknown contour type");
 }
 
+std::string scenario_key_location(const Scenario& s, const std::string& table,
+                                  const std::string& key) {
+  std::string where = s.source;
+  try {
+    const toml::table doc = toml::parse(s.text, s.source);
+    const toml::node* t = doc.get(table);
+    const toml::node* n = t && t->is_table() ? t->as_table()->get(key) : nullptr;
+    const toml::node* at = n ? n : t;
+    if (at && at->source().begin.line > 0) where += ":" + std::to_string(at->source().begin.line);
+  } catch (const toml::parse_error&) {
+    // a scenario made in code has no text to point into
+  }
+  return where + ": [" + table + "]." + key;
+}
+
 Scenario parse_scenario(const std::string& text, const std::string& source) {
   const TomlReader r(source);
   const toml::table doc = r.parse(text);
@@ -398,8 +416,13 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   // the samples a run holds, named where the user set the duration
   if (s.has_contour) {
     const double samples = (s.contour.duration_s + s.rollout.settle_s) / s.plant.timestep_s + 1;
+    const toml::table* c = doc.get("contour")->as_table();
+    if (s.contour.duration_s < s.plant.timestep_s)
+      r.fail(c->get("duration_s"), "[contour].duration_s: " + num(s.contour.duration_s) +
+                                       " s is shorter than one control period (" +
+                                       num(s.plant.timestep_s) +
+                                       " s): a contour needs two samples at least");
     if (samples > double(kMaxSamples)) {
-      const toml::table* c = doc.get("contour")->as_table();
       r.fail(c->get("duration_s"),
              "[contour].duration_s: " + num(s.contour.duration_s) + " s (and " +
                  num(s.rollout.settle_s) + " s of settling) at " + num(1 / s.plant.timestep_s) +
@@ -423,6 +446,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       s.plan.obstacles.push_back(read_obstacle(r, *e.as_table(), i));
     }
   }
+  if (s.has_plan && s.plan.obstacles.empty())
+    r.fail(doc.get("plan"),
+           "[plan] needs at least one [[obstacles]] entry: without one there is "
+           "no clearance to report and nothing for the field to avoid");
   if (!s.has_contour && !s.has_plan)
     r.fail(&doc, "the scenario needs a [contour] table (to track) or a [plan] table (to plan)");
 

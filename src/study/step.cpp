@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
 #include "urtrace/sim/reference.hpp"
 #include "urtrace/study/track.hpp"
 
@@ -74,7 +75,13 @@ std::vector<StepRun> run_step_responses(const Scenario& s, const Joints& start,
         throw_infeasible("step: joint " + std::to_string(j + 1) + " value " +
                          std::to_string(v / kDeg) + " deg lies outside its limits");
   if (!(duration_s > 0) || !std::isfinite(duration_s))
-    throw_bad_input("--duration-s must be positive and finite, got " + std::to_string(duration_s));
+    throw_bad_setting("duration_s",
+                      "duration_s must be positive and finite, got " + format_number(duration_s));
+  if (duration_s / s.plant.timestep_s + 1 > double(kMaxSamples))
+    throw_bad_setting("duration_s", "duration_s: " + format_number(duration_s) + " s at " +
+                                        format_number(1 / s.plant.timestep_s) +
+                                        " Hz is more than " + std::to_string(kMaxSamples) +
+                                        " samples (one hour at 1 kHz), the most urtrace holds");
   const MjModelPtr model = load_robot(robot, s.plant);
   std::vector<Gains> gains;
   for (ControllerKind kind : controllers)

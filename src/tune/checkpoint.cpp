@@ -109,7 +109,7 @@ void validate_checkpoint_header(const json& cp, const std::filesystem::path& sou
   const Checker c(source.string());
   const json& f = c.member(cp, "fingerprint", "");
   for (const char* key : {"settings", "problem"})
-    if (!c.member(f, key, "fingerprint").is_object())
+    if (const json& v = c.member(f, key, "fingerprint"); !v.is_object() && !v.is_null())
       c.fail(std::string("fingerprint.") + key, "must be an object");
 }
 

@@ -5,6 +5,7 @@
 #include <condition_variable>
 #include <mutex>
 #include <numbers>
+#include <system_error>
 #include <thread>
 
 #include "urtrace/error.hpp"
@@ -49,12 +50,25 @@ struct ThreadPoolEvaluator::Pool {
   }
 };
 
-ThreadPoolEvaluator::ThreadPoolEvaluator(int threads) : pool_(new Pool) {
-  if (threads < 1) throw_bad_input("--threads must be at least 1, got " + std::to_string(threads));
-  for (int w = 1; w < threads; ++w) pool_->threads.emplace_back([this, w] { pool_->loop(w); });
+ThreadPoolEvaluator::ThreadPoolEvaluator(int threads) {
+  if (threads < 1 || threads > kMaxThreads)
+    throw_bad_setting("threads", "threads must lie in [1, " + std::to_string(kMaxThreads) +
+                                     "], got " + std::to_string(threads));
+  pool_ = new Pool;
+  try {
+    for (int w = 1; w < threads; ++w) pool_->threads.emplace_back([this, w] { pool_->loop(w); });
+  } catch (const std::system_error& e) {
+    // the system refused a thread: stop the ones started, then say so
+    const std::size_t started = pool_->threads.size() + 1;
+    stop_workers();
+    throw Error(ErrorKind::BadInput,
+                "threads: the system started only " + std::to_string(started) + " of " +
+                    std::to_string(threads) + " worker threads (" + e.what() + "): ask for fewer",
+                "threads");
+  }
 }
 
-ThreadPoolEvaluator::~ThreadPoolEvaluator() {
+void ThreadPoolEvaluator::stop_workers() {
   {
     std::lock_guard lock(pool_->mutex);
     pool_->stop = true;
@@ -62,6 +76,11 @@ ThreadPoolEvaluator::~ThreadPoolEvaluator() {
   pool_->start.notify_all();
   for (auto& t : pool_->threads) t.join();
   delete pool_;
+  pool_ = nullptr;
+}
+
+ThreadPoolEvaluator::~ThreadPoolEvaluator() {
+  stop_workers();
 }
 
 int ThreadPoolEvaluator::workers() const {

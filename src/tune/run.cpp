@@ -148,7 +148,9 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
     finish_generation();
   }
   while (!algorithm.finished(generation)) {
-    if (options.stop && options.stop->load()) {
+    // an algorithm that cannot be saved mid-run (pagmo-pso) has done all its work in its first
+    // generation: stopping after it would discard the result, so it finishes (for free)
+    if (options.stop && options.stop->load() && (algorithm.resumable() || generation == 0)) {
       result.interrupted = true;
       break;
     }

@@ -163,8 +163,10 @@ TEST(Settings, IntegersBeyondTheirTypeAreRefusedNotWrapped) {
       << m;
   // an integer literal beyond 2^53 in a float field once ended in "bad optional access": it is
   // read as the nearest double
-  const Scenario s = parse_scenario(scene + "step_m = 9007199254740993\n", "p.toml");
-  EXPECT_EQ(s.plan.descent.step_m, 9007199254740992.0);
+  const std::string obstacle =
+      "[[obstacles]]\ntype = \"sphere\"\ncenter_m = [0.47, 0, 0.3]\nradius_m = 0.05\n";
+  const Scenario s = parse_scenario(scene + "k_a = 9007199254740993\n" + obstacle, "p.toml");
+  EXPECT_EQ(s.plan.field.k_a, 9007199254740992.0);
 }
 
 }  // namespace

@@ -122,12 +122,26 @@ TEST_P(EveryAlgorithm, ResumedRunEqualsTheUninterruptedOne) {
   RunOptions o;
   o.checkpoint = cp;
   o.stop = &stop;
-  o.on_generation = [&stop](const GenerationRecord& r) {
-    if (r.generation == 5) stop = true;  // as SIGINT would, mid-run
+  const bool pso = GetParam() == std::string("pagmo-pso");
+  if (pso) {
+    // pso does all its work in its first generation: a stop after it keeps the whole result
+    o.on_generation = [&stop](const GenerationRecord& r) {
+      if (r.generation == 5) stop = true;
+    };
+    const RunResult kept = solve(f, s, 2, o);
+    EXPECT_FALSE(kept.interrupted);
+    EXPECT_TRUE(same_history(whole, kept));
+    std::filesystem::remove(cp);
+    stop = false;
+  }
+  // as SIGINT would, mid-run (pso: before its one call)
+  const int stop_at = pso ? 0 : 5;
+  o.on_generation = [&stop, stop_at](const GenerationRecord& r) {
+    if (r.generation == stop_at) stop = true;
   };
   const RunResult first = solve(f, s, 2, o);
   ASSERT_TRUE(first.interrupted);
-  ASSERT_EQ(first.history.back().generation, 5);
+  ASSERT_EQ(first.history.back().generation, stop_at);
 
   RunOptions again;
   again.checkpoint = cp;

@@ -39,6 +39,10 @@ void ensure_directory(const std::filesystem::path& dir);
 /// The whole content of a file; throws Error(BadInput) naming the file if it cannot be read.
 std::string read_file(const std::filesystem::path& path);
 
+/// `text` safe to print on a terminal in one line: control characters (newlines, ESC of terminal
+/// escape codes, ...) and DEL as \n, \r, \t or \xHH, a backslash as \\.
+std::string printable(std::string_view text);
+
 /// Shortest round-trip decimal text of `v` (for CSV cells).
 std::string format_double(double v);
 

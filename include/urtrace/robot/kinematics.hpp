@@ -94,7 +94,16 @@ struct IkOptions {
   double singular_tolerance = 1e-9;  ///< |sin q5| below which the wrist counts as singular
 };
 
+/// The largest angle urtrace reads [rad] (rotation vectors, roll-pitch-yaw, joint seeds): beyond
+/// it a double holds an angle no better than about 1e-10 rad, and 2π-equivalents lose meaning.
+constexpr double kMaxAngleRad = 1e6;
+/// The largest coordinate or length urtrace reads [m]: no arm reaches a thousandth of it, and
+/// every product of two stays finite.
+constexpr double kMaxLengthM = 1e3;
+
 /// Every closed-form solution (up to 8, distinct) placing the flange at `pose` (DH frame 0).
+/// Throws Error(BadInput) for a pose with a non-finite entry (field "pose") or a seed with a
+/// non-finite value or one beyond ±kMaxAngleRad (field "seed").
 IkResult inverse_kinematics(const RobotModel& model, const Pose& pose,
                             const IkOptions& options = {});
 

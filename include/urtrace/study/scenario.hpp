@@ -71,6 +71,11 @@ struct Scenario {
   std::string text;  ///< the TOML it was read from
 };
 
+/// Where `[table].key` is set in the scenario's text, for messages: "SOURCE:LINE: [table].key"
+/// (the table's line where the key is absent; no line for a scenario made in code).
+std::string scenario_key_location(const Scenario& scenario, const std::string& table,
+                                  const std::string& key);
+
 /// A built-in scenario by name, or a TOML file by path; throws Error(BadInput) naming the file,
 /// line and key on malformed or invalid input.
 Scenario load_scenario(const std::string& name_or_path);

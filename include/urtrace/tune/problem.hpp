@@ -57,7 +57,11 @@ class BatchEvaluator {
   long evaluations_ = 0;
 };
 
-/// A pool of `threads` workers, each with its own workspace of the problem it evaluates; the
+/// The most worker threads a pool starts (a bound on what a typo can ask of the system).
+constexpr int kMaxThreads = 1024;
+
+/// A pool of `threads` workers (1 to kMaxThreads; Error(BadInput) "threads" otherwise, or when
+/// the system refuses to start them), each with its own workspace of the problem it evaluates; the
 /// calling thread is one of them.
 class ThreadPoolEvaluator final : public BatchEvaluator {
  public:
@@ -70,8 +74,9 @@ class ThreadPoolEvaluator final : public BatchEvaluator {
                 std::vector<double>& fitness) override;
 
  private:
+  void stop_workers();
   struct Pool;
-  Pool* pool_;
+  Pool* pool_ = nullptr;
   const Problem* bound_ = nullptr;  // the problem the workspaces were made for
   std::vector<std::unique_ptr<Workspace>> workspaces_;
 };
