@@ -26,6 +26,9 @@ target_link_libraries(test_tune PRIVATE Pagmo::pagmo)
 urtrace_test(test_apps apps/cli_kinematics_test.cpp apps/cli_track_test.cpp apps/cli_tune_test.cpp
              apps/cli_plan_test.cpp)
 add_dependencies(test_apps urtrace_cli)
+# issue 13's cases: every refusal, checkpoint damage and run-directory hazard, through the CLI
+urtrace_test(test_reliability reliability/cli_reliability_test.cpp)
+add_dependencies(test_reliability urtrace_cli)
 
 # the installed package, used by a project of its own (tests/cmake_export): install the build tree
 # into a prefix inside it, then configure, build and run the consumer against that prefix

@@ -8,6 +8,7 @@
 #include <random>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -75,6 +76,71 @@ inline std::filesystem::path write_temp(const std::string& name, const std::stri
   const std::filesystem::path p = scratch_dir() / name;
   std::ofstream(p) << text;
   return p;
+}
+
+/// `text` (a scenario's TOML) with `key` set to `value` (TOML text) in table `table` ("sim",
+/// "plan"): the key's line replaced, or a line added below the table's header, or the table
+/// appended. An empty `value` removes the key; table "[[obstacles]]" with key "" drops every
+/// obstacle.
+inline std::string edit_scenario(const std::string& text, const std::string& table,
+                                 const std::string& key, const std::string& value) {
+  std::vector<std::string> lines;
+  for (std::size_t at = 0; at <= text.size();) {
+    const std::size_t nl = text.find('\n', at);
+    lines.push_back(text.substr(at, nl == std::string::npos ? std::string::npos : nl - at));
+    if (nl == std::string::npos) break;
+    at = nl + 1;
+  }
+  if (table == "[[obstacles]]") {
+    std::vector<std::string> kept;
+    for (const auto& l : lines) {
+      if (l.rfind("[[obstacles]]", 0) == 0) break;
+      kept.push_back(l);
+    }
+    lines = kept;
+  } else {
+    const std::string header = "[" + table + "]";
+    std::size_t h = lines.size();
+    for (std::size_t i = 0; i < lines.size(); ++i)
+      if (lines[i] == header) h = i;
+    if (h == lines.size()) {
+      lines.push_back(header);
+      if (!value.empty()) lines.push_back(key + " = " + value);
+    } else {
+      std::size_t i = h + 1;
+      bool done = false;
+      for (; i < lines.size() && (lines[i].empty() || lines[i][0] != '['); ++i)
+        if (lines[i].rfind(key + " =", 0) == 0 || lines[i].rfind(key + "=", 0) == 0) {
+          if (value.empty())
+            lines.erase(lines.begin() + std::ptrdiff_t(i));
+          else
+            lines[i] = key + " = " + value;
+          done = true;
+          break;
+        }
+      if (!done && !value.empty())
+        lines.insert(lines.begin() + std::ptrdiff_t(h + 1), key + " = " + value);
+    }
+  }
+  std::string out;
+  for (const auto& l : lines) out += l + "\n";
+  return out;
+}
+
+/// Every file under `dir` with its size and modification time, to tell whether a run left it as
+/// it was (empty if `dir` does not exist).
+inline std::string directory_state(const std::filesystem::path& dir) {
+  std::string s;
+  std::error_code ec;
+  if (!std::filesystem::exists(dir, ec)) return s;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir, ec)) {
+    s += e.path().string();
+    if (e.is_regular_file(ec))
+      s += " " + std::to_string(e.file_size(ec)) + " " +
+           std::to_string(e.last_write_time(ec).time_since_epoch().count());
+    s += "\n";
+  }
+  return s;
 }
 
 inline nlohmann::json read_json(const std::filesystem::path& p) {

@@ -76,6 +76,15 @@ class TomlReader {
                     long long lo, long long hi, long long fallback) const {
     const auto v = number(t, key, ctx);
     if (!v) return fallback;
+    // an integer literal compares exactly (2^53 + 1 is no double)
+    const toml::node* n = t.get(key);
+    if (n->is_integer()) {
+      const std::int64_t i = n->value<std::int64_t>().value();
+      if (i < lo || i > hi)
+        fail(n, ctx + "." + std::string(key) + " must be a whole number in [" + std::to_string(lo) +
+                    ", " + std::to_string(hi) + "], got " + std::to_string(i));
+      return i;
+    }
     if (*v != std::floor(*v) || *v < double(lo) || *v > double(hi))
       fail(t.get(key), ctx + "." + std::string(key) + " must be a whole number in [" +
                            std::to_string(lo) + ", " + std::to_string(hi) + "], got " +

@@ -158,7 +158,7 @@ TEST(Settings, IntegersBeyondTheirTypeAreRefusedNotWrapped) {
                     (void)parse_scenario(scene + "max_iterations = 2147483648\n", "p.toml");
                   }).first;
   EXPECT_NE(m.find("p.toml:5: [plan].max_iterations must be a whole number in [1, 100000000], "
-                   "got 2.14748e+09"),
+                   "got 2147483648"),
             std::string::npos)
       << m;
   // an integer literal beyond 2^53 in a float field once ended in "bad optional access": it is
