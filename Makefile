@@ -14,7 +14,7 @@ PACKAGES := cmake make g++ libeigen3-dev libmujoco-dev libqhull-dev libtomlplusp
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps configure build test test-release test-sanitize demo bench bench-tuners format clean
+.PHONY: deps configure build test test-release test-sanitize demo bench bench-tuners fuzz format clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
@@ -58,6 +58,14 @@ bench: build
 # the README's tuner comparison: every algorithm at the paper's budget, 5 seeds (about 6 minutes)
 bench-tuners: build
 	$(BUILD)/bench/urtrace_bench --benchmark_filter='PaperBudget'
+
+# the scenario fuzzer at length (ctest runs 150 of its cases): 3000 cases, about 10 minutes;
+# FUZZ_SEED picks another set. Findings are listed and their scenarios kept in build/fuzz-findings/
+FUZZ_CASES ?= 3000
+FUZZ_SEED  ?= 2
+fuzz: build
+	$(BUILD)/tests/urtrace_fuzz $(BUILD)/apps/urtrace --cases $(FUZZ_CASES) --seed $(FUZZ_SEED) \
+	  --time-limit-s 60 --memory-mb 1536 --findings $(BUILD)/fuzz-findings
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')

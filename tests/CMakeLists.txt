@@ -45,3 +45,24 @@ add_test(NAME cmake_export
                  "-DEXTRA_PREFIX_PATH=${URTRACE_EXPORT_PREFIX_PATH}" -P ${URTRACE_EXPORT_SCRIPT})
 set_tests_properties(cmake_export_install PROPERTIES FIXTURES_SETUP urtrace_installed TIMEOUT 600)
 set_tests_properties(cmake_export PROPERTIES FIXTURES_REQUIRED urtrace_installed TIMEOUT 600)
+
+# the seeded mutation fuzzer (tests/fuzz): a bounded run in every ctest, a long one in `make fuzz`.
+# Under the sanitizers every case runs an instrumented CLI, so the suite runs fewer cases there.
+add_executable(urtrace_fuzz fuzz/scenario_fuzz.cpp)
+target_link_libraries(urtrace_fuzz PRIVATE urtrace urtrace_warnings)
+add_dependencies(urtrace_fuzz urtrace_cli)
+if(URTRACE_SANITIZE)
+  target_compile_definitions(urtrace_fuzz PRIVATE URTRACE_FUZZ_SANITIZED)
+  set(URTRACE_FUZZ_CASES 25)
+  set(URTRACE_FUZZ_TIME_LIMIT_S 300)
+  set(URTRACE_FUZZ_MEMORY_MB 4096)
+else()
+  set(URTRACE_FUZZ_CASES 150)
+  set(URTRACE_FUZZ_TIME_LIMIT_S 60)
+  set(URTRACE_FUZZ_MEMORY_MB 1536)
+endif()
+add_test(NAME fuzz_scenarios
+         COMMAND urtrace_fuzz $<TARGET_FILE:urtrace_cli> --cases ${URTRACE_FUZZ_CASES} --seed 1
+                 --time-limit-s ${URTRACE_FUZZ_TIME_LIMIT_S} --memory-mb ${URTRACE_FUZZ_MEMORY_MB}
+                 --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
+set_tests_properties(fuzz_scenarios PROPERTIES TIMEOUT 1500 LABELS fuzz)

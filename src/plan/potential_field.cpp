@@ -347,15 +347,16 @@ struct EquilibriumSolver {
 }  // namespace
 
 void FieldParameters::validate() const {
-  auto at_least_zero = [](const char* name, double v) {
-    if (!(v >= 0 && std::isfinite(v)))
-      throw_bad_setting(
-          name, std::string(name) + " must be finite and not negative, got " + format_number(v));
+  // beyond these the field's products overflow to infinity and its gradient to NaN
+  auto at_least_zero = [](const char* name, double v, double most) {
+    if (!(v >= 0 && v <= most))
+      throw_bad_setting(name, std::string(name) + " must lie in [0, " + format_number(most) +
+                                  "], got " + format_number(v));
   };
-  at_least_zero("k_r", k_r);
-  at_least_zero("k_a", k_a);
-  at_least_zero("k_o", k_o);
-  at_least_zero("gnron_n", gnron_n);
+  at_least_zero("k_r", k_r, 1e12);
+  at_least_zero("k_a", k_a, 1e12);
+  at_least_zero("k_o", k_o, 1e12);
+  at_least_zero("gnron_n", gnron_n, 8);
   if (!(influence_m > 0 && std::isfinite(influence_m)))
     throw_bad_setting("influence_m",
                       "influence_m must be positive and finite, got " + format_number(influence_m));

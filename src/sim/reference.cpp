@@ -58,7 +58,7 @@ void ContourReferenceSpec::validate() const {
   if (duration_s / dt_s + 1 > double(kMaxSamples))
     throw_bad_setting("duration_s", "duration_s: " + num(duration_s) + " s at " + num(1 / dt_s) +
                                         " Hz is more than " + std::to_string(kMaxSamples) +
-                                        " samples (one hour at 1 kHz), the most urtrace holds");
+                                        " samples (ten minutes at 1 kHz), the most urtrace holds");
   if (master != kAutoMaster && (master < 0 || master > 5))
     throw_bad_setting("master",
                       "master must be a joint 0-5 or kAutoMaster, got " + std::to_string(master));

@@ -427,7 +427,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
              "[contour].duration_s: " + num(s.contour.duration_s) + " s (and " +
                  num(s.rollout.settle_s) + " s of settling) at " + num(1 / s.plant.timestep_s) +
                  " Hz is more than " + std::to_string(kMaxSamples) +
-                 " samples (one hour at 1 kHz, about 2.2 GB of reference and log), the most "
+                 " samples (ten minutes at 1 kHz, about 1 GB of memory), the most "
                  "urtrace holds");
     }
   }

@@ -81,7 +81,7 @@ std::vector<StepRun> run_step_responses(const Scenario& s, const Joints& start,
     throw_bad_setting("duration_s", "duration_s: " + format_number(duration_s) + " s at " +
                                         format_number(1 / s.plant.timestep_s) +
                                         " Hz is more than " + std::to_string(kMaxSamples) +
-                                        " samples (one hour at 1 kHz), the most urtrace holds");
+                                        " samples (ten minutes at 1 kHz), the most urtrace holds");
   const MjModelPtr model = load_robot(robot, s.plant);
   std::vector<Gains> gains;
   for (ControllerKind kind : controllers)

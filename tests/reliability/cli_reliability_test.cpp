@@ -224,7 +224,7 @@ const std::vector<Case> kCases = {
      {},
      "step --duration-s 1e308 --out {out}",
      2,
-     "--duration-s: 1e+308 s at 1000 Hz is more than 3600000 samples"},
+     "--duration-s: 1e+308 s at 1000 Hz is more than 600000 samples"},
     {"threads_huge",
      "",
      {},

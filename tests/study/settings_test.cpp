@@ -60,7 +60,7 @@ TEST(Settings, EachStructNamesItsFieldAndValue) {
          s.settle_s = 1e308;  // once 0 steps and every metric 0
          s.validate();
        }},
-      {"k_o", "k_o must be finite and not negative, got -2",
+      {"k_o", "k_o must lie in [0, 1e+12], got -2",
        [] {
          FieldParameters f;
          f.k_o = -2;
@@ -135,7 +135,7 @@ TEST(Settings, TheScenarioReaderNamesTheFileLineAndKey) {
   // these once ran as "completed" with no motion or no steps at all
   m = message("duration_s = 2.0", "duration_s = 4294967.296");
   EXPECT_NE(m.find("[contour].duration_s: 4.29497e+06 s (and 0.5 s of settling) at 1000 Hz is more "
-                   "than 3600000 samples"),
+                   "than 600000 samples"),
             std::string::npos)
       << m;
   m = message("rate_hz = 1000.0", "rate_hz = 0.001");

@@ -12,9 +12,11 @@
 
 namespace urtrace {
 
-/// The most samples a reference or rollout may hold: one hour at 1 kHz, about 1.1 GB of reference
-/// and as much of log; beyond it a run is refused rather than left to run out of memory.
-constexpr long long kMaxSamples = 3'600'000;
+/// The most samples a reference or rollout may hold: ten minutes at 1 kHz. `urtrace track` peaks
+/// at about 1.7 kB of memory per sample (reference, log and the log's CSV text), 1 GB at this
+/// limit (measured: 5.9 GB for 3.6 million samples); beyond it a run is refused rather than left
+/// to run out of memory.
+constexpr long long kMaxSamples = 600'000;
 
 /// Where a scenario or caller leaves the master to urtrace (see choose_master_segments()).
 constexpr int kAutoMaster = -1;

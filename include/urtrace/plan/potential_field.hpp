@@ -34,6 +34,7 @@ struct FieldParameters {
   double influence_m = 0.15;                  ///< d0 of the Khatib field
   double gnron_n = 2;  ///< exponent n of ρ_g^n on the repulsive terms (0: none)
   /// Error(BadInput) naming the field and the value unless every setting is in its range.
+  /// Intensities in [0, 1e12] and gnron_n in [0, 8] (beyond them the field overflows).
   void validate() const;
 };
 
