@@ -54,7 +54,10 @@ inline const std::map<std::string, std::string>& setting_flags() {
       {"max_seconds", "--max-seconds"},
       {"stall_generations", "--stall-generations"},
       {"stall_tolerance", "--stall-tolerance"},
-      {"include_scenario_gains", "--include-scenario-gains"}};
+      {"include_scenario_gains", "--include-scenario-gains"},
+      {"seed", "--seed"},
+      {"pose", "--pose"},
+      {"out", "--out"}};
   return flags;
 }
 

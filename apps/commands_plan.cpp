@@ -7,6 +7,8 @@
 
 #include "commands.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/study/plan.hpp"
 
 namespace urtrace::cli {
@@ -55,21 +57,23 @@ void add_plan_commands(CLI::App& app) {
     r.tuning.resume = o->resume;
     r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";
     r.tuning.on_progress = [](const tune::Progress& g) { print_progress("plan --tune", g); };
+    RunDirectory dir(o->out, o->tune ? "plan --tune" : "plan");
     const PlanOutput out = [&] {
       const SigintFlag sigint;
       r.tuning.stop = sigint.flag();
       return naming_flags([&] { return plan(s, r); });
     }();
     write_plan(o->out, out);
+    dir.commit();
     if (out.interrupted)
       throw Error(ErrorKind::Interrupted,
                   "interrupted; the checkpoint is in " + o->out + ": continue with --resume");
     const auto& j = out.summary;
     std::printf("%s %s: %s, length %.4f m, min clearance %.4f m, final error %.4g m -> %s\n",
-                s.name.c_str(), j["mode"].get<std::string>().c_str(),
+                printable(s.name).c_str(), j["mode"].get<std::string>().c_str(),
                 j["status"].get<std::string>().c_str(), j["path_length_m"].get<double>(),
                 j["min_clearance_m"].get<double>(), j["final_error_m"].get<double>(),
-                o->out.c_str());
+                printable(o->out).c_str());
   });
 }
 

@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/study/step.hpp"
 #include "urtrace/study/track.hpp"
 
@@ -47,11 +48,11 @@ nlohmann::json track_to_dir(const Scenario& s, const TrackRequest& request,
 
 void print_track_line(const nlohmann::json& j, const std::filesystem::path& out) {
   const auto& m = j["metrics"];
-  std::cout << j["scenario"]["name"].get<std::string>() << " " << j["controller"].get<std::string>()
-            << ": " << j["status"].get<std::string>() << ", ec_max "
-            << micro(m["ec_max_m"].get<double>()) << ", ec_mean "
+  std::cout << printable(j["scenario"]["name"].get<std::string>()) << " "
+            << j["controller"].get<std::string>() << ": " << j["status"].get<std::string>()
+            << ", ec_max " << micro(m["ec_max_m"].get<double>()) << ", ec_mean "
             << micro(m["ec_mean_m"].get<double>()) << ", IAE " << m["iae"].get<double>()
-            << " m s -> " << out.string() << "\n";
+            << " m s -> " << printable(out.string()) << "\n";
 }
 
 // --master auto|N as kAutoMaster or a 0-based joint
@@ -102,11 +103,13 @@ void add_track_commands(CLI::App& app) {
     // feasibility first: an unreachable contour is the error a user needs, gains or not
     const PreparedTrack prepared = prepare_track(s, request.controller.value_or(s.controller));
     if (!t->gains.empty()) {
-      request.gains = load_gains_file(t->gains);
+      request.gains = load_gains_file(t->gains, request.controller.value_or(s.controller));
       request.gains_source = t->gains;
     }
+    RunDirectory dir(t->out, "track");
     const TrackResult result = track(s, prepared, request);
     write_track(t->out, result);
+    dir.commit();
     print_track_line(result.summary, t->out);
   });
 
@@ -154,14 +157,24 @@ void add_track_commands(CLI::App& app) {
       kinds = {ControllerKind::Pdc, ControllerKind::Tdc};
     else
       kinds = {controller_from(st->controller)};
-    const auto runs = run_step_responses(s, start, target, shape, st->duration_s, kinds);
+    const auto runs = [&] {
+      try {
+        return run_step_responses(s, start, target, shape, st->duration_s, kinds);
+      } catch (const Error& e) {
+        if (e.field() == "duration_s") throw e.renamed("--duration-s");
+        throw;
+      }
+    }();
     const std::filesystem::path out(st->out);
-    ensure_directory(out);
+    RunDirectory dir(out, "step");
+    // summary.json marks a complete run: removed first, written last
+    begin_run_outputs(out);
     for (const auto& r : runs)
       write_file_atomic(out / ("step_" + std::string(to_string(r.controller)) + ".csv"),
                         log_csv(r.log));
     const auto summary = step_summary(s, start, runs);
     write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
+    dir.commit();
     for (const auto& r : runs)
       for (int j = 0; j < 6; ++j) {
         const auto& f = r.figures[j];
@@ -183,13 +196,15 @@ void add_track_commands(CLI::App& app) {
       ->capture_default_str();
   dm->callback([demo_out] {
     const std::filesystem::path root(*demo_out);
+    RunDirectory dir(root, "demo");
     for (const char* name : {"paper-linear", "paper-circular"}) {
       const Scenario s = load_scenario(name);
       for (ControllerKind kind : {ControllerKind::Pdc, ControllerKind::Tdc}) {
-        const auto dir = root / (std::string(name) + "-" + to_string(kind));
+        const auto sub = root / (std::string(name) + "-" + to_string(kind));
         TrackRequest request;
         request.controller = kind;
-        print_track_line(track_to_dir(s, request, dir), dir);
+        print_track_line(track_to_dir(s, request, sub), sub);
+        dir.commit();
       }
     }
   });

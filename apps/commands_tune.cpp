@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/study/tuning.hpp"
 
 namespace urtrace::cli {
@@ -115,12 +116,14 @@ void add_tune_commands(CLI::App& app) {
     r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";
     r.tuning.on_progress = [](const tune::Progress& p) { print_progress("tune", p); };
 
+    RunDirectory dir(o->out, "tune");
     const GainTuningResult out = [&] {
       const SigintFlag sigint;
       r.tuning.stop = sigint.flag();
       return naming_flags([&] { return tune_gains(s, r); });
     }();
     write_tuning(o->out, out, r.controller);
+    dir.commit();
     if (out.interrupted()) {
       throw Error(ErrorKind::Interrupted,
                   "interrupted after generation " +
@@ -133,12 +136,12 @@ void add_tune_commands(CLI::App& app) {
     if (!out.warning.empty()) print_note("tune", "warning: " + out.warning);
     const auto& m = out.summary["metrics"];
     std::printf("%s %s tuned by %s: best %s %.6g (hand gains %.6g), ec_max %.3g um -> %s\n",
-                s.name.c_str(), to_string(r.controller), a.algorithm.c_str(), to_string(r.fitness),
-                out.tuning.run.best_f,
+                printable(s.name).c_str(), to_string(r.controller), a.algorithm.c_str(),
+                to_string(r.fitness), out.tuning.run.best_f,
                 out.summary["tuning"]["hand_gains"].is_null()
                     ? NAN
                     : out.summary["tuning"]["hand_gains"]["fitness"].get<double>(),
-                m["ec_max_m"].get<double>() * 1e6, o->out.c_str());
+                m["ec_max_m"].get<double>() * 1e6, printable(o->out).c_str());
   });
 }
 

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "checkpoint.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 
@@ -10,6 +11,11 @@ namespace urtrace::tune {
 namespace {
 
 constexpr const char* kFormat = "urtrace-checkpoint-1";
+
+// value() of a non-string "format" would throw: compare as JSON
+nlohmann::json json_string() {
+  return "";
+}
 
 GenerationRecord record(const Algorithm& a, int generation, long evaluations, double elapsed) {
   GenerationRecord r;
@@ -130,9 +136,10 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
       throw_bad_input("--resume: '" + options.checkpoint.string() +
                       "' is not a checkpoint: " + e.what());
     }
-    if (cp.value("format", "") != kFormat)
+    if (!cp.is_object() || cp.value("format", json_string()) != kFormat)
       throw_bad_input("--resume: '" + options.checkpoint.string() +
                       "' is not a urtrace checkpoint");
+    validate_checkpoint_header(cp, options.checkpoint);
     const std::string diff =
         first_difference(cp.at("fingerprint").at("settings"), fingerprint.at("settings"));
     const std::string pdiff =
@@ -141,6 +148,7 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
       throw_bad_input("--resume: the checkpoint '" + options.checkpoint.string() +
                       "' was written for another run: " + (diff.empty() ? pdiff : diff));
     if (algorithm.resumable()) {
+      validate_checkpoint(cp, settings, problem, options.checkpoint);
       algorithm.restore(cp.at("algorithm"));
       for (const auto& r : cp.at("history")) result.history.push_back(from_json(r));
       generation = result.history.back().generation;
@@ -216,7 +224,9 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
   }
   while (!algorithm.finished(generation)) {
     if (algorithm.stoppable() && criterion_met()) break;
-    if (options.stop && options.stop->load()) {
+    // an algorithm that cannot be saved mid-run (pagmo-pso) has done all its work in its first
+    // generation: stopping after it would discard the result, so it finishes (for free)
+    if (options.stop && options.stop->load() && (algorithm.resumable() || generation == 0)) {
       result.interrupted = true;
       result.stop_reason = StopReason::Interrupted;
       result.stop_detail = "interrupted after generation " + std::to_string(generation);

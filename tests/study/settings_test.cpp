@@ -60,7 +60,7 @@ TEST(Settings, EachStructNamesItsFieldAndValue) {
          s.settle_s = 1e308;  // once 0 steps and every metric 0
          s.validate();
        }},
-      {"k_o", "k_o must be finite and not negative, got -2",
+      {"k_o", "k_o must lie in [0, 1e+12], got -2",
        [] {
          FieldParameters f;
          f.k_o = -2;
@@ -135,7 +135,7 @@ TEST(Settings, TheScenarioReaderNamesTheFileLineAndKey) {
   // these once ran as "completed" with no motion or no steps at all
   m = message("duration_s = 2.0", "duration_s = 4294967.296");
   EXPECT_NE(m.find("[contour].duration_s: 4.29497e+06 s (and 0.5 s of settling) at 1000 Hz is more "
-                   "than 3600000 samples"),
+                   "than 600000 samples"),
             std::string::npos)
       << m;
   m = message("rate_hz = 1000.0", "rate_hz = 0.001");
@@ -158,13 +158,15 @@ TEST(Settings, IntegersBeyondTheirTypeAreRefusedNotWrapped) {
                     (void)parse_scenario(scene + "max_iterations = 2147483648\n", "p.toml");
                   }).first;
   EXPECT_NE(m.find("p.toml:5: [plan].max_iterations must be a whole number in [1, 100000000], "
-                   "got 2.14748e+09"),
+                   "got 2147483648"),
             std::string::npos)
       << m;
   // an integer literal beyond 2^53 in a float field once ended in "bad optional access": it is
   // read as the nearest double
-  const Scenario s = parse_scenario(scene + "step_m = 9007199254740993\n", "p.toml");
-  EXPECT_EQ(s.plan.descent.step_m, 9007199254740992.0);
+  const std::string obstacle =
+      "[[obstacles]]\ntype = \"sphere\"\ncenter_m = [0.47, 0, 0.3]\nradius_m = 0.05\n";
+  const Scenario s = parse_scenario(scene + "k_a = 9007199254740993\n" + obstacle, "p.toml");
+  EXPECT_EQ(s.plan.field.k_a, 9007199254740992.0);
 }
 
 }  // namespace

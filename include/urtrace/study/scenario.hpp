@@ -76,6 +76,11 @@ struct Scenario {
   std::string text;  ///< the TOML it was read from
 };
 
+/// Where `[table].key` is set in the scenario's text, for messages: "SOURCE:LINE: [table].key"
+/// (the table's line where the key is absent; no line for a scenario made in code).
+std::string scenario_key_location(const Scenario& scenario, const std::string& table,
+                                  const std::string& key);
+
 /// A built-in scenario by name, or a TOML file by path; throws Error(BadInput) naming the file,
 /// line and key on malformed or invalid input.
 Scenario load_scenario(const std::string& name_or_path);
@@ -85,6 +90,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source);
 
 /// Gains from a TOML file with kp, kd, ki arrays of six values (and optionally `controller`).
 Gains load_gains_file(const std::string& path);
+/// The same, for a run of `controller`: a file whose `controller` key names another is refused
+/// (Error(BadInput) with file, line and both names), since PDC and TDC gains differ in meaning.
+Gains load_gains_file(const std::string& path, ControllerKind controller);
 
 /// TOML text of gains, as load_gains_file() reads them back.
 std::string gains_to_toml(const Gains& gains, ControllerKind kind);
