@@ -1,7 +1,7 @@
 find_package(benchmark REQUIRED)
 # OMPL 1.5.2: lower-case package name, no imported target (reference/platform.md pitfalls)
 find_package(ompl REQUIRED)
-add_executable(urtrace_bench bench_kinematics.cpp bench_rollout.cpp bench_tune.cpp bench_plan.cpp
+add_executable(urtrace_bench bench_kinematics.cpp ik_previous.cpp bench_rollout.cpp bench_tune.cpp bench_plan.cpp
                              bench_ompl.cpp)
 target_link_libraries(urtrace_bench PRIVATE urtrace benchmark::benchmark_main Pagmo::pagmo
                                             urtrace_warnings)

@@ -1,11 +1,15 @@
 // Per-call cost of urtrace's closed-form kinematics next to MuJoCo's mj_kinematics on the same
-// generated model, in one run.
+// generated model, and of the inverse kinematics next to its previous implementation, in one run;
+// a randomised FK -> IK round trip over 10^6 configurations inside the joint limits.
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
+#include "ik_previous.hpp"
 #include "urtrace/robot/kinematics.hpp"
 #include "urtrace/robot/mjcf.hpp"
 
@@ -36,16 +40,157 @@ void BM_ForwardKinematics(benchmark::State& state) {
 }
 BENCHMARK(BM_ForwardKinematics);
 
+const std::vector<Pose>& poses() {
+  static const std::vector<Pose> ps = [] {
+    std::vector<Pose> v;
+    for (const auto& q : configurations()) v.push_back(forward_kinematics(robot_model("ur5"), q));
+    return v;
+  }();
+  return ps;
+}
+
 void BM_InverseKinematicsAllSolutions(benchmark::State& state) {
   const RobotModel& robot = robot_model("ur5");
-  std::vector<Pose> poses;
-  for (const auto& q : configurations()) poses.push_back(forward_kinematics(robot, q));
   std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(inverse_kinematics(robot, poses[i++ & 1023]));
+    benchmark::DoNotOptimize(inverse_kinematics(robot, poses()[i++ & 1023]));
   }
 }
 BENCHMARK(BM_InverseKinematicsAllSolutions);
+
+// the same poses through the implementation this one replaced (bench/ik_previous.cpp)
+void BM_InverseKinematicsAllSolutionsPrevious(benchmark::State& state) {
+  const RobotModel& robot = robot_model("ur5");
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(bench::previous_inverse_kinematics(robot, poses()[i++ & 1023]));
+  }
+}
+BENCHMARK(BM_InverseKinematicsAllSolutionsPrevious);
+
+// with a seed, as the reference builder calls it: sorted by distance, equivalents inside limits
+void BM_InverseKinematicsSeeded(benchmark::State& state) {
+  const RobotModel& robot = robot_model("ur5");
+  IkOptions options;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ & 1023;
+    options.seed = configurations()[(k + 1) & 1023];
+    benchmark::DoNotOptimize(inverse_kinematics(robot, poses()[k], options));
+  }
+}
+BENCHMARK(BM_InverseKinematicsSeeded);
+
+double angle_gap(const Joints& a, const Joints& b) {
+  double gap = 0;
+  for (int j = 0; j < 6; ++j) gap = std::max(gap, std::abs(wrap_angle(a[j] - b[j])));
+  return gap;
+}
+
+std::vector<Joints> configurations_within_limits(const RobotModel& robot, int n,
+                                                 std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<Joints> qs(n);
+  for (auto& q : qs)
+    for (int j = 0; j < 6; ++j)
+      q[j] = std::uniform_real_distribution<double>(robot.q_min[j], robot.q_max[j])(rng);
+  return qs;
+}
+
+// 10^6 random configurations inside the UR5's limits: FK -> all IK solutions. A miss is a
+// configuration none of whose solutions equals it (mod 2π, 1e-6 rad); every solution's FK must
+// reproduce the pose. Misses are counted by the singular set they lie near.
+void BM_InverseKinematicsRoundTrip(benchmark::State& state) {
+  const RobotModel& robot = robot_model("ur5");
+  const int n = 1000000;
+  const std::vector<Joints> qs = configurations_within_limits(robot, n, 20261215);
+  double worst_p = 0, worst_r = 0, worst_gap = 0;
+  long misses = 0, misses_singular = 0, unreachable = 0, singular = 0, solutions = 0;
+  long near_wrist = 0, near_elbow = 0, near_shoulder = 0;
+  for (auto _ : state) {
+    for (const Joints& q : qs) {
+      const Pose pose = forward_kinematics(robot, q);
+      const IkResult ik = inverse_kinematics(robot, pose);
+      if (ik.status == IkStatus::Unreachable) {
+        ++unreachable;
+        continue;
+      }
+      singular += ik.status == IkStatus::Singular;
+      solutions += ik.count;
+      double best = INFINITY;
+      for (const IkSolution& s : ik) {
+        const Pose back = forward_kinematics(robot, s.q);
+        worst_p = std::max(worst_p, (back.p - pose.p).cwiseAbs().maxCoeff());
+        worst_r = std::max(worst_r, (back.R - pose.R).cwiseAbs().maxCoeff());
+        best = std::min(best, angle_gap(s.q, q));
+      }
+      worst_gap = std::max(worst_gap, best);
+      // the singular sets where the closed form loses conditioning (reference/ur5.md §2)
+      const Singularity near = classify_singularity(robot, q, 1e-6);
+      near_wrist += near.wrist;
+      near_elbow += near.elbow;
+      near_shoulder += near.shoulder;
+      if (best > 1e-6) {
+        ++misses;
+        misses_singular += near.any();
+      }
+    }
+  }
+  state.counters["configurations"] = n;
+  state.counters["misses"] = double(misses);
+  state.counters["misses_near_singular"] = double(misses_singular);
+  state.counters["unreachable"] = double(unreachable);
+  state.counters["singular_status"] = double(singular);
+  state.counters["near_wrist_1e-6"] = double(near_wrist);
+  state.counters["near_elbow_1e-6"] = double(near_elbow);
+  state.counters["near_shoulder_1e-6"] = double(near_shoulder);
+  state.counters["mean_solutions"] = double(solutions) / n;
+  state.counters["worst_position_m"] = worst_p;
+  state.counters["worst_rotation"] = worst_r;
+  state.counters["worst_generator_gap_rad"] = worst_gap;
+}
+BENCHMARK(BM_InverseKinematicsRoundTrip)->Iterations(1)->Repetitions(1)->Unit(benchmark::kSecond);
+
+// the same 10^6 poses through the previous implementation: the same solutions (count, angles to
+// 1e-9 rad mod 2π, order) and the same branch labels
+void BM_InverseKinematicsMatchesPrevious(benchmark::State& state) {
+  const RobotModel& robot = robot_model("ur5");
+  const int n = 1000000;
+  const std::vector<Joints> qs = configurations_within_limits(robot, n, 20261215);
+  long count_differs = 0, angles_differ = 0, labels_differ = 0, status_differs = 0;
+  double worst = 0;
+  for (auto _ : state) {
+    for (const Joints& q : qs) {
+      const Pose pose = forward_kinematics(robot, q);
+      const IkResult a = inverse_kinematics(robot, pose);
+      const IkResult b = bench::previous_inverse_kinematics(robot, pose);
+      status_differs += a.status != b.status;
+      if (a.count != b.count) {
+        ++count_differs;
+        continue;
+      }
+      bool angles = false, labels = false;
+      for (int i = 0; i < a.count; ++i) {
+        const double gap = angle_gap(a.solutions[i].q, b.solutions[i].q);
+        worst = std::max(worst, gap);
+        angles |= gap > 1e-9;
+        labels |= a.solutions[i].branch.label() != b.solutions[i].branch.label();
+      }
+      angles_differ += angles;
+      labels_differ += labels;
+    }
+  }
+  state.counters["configurations"] = n;
+  state.counters["status_differs"] = double(status_differs);
+  state.counters["count_differs"] = double(count_differs);
+  state.counters["angles_differ"] = double(angles_differ);
+  state.counters["labels_differ"] = double(labels_differ);
+  state.counters["worst_angle_difference_rad"] = worst;
+}
+BENCHMARK(BM_InverseKinematicsMatchesPrevious)
+    ->Iterations(1)
+    ->Repetitions(1)
+    ->Unit(benchmark::kSecond);
 
 void BM_Jacobian(benchmark::State& state) {
   const RobotModel& robot = robot_model("ur5");

@@ -48,30 +48,47 @@ bool same_solution(const Joints& a, const Joints& b) {
   return true;
 }
 
-bool elbow_is_up(const RobotModel& m, const Joints& q) {
-  // shoulder, elbow and wrist: the origins of DH frames 1, 2, 3
-  const Pose f1 = dh_joint(m, 0, q[0]);
-  const Pose f2 = compose(f1, dh_joint(m, 1, q[1]));
-  const Pose f3 = compose(f2, dh_joint(m, 2, q[2]));
-  const Vec3 s = f1.p, e = f2.p, w = f3.p;
-  const Vec3 dir = (w - s).normalized();
-  const Vec3 up = Vec3::UnitZ() - Vec3::UnitZ().dot(dir) * dir;
-  if (up.norm() < 1e-9) return q[2] < 0;  // arm vertical: fall back on the sign of q3
-  return (e - s).dot(up) > 0;
-}
-
-// tracks the least-bad failure over the branches, for the Unreachable message
+// the least-bad failure over the branches, for the Unreachable message; the message is only
+// written once no branch has solved (no string work on the way)
 struct Failure {
+  enum Kind { None, Wrist, Far, Near };
+  Kind kind = None;
   double excess = INFINITY;
-  std::string reason;
-  void offer(double e, std::string r) {
-    if (e < excess) excess = e, reason = std::move(r);
+  double distance_m = 0;  // shoulder-wrist distance of a Far or Near branch
+  void offer(Kind k, double e, double L = 0) {
+    if (e < excess) kind = k, excess = e, distance_m = L;
   }
+  std::string message(double a2, double a3) const;
 };
+
+std::string Failure::message(double a2, double a3) const {
+  switch (kind) {
+    case Wrist:
+      return "the tool orientation cannot be reached: the flange lies " + format_number(excess) +
+             " m too far along the shoulder axis for the wrist";
+    case Far:
+      return "out of reach by " + format_number(excess) + " m: the shoulder-wrist distance " +
+             format_number(distance_m) +
+             " m exceeds |a2| + |a3| = " + format_number(std::abs(a2) + std::abs(a3)) + " m";
+    case Near:
+      return "too close to the shoulder by " + format_number(excess) + " m";
+    case None:
+      break;
+  }
+  return "";
+}
 
 }  // namespace
 
 double wrap_angle(double angle) {
+  // within 3π of zero one exact subtraction (Sterbenz) gives what std::remainder gives
+  if (angle > kPi) {
+    if (angle <= 3 * kPi) return angle - kTwoPi;
+  } else if (angle <= -kPi) {
+    if (angle > -3 * kPi) return angle + kTwoPi;
+  } else {
+    return angle;  // also NaN
+  }
   double w = std::remainder(angle, kTwoPi);  // [-π, π]
   if (w <= -kPi) w += kTwoPi;
   return w;
@@ -148,93 +165,128 @@ std::string IkBranch::label() const {
 }
 
 IkResult inverse_kinematics(const RobotModel& m, const Pose& pose, const IkOptions& options) {
+  // Closed form of reference/ur5.md §2 with the DH chain multiplied out by hand for the UR's
+  // twists (α = π/2, 0, 0, π/2, -π/2, 0): per (q1, q5) branch one atan2 for q6, one for
+  // q2 + q3 + q4, one acos for q3 and one atan2 per elbow for q2; every sine and cosine of an
+  // intermediate angle comes from the quantities it was solved from, not from sin/cos calls.
   IkResult out;
   Failure failure;
   bool wrist_singular = false;
-  const double a2 = m.a[1], a3 = m.a[2], d4 = m.d[3], d6 = m.d[5];
+  const double d1 = m.d[0], a2 = m.a[1], a3 = m.a[2], d4 = m.d[3], d5 = m.d[4], d6 = m.d[5];
   const Mat3& R = pose.R;
   const Vec3& p = pose.p;
+  const double nx = R(0, 0), ny = R(1, 0), nz = R(2, 0);  // x axis of the flange
+  const double sx = R(0, 1), sy = R(1, 1), sz = R(2, 1);  // y axis
+  const double ax = R(0, 2), ay = R(1, 2), az = R(2, 2);  // z axis (tool direction)
 
   // q1 from the wrist centre (frame-5 origin): it must lie outside the shoulder cylinder
-  const Vec3 p05 = p - d6 * R.col(2);
-  const double r = std::hypot(p05.x(), p05.y());
+  const double wx = p.x() - d6 * ax, wy = p.y() - d6 * ay, wz = p.z() - d6 * az;
+  const double r2 = wx * wx + wy * wy;
+  const double r = std::sqrt(r2);
   if (r < std::abs(d4) * (1 - kAcosSlack)) {
     out.excess_m = std::abs(d4) - r;
     out.reason = "inside the shoulder cylinder: the wrist centre is " + format_number(r) +
                  " m from the base axis, less than d4 = " + format_number(std::abs(d4)) + " m";
     return out;
   }
-  const double phi = std::atan2(p05.y(), p05.x());
-  const double psi = std::acos(std::clamp(d4 / r, -1.0, 1.0));
+  const double phi = std::atan2(wy, wx);
+  const double cos_psi = std::clamp(d4 / r, -1.0, 1.0);
+  const double psi = std::acos(cos_psi);
+  // q1 = φ ± ψ + π/2: cos q1 = -sin(φ ± ψ), sin q1 = cos(φ ± ψ)
+  const double cos_phi = r > 0 ? wx / r : 1.0, sin_phi = r > 0 ? wy / r : 0.0;
+  const double sin_psi = r > 0 ? std::sqrt(std::max(0.0, r2 - d4 * d4)) / r : 0.0;
+  const double a2a3 = a2 * a3, a2sq_a3sq = a2 * a2 + a3 * a3;
 
   for (int s1 = 0; s1 < 2; ++s1) {
-    const double q1 = phi + (s1 == 0 ? psi : -psi) + kPi / 2;
-    const double c1 = std::cos(q1), sn1 = std::sin(q1);
+    const double sign1 = s1 == 0 ? 1.0 : -1.0;
+    const double q1 = phi + sign1 * psi + kPi / 2;
+    const double c1 = -(sin_phi * cos_psi + sign1 * cos_phi * sin_psi);
+    const double sn1 = cos_phi * cos_psi - sign1 * sin_phi * sin_psi;
 
     // q5 from the flange position along the shoulder axis
     const double arg5 = (p.x() * sn1 - p.y() * c1 - d4) / d6;
     if (std::abs(arg5) > 1 + kAcosSlack) {
-      failure.offer((std::abs(arg5) - 1) * std::abs(d6),
-                    "the tool orientation cannot be reached: the flange lies " +
-                        format_number((std::abs(arg5) - 1) * std::abs(d6)) +
-                        " m too far along the shoulder axis for the wrist");
+      failure.offer(Failure::Wrist, (std::abs(arg5) - 1) * std::abs(d6));
       continue;
     }
-    const double acos5 = std::acos(std::clamp(arg5, -1.0, 1.0));
+    const double c5 = std::clamp(arg5, -1.0, 1.0);
+    const double acos5 = std::acos(c5);
+    const double abs_sin5 = std::sqrt((1 - c5) * (1 + c5));
+    // the flange axes in frame-1 coordinates that q6 is read from
+    const double u6 = -sx * sn1 + sy * c1, v6 = nx * sn1 - ny * c1;
     for (int s5 = 0; s5 < 2; ++s5) {
       if (s5 == 1 && acos5 == 0) continue;  // both q5 branches coincide
       const double q5 = s5 == 0 ? acos5 : -acos5;
-      const double sin5 = std::sin(q5);
+      const double sin5 = s5 == 0 ? abs_sin5 : -abs_sin5;
 
       // q6 from the x/y axes of T60; free at the wrist singularity
-      double q6;
+      double q6, c6, s6;
       if (std::abs(sin5) < options.singular_tolerance) {
         wrist_singular = true;
         q6 = options.seed ? (*options.seed)[5] : 0.0;
+        c6 = std::cos(q6);
+        s6 = std::sin(q6);
       } else {
-        q6 = std::atan2((-R(0, 1) * sn1 + R(1, 1) * c1) / sin5,
-                        (R(0, 0) * sn1 - R(1, 0) * c1) / sin5);
+        q6 = std::atan2(u6 / sin5, v6 / sin5);
+        const double h = std::hypot(u6, v6);  // |sin q5| up to round-off
+        if (h > 0) {
+          const double k = (sin5 > 0 ? 1.0 : -1.0) / h;
+          c6 = v6 * k;
+          s6 = u6 * k;
+        } else {
+          c6 = std::cos(q6);
+          s6 = std::sin(q6);
+        }
       }
 
+      // frame-4 origin: the wrist centre moved back by d5 along z4 = -(s6·x6 + c6·y6)
+      const double ox = wx + d5 * (s6 * nx + c6 * sx);
+      const double oy = wy + d5 * (s6 * ny + c6 * sy);
+      const double oz = wz + d5 * (s6 * nz + c6 * sz);
+      // x4 = c5·(c6·x6 - s6·y6) - s5·z6; q2 + q3 + q4 is its angle in the x-y plane of frame 1
+      const double x4x = c5 * (c6 * nx - s6 * sx) - sin5 * ax;
+      const double x4y = c5 * (c6 * ny - s6 * sy) - sin5 * ay;
+      const double x4z = c5 * (c6 * nz - s6 * sz) - sin5 * az;
+      const double q234 = std::atan2(x4z, c1 * x4x + sn1 * x4y);
+
       // the planar 2R problem for q2, q3 in the x-y plane of frame 1
-      const Pose t06{p, R};
-      const Pose t14 = compose(compose(inverse(dh_joint(m, 0, q1)), t06),
-                               inverse(compose(dh_joint(m, 4, q5), dh_joint(m, 5, q6))));
-      const double x = t14.p.x(), y = t14.p.y();
+      const double x = c1 * ox + sn1 * oy, y = oz - d1;
       const double L2 = x * x + y * y;
-      const double c3 = (L2 - a2 * a2 - a3 * a3) / (2 * a2 * a3);
+      const double c3 = (L2 - a2sq_a3sq) / (2 * a2a3);
       if (std::abs(c3) > 1 + kAcosSlack) {
         const double L = std::sqrt(L2);
         if (c3 > 0)
-          failure.offer(
-              L - (std::abs(a2) + std::abs(a3)),
-              "out of reach by " + format_number(L - (std::abs(a2) + std::abs(a3))) +
-                  " m: the shoulder-wrist distance " + format_number(L) +
-                  " m exceeds |a2| + |a3| = " + format_number(std::abs(a2) + std::abs(a3)) + " m");
+          failure.offer(Failure::Far, L - (std::abs(a2) + std::abs(a3)), L);
         else
-          failure.offer(std::abs(std::abs(a2) - std::abs(a3)) - L,
-                        "too close to the shoulder by " +
-                            format_number(std::abs(std::abs(a2) - std::abs(a3)) - L) + " m");
+          failure.offer(Failure::Near, std::abs(std::abs(a2) - std::abs(a3)) - L, L);
         continue;
       }
-      const double acos3 = std::acos(std::clamp(c3, -1.0, 1.0));
+      const double c3c = std::clamp(c3, -1.0, 1.0);
+      const double acos3 = std::acos(c3c);
+      const double abs_sin3 = std::sqrt((1 - c3c) * (1 + c3c));
+      const double k2 = a2 + a3 * c3c;
+      // the elbow lies above the shoulder-wrist line when -a2·a3·x·sin q3 > 0 (frame 1's y axis
+      // is the base's z); with the arm vertical (x ≈ 0) fall back on the sign of q3
+      const bool vertical = std::abs(x) < 1e-9 * std::sqrt(L2);
       for (int s3 = 0; s3 < 2; ++s3) {
         const double q3 = s3 == 0 ? acos3 : -acos3;
-        const double q2 = std::atan2(y, x) - std::atan2(a3 * std::sin(q3), a2 + a3 * std::cos(q3));
-        const Pose t34 = compose(inverse(compose(dh_joint(m, 1, q2), dh_joint(m, 2, q3))), t14);
-        const double q4 = std::atan2(t34.R(1, 0), t34.R(0, 0));
+        const double sin3 = s3 == 0 ? abs_sin3 : -abs_sin3;
+        // q2 = atan2(y, x) - atan2(a3·s3, a2 + a3·c3), as one atan2 of the rotated vector
+        const double b = a3 * sin3;
+        const double q2 = std::atan2(k2 * y - b * x, k2 * x + b * y);
 
         Joints q;
-        q << q1, q2, q3, q4, q5, q6;
-        for (int j = 0; j < 6; ++j) q[j] = wrap_angle(q[j]);
+        q << wrap_angle(q1), wrap_angle(q2), wrap_angle(q3), wrap_angle(q234 - q2 - q3),
+            wrap_angle(q5), wrap_angle(q6);
         bool duplicate = false;
-        for (int k = 0; k < out.count; ++k) duplicate |= same_solution(out.solutions[k].q, q);
+        for (int k = 0; k < out.count && !duplicate; ++k)
+          duplicate = same_solution(out.solutions[k].q, q);
         if (duplicate) continue;
 
         IkSolution& sol = out.solutions[out.count++];
         sol.branch.shoulder_left = s1 == 0;
         sol.branch.wrist_flip = q5 < 0;
-        sol.branch.elbow_up = elbow_is_up(m, q);
+        sol.branch.elbow_up = vertical ? q[2] < 0 : -a2a3 * x * sin3 > 0;
         if (options.seed) {
           for (int j = 0; j < 6; ++j)
             q[j] = options.equivalents_inside_limits
@@ -251,7 +303,7 @@ IkResult inverse_kinematics(const RobotModel& m, const Pose& pose, const IkOptio
   if (out.count == 0) {
     out.status = IkStatus::Unreachable;
     out.excess_m = failure.excess;
-    out.reason = failure.reason;
+    out.reason = failure.message(a2, a3);
     return out;
   }
   if (options.seed)
