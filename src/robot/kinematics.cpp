@@ -20,9 +20,6 @@ constexpr double kAcosSlack = 1e-12;
 Pose compose(const Pose& a, const Pose& b) {
   return {a.R * b.p + a.p, a.R * b.R};
 }
-Pose inverse(const Pose& a) {
-  return {-a.R.transpose() * a.p, a.R.transpose()};
-}
 
 // standard DH transform Rz(theta) Tz(d) Tx(a) Rx(alpha)
 Pose dh(double theta, double d, double a, double alpha) {
@@ -39,7 +36,9 @@ Pose dh_joint(const RobotModel& m, int i, double theta) {
 }
 
 bool inside_limits(const RobotModel& m, const Joints& q) {
-  return ((q.array() >= m.q_min.array()) && (q.array() <= m.q_max.array())).all();
+  bool inside = true;
+  for (int j = 0; j < 6; ++j) inside &= q[j] >= m.q_min[j] && q[j] <= m.q_max[j];
+  return inside;
 }
 
 bool same_solution(const Joints& a, const Joints& b) {
@@ -85,7 +84,10 @@ double wrap_angle(double angle) {
   if (angle > kPi) {
     if (angle <= 3 * kPi) return angle - kTwoPi;
   } else if (angle <= -kPi) {
-    if (angle > -3 * kPi) return angle + kTwoPi;
+    if (angle > -3 * kPi) {
+      const double w = angle + kTwoPi;
+      return w == 0 ? -0.0 : w;  // std::remainder keeps the sign of -2π
+    }
   } else {
     return angle;  // also NaN
   }
@@ -97,6 +99,9 @@ double wrap_angle(double angle) {
 double nearest_equivalent(double value, double target, double lo, double hi) {
   const double k0 = std::round((target - value) / kTwoPi);
   double best = value + k0 * kTwoPi;
+  // the nearest equivalent lies within π of the target; inside the limits and clear of the
+  // half-way tie (every other equivalent is then farther than 2π - 3 > 3) it is the answer
+  if (best >= lo && best <= hi && std::abs(best - target) < 3.0 && std::abs(k0) < 1e6) return best;
   double best_gap = INFINITY;
   bool found = false;
   for (int dk = -2; dk <= 2; ++dk) {
@@ -228,7 +233,7 @@ IkResult inverse_kinematics(const RobotModel& m, const Pose& pose, const IkOptio
         s6 = std::sin(q6);
       } else {
         q6 = std::atan2(u6 / sin5, v6 / sin5);
-        const double h = std::hypot(u6, v6);  // |sin q5| up to round-off
+        const double h = std::sqrt(u6 * u6 + v6 * v6);  // |sin q5| up to round-off
         if (h > 0) {
           const double k = (sin5 > 0 ? 1.0 : -1.0) / h;
           c6 = v6 * k;

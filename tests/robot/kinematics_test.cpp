@@ -1,8 +1,11 @@
 #include "urtrace/robot/kinematics.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <random>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -68,6 +71,46 @@ TEST(InverseKinematics, EverySolutionReproducesThePoseAndTheGeneratorIsAmongThem
     EXPECT_LT(worst_r, 1e-9) << name;
     EXPECT_EQ(found, trials) << name << ": worst angle gap " << worst_q;
     RecordProperty(name + "_mean_solutions", std::to_string(double(total_solutions) / trials));
+  }
+}
+
+TEST(InverseKinematics, BranchLabelsMatchTheArmGeometryOfEachSolution) {
+  // the labels from the link frames of each returned solution, not from the solver's algebra:
+  // elbow up = the elbow (frame-2 origin) above the shoulder-wrist line (frames 1 and 3) in the
+  // vertical plane of the arm; shoulder left = the +acos branch of q1 = atan2(wy, wx) ± ψ + π/2
+  // with w the wrist centre (frame-5 origin); wrist flip = q5 < 0
+  std::mt19937_64 rng(20261215);
+  for (const std::string name : {"ur5", "ur10e"}) {
+    const RobotModel& robot = robot_model(name);
+    int checked = 0, up = 0, left = 0;
+    for (int t = 0; t < 2000; ++t) {
+      const IkResult ik =
+          inverse_kinematics(robot, forward_kinematics(robot, testing::random_joints(rng)));
+      for (const IkSolution& s : ik) {
+        const auto f = link_frames(robot, s.q);
+        const Vec3 sh = f[1].p, e = f[2].p, w = f[3].p;
+        const Vec3 dir = (w - sh).normalized();
+        const Vec3 vertical = Vec3::UnitZ() - Vec3::UnitZ().dot(dir) * dir;
+        if (vertical.norm() < 1e-6) continue;  // arm nearly vertical: the label is a convention
+        const double height = (e - sh).dot(vertical.normalized());
+        if (std::abs(height) < 1e-9) continue;  // elbow stretched or folded
+        EXPECT_EQ(s.branch.elbow_up, height > 0) << name << " trial " << t;
+        const Vec3 wc = f[5].p;
+        const double offset = wrap_angle(s.q[0] - std::atan2(wc.y(), wc.x()) - kPi / 2);
+        if (std::abs(offset) > 1e-9 && std::abs(std::abs(offset) - kPi) > 1e-9) {
+          EXPECT_EQ(s.branch.shoulder_left, offset > 0) << name << " trial " << t;
+        }
+        EXPECT_EQ(s.branch.wrist_flip, s.q[4] < 0) << name << " trial " << t;
+        ++checked;
+        up += s.branch.elbow_up;
+        left += s.branch.shoulder_left;
+      }
+    }
+    EXPECT_GT(checked, 10000) << name;
+    EXPECT_GT(up, checked / 4) << name;  // both labels occur
+    EXPECT_LT(up, 3 * checked / 4) << name;
+    EXPECT_GT(left, checked / 4) << name;
+    EXPECT_LT(left, 3 * checked / 4) << name;
   }
 }
 
@@ -190,6 +233,44 @@ TEST(Angles, WrapAndEquivalents) {
   EXPECT_NEAR(nearest_equivalent(0.1, 6.0, -2 * kPi, 2 * kPi), 0.1, 1e-15);
   EXPECT_NEAR(nearest_equivalent(-0.1, 9.0, -2 * kPi, 2 * kPi), -0.1 + 2 * kPi, 1e-15);
   EXPECT_NEAR(nearest_equivalent(-3.0, -3.0, -kPi, kPi), -3.0, 1e-15);
+}
+
+TEST(Angles, FastPathsEqualTheirDefinitions) {
+  // wrap_angle and nearest_equivalent skip std::remainder and the candidate loop near zero; the
+  // results must be the definitions' to the bit
+  const auto wrap_reference = [](double a) {
+    double w = std::remainder(a, 2 * kPi);
+    if (w <= -kPi) w += 2 * kPi;
+    return w;
+  };
+  const auto nearest_reference = [](double value, double target, double lo, double hi) {
+    const double k0 = std::round((target - value) / (2 * kPi));
+    double best = value + k0 * 2 * kPi, best_gap = INFINITY;
+    bool found = false;
+    for (int dk = -2; dk <= 2; ++dk) {
+      const double c = value + (k0 + dk) * (2 * kPi);
+      if (c < lo || c > hi) continue;
+      if (std::abs(c - target) < best_gap) best = c, best_gap = std::abs(c - target), found = true;
+    }
+    return found ? best : value + k0 * (2 * kPi);
+  };
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-20 * kPi, 20 * kPi);
+  for (double a : {0.0, -0.0, kPi, -kPi, 3 * kPi, -3 * kPi, 2 * kPi, -2 * kPi,
+                   std::nextafter(kPi, 4.0), std::nextafter(-kPi, -4.0), 1e300, -1e300})
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(wrap_angle(a)),
+              std::bit_cast<std::uint64_t>(wrap_reference(a)))
+        << a;
+  for (int t = 0; t < 200000; ++t) {
+    const double a = u(rng), b = u(rng) / 4, c = u(rng) / 4;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(wrap_angle(a)),
+              std::bit_cast<std::uint64_t>(wrap_reference(a)))
+        << a;
+    for (const auto& [lo, hi] : {std::pair{-2 * kPi, 2 * kPi}, std::pair{-kPi, kPi},
+                                 std::pair{-HUGE_VAL, HUGE_VAL}, std::pair{0.5, 2.0}})
+      ASSERT_EQ(nearest_equivalent(b, c, lo, hi), nearest_reference(b, c, lo, hi))
+          << b << " " << c << " [" << lo << ", " << hi << "]";
+  }
 }
 
 TEST(Rotations, RotationVectorAndRpyRoundTrip) {
