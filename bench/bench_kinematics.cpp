@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -107,6 +108,7 @@ void BM_InverseKinematicsRoundTrip(benchmark::State& state) {
   double worst_p = 0, worst_r = 0, worst_gap = 0;
   long misses = 0, misses_singular = 0, unreachable = 0, singular = 0, solutions = 0;
   long near_wrist = 0, near_elbow = 0, near_shoulder = 0;
+  Singularity worst_r_at;  // how close the configuration with the worst rotation error is
   for (auto _ : state) {
     for (const Joints& q : qs) {
       const Pose pose = forward_kinematics(robot, q);
@@ -121,7 +123,11 @@ void BM_InverseKinematicsRoundTrip(benchmark::State& state) {
       for (const IkSolution& s : ik) {
         const Pose back = forward_kinematics(robot, s.q);
         worst_p = std::max(worst_p, (back.p - pose.p).cwiseAbs().maxCoeff());
-        worst_r = std::max(worst_r, (back.R - pose.R).cwiseAbs().maxCoeff());
+        const double err_r = (back.R - pose.R).cwiseAbs().maxCoeff();
+        if (err_r > worst_r) {
+          worst_r = err_r;
+          worst_r_at = classify_singularity(robot, q);
+        }
         best = std::min(best, angle_gap(s.q, q));
       }
       worst_gap = std::max(worst_gap, best);
@@ -148,22 +154,111 @@ void BM_InverseKinematicsRoundTrip(benchmark::State& state) {
   state.counters["worst_position_m"] = worst_p;
   state.counters["worst_rotation"] = worst_r;
   state.counters["worst_generator_gap_rad"] = worst_gap;
+  state.counters["worst_rotation_at_sin_q5"] = std::abs(worst_r_at.sin_q5);
+  state.counters["worst_rotation_at_sin_q3"] = std::abs(worst_r_at.sin_q3);
+  state.counters["worst_rotation_at_shoulder_m"] = std::abs(worst_r_at.shoulder_m);
 }
 BENCHMARK(BM_InverseKinematicsRoundTrip)->Iterations(1)->Repetitions(1)->Unit(benchmark::kSecond);
 
+// configurations exactly on the three singular sets (reference/ur5.md §2), 10^5 each. On the
+// wrist set (q5 = 0 or π) axis 6 lines up with axes 2-4 and the arm has a one-parameter self
+// motion: without a seed q6 = 0 picks one member (the generator comes back only if its q6 is 0,
+// and that member may be out of reach: counted as unreachable), with the generator as seed q6 is
+// taken from it and the generator must come back. On the elbow (q3 = 0) and shoulder sets two
+// branches merge and the closed form's acos loses half its digits.
+void BM_InverseKinematicsSingularSets(benchmark::State& state) {
+  const RobotModel& robot = robot_model("ur5");
+  const int n = 100000;
+  std::mt19937_64 rng(20261216);
+  std::uniform_real_distribution<double> u(-std::numbers::pi, std::numbers::pi);
+  long wrist_strict = 0, wrist_unreachable = 0, wrist_seeded_misses = 0, elbow_misses = 0,
+       shoulder_misses = 0, unreachable = 0;
+  double worst_p = 0, worst_r = 0, worst_elbow_gap = 0, worst_shoulder_gap = 0;
+  const auto check = [&](const Joints& q, const IkOptions& o, const auto& equal) {
+    const Pose pose = forward_kinematics(robot, q);
+    const IkResult ik = inverse_kinematics(robot, pose, o);
+    if (ik.status == IkStatus::Unreachable) ++unreachable;
+    bool hit = false;
+    for (const IkSolution& s : ik) {
+      const Pose back = forward_kinematics(robot, s.q);
+      worst_p = std::max(worst_p, (back.p - pose.p).cwiseAbs().maxCoeff());
+      worst_r = std::max(worst_r, (back.R - pose.R).cwiseAbs().maxCoeff());
+      hit |= equal(s.q);
+    }
+    return hit;
+  };
+  for (auto _ : state) {
+    for (int t = 0; t < n; ++t) {
+      Joints q;
+      for (int j = 0; j < 6; ++j) q[j] = u(rng);
+      // wrist: q5 = 0 or π
+      Joints w = q;
+      w[4] = t % 2 == 0 ? 0.0 : std::numbers::pi;
+      const long before = unreachable;
+      wrist_strict += !check(w, {}, [&](const Joints& s) { return angle_gap(s, w) < 1e-6; });
+      wrist_unreachable += unreachable - before;
+      unreachable = before;
+      IkOptions seeded;
+      seeded.seed = w;
+      wrist_seeded_misses +=
+          !check(w, seeded, [&](const Joints& s) { return angle_gap(s, w) < 1e-6; });
+      // elbow: q3 = 0
+      Joints e = q;
+      e[2] = 0;
+      double gap = INFINITY;
+      elbow_misses += !check(e, {}, [&](const Joints& s) {
+        gap = std::min(gap, angle_gap(s, e));
+        return angle_gap(s, e) < 1e-6;
+      });
+      worst_elbow_gap = std::max(worst_elbow_gap, gap);
+      // shoulder: q4 chosen so that a2 c2 + a3 c23 + d5 s234 = 0
+      Joints sh = q;
+      const double c = robot.a[1] * std::cos(q[1]) + robot.a[2] * std::cos(q[1] + q[2]);
+      if (std::abs(c) > robot.d[4]) continue;  // no q4 puts this arm on the shoulder set
+      sh[3] = std::asin(-c / robot.d[4]) - q[1] - q[2];
+      gap = INFINITY;
+      shoulder_misses += !check(sh, {}, [&](const Joints& s) {
+        gap = std::min(gap, angle_gap(s, sh));
+        return angle_gap(s, sh) < 1e-6;
+      });
+      worst_shoulder_gap = std::max(worst_shoulder_gap, gap);
+    }
+  }
+  state.counters["per_set"] = n;
+  state.counters["wrist_generator_not_returned"] = double(wrist_strict);
+  state.counters["wrist_unseeded_unreachable"] = double(wrist_unreachable);
+  state.counters["wrist_seeded_misses"] = double(wrist_seeded_misses);
+  state.counters["elbow_misses"] = double(elbow_misses);
+  state.counters["elbow_worst_gap_rad"] = worst_elbow_gap;
+  state.counters["shoulder_misses"] = double(shoulder_misses);
+  state.counters["shoulder_worst_gap_rad"] = worst_shoulder_gap;
+  state.counters["unreachable"] = double(unreachable);
+  state.counters["worst_position_m"] = worst_p;
+  state.counters["worst_rotation"] = worst_r;
+}
+BENCHMARK(BM_InverseKinematicsSingularSets)
+    ->Iterations(1)
+    ->Repetitions(1)
+    ->Unit(benchmark::kSecond);
+
 // the same 10^6 poses through the previous implementation: the same solutions (count, angles to
-// 1e-9 rad mod 2π, order) and the same branch labels
+// 1e-9 rad mod 2π, order) and the same branch labels, and the previous round-trip errors
 void BM_InverseKinematicsMatchesPrevious(benchmark::State& state) {
   const RobotModel& robot = robot_model("ur5");
   const int n = 1000000;
   const std::vector<Joints> qs = configurations_within_limits(robot, n, 20261215);
   long count_differs = 0, angles_differ = 0, labels_differ = 0, status_differs = 0;
-  double worst = 0;
+  double worst = 0, worst_p = 0, worst_r = 0;  // round-trip errors of the previous IK
   for (auto _ : state) {
     for (const Joints& q : qs) {
       const Pose pose = forward_kinematics(robot, q);
       const IkResult a = inverse_kinematics(robot, pose);
       const IkResult b = bench::previous_inverse_kinematics(robot, pose);
+      for (const IkSolution& s : b) {
+        const Pose back = forward_kinematics(robot, s.q);
+        worst_p = std::max(worst_p, (back.p - pose.p).cwiseAbs().maxCoeff());
+        worst_r = std::max(worst_r, (back.R - pose.R).cwiseAbs().maxCoeff());
+      }
       status_differs += a.status != b.status;
       if (a.count != b.count) {
         ++count_differs;
@@ -186,6 +281,8 @@ void BM_InverseKinematicsMatchesPrevious(benchmark::State& state) {
   state.counters["angles_differ"] = double(angles_differ);
   state.counters["labels_differ"] = double(labels_differ);
   state.counters["worst_angle_difference_rad"] = worst;
+  state.counters["previous_worst_position_m"] = worst_p;
+  state.counters["previous_worst_rotation"] = worst_r;
 }
 BENCHMARK(BM_InverseKinematicsMatchesPrevious)
     ->Iterations(1)

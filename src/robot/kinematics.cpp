@@ -214,13 +214,17 @@ IkResult inverse_kinematics(const RobotModel& m, const Pose& pose, const IkOptio
       failure.offer(Failure::Wrist, (std::abs(arg5) - 1) * std::abs(d6));
       continue;
     }
-    const double c5 = std::clamp(arg5, -1.0, 1.0);
-    const double acos5 = std::acos(c5);
-    const double abs_sin5 = std::sqrt((1 - c5) * (1 + c5));
+    // z6 in frame 1 is (-s5·c234, -s5·s234, c5); its z1 component equals arg5 by the choice of
+    // q1, and its length across z1 gives |sin q5| to full precision near the wrist singularity,
+    // where acos(arg5) would leave a round-off |sin q5| of ~1e-8 and a spurious q6
+    const double c5 = std::clamp(sn1 * ax - c1 * ay, -1.0, 1.0);
+    const double zx = c1 * ax + sn1 * ay;
+    const double abs_sin5 = std::sqrt(zx * zx + az * az);
+    const double acos5 = std::atan2(abs_sin5, c5);
     // the flange axes in frame-1 coordinates that q6 is read from
     const double u6 = -sx * sn1 + sy * c1, v6 = nx * sn1 - ny * c1;
     for (int s5 = 0; s5 < 2; ++s5) {
-      if (s5 == 1 && acos5 == 0) continue;  // both q5 branches coincide
+      if (s5 == 1 && abs_sin5 == 0) continue;  // both q5 branches coincide
       const double q5 = s5 == 0 ? acos5 : -acos5;
       const double sin5 = s5 == 0 ? abs_sin5 : -abs_sin5;
 
