@@ -103,8 +103,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"ik --pose 0.4,0.1,0.3,3.1,0,0 --seed 1,2", "--seed: expected 6"},
         BadInput{"ik --pose 0.4,0.1,1e999,3.1,0,0", "--pose: '1e999' is not a finite number"},
         BadInput{"ik", "--pose is required"}),
-    [](const ::testing::TestParamInfo<BadInput>& info) {
-      return "case" + std::to_string(info.index);
+    [](const ::testing::TestParamInfo<BadInput>& param_info) {
+      return "case" + std::to_string(param_info.index);
     });
 
 }  // namespace
