@@ -162,10 +162,13 @@ constexpr double kMinSegmentS = 0.01;
 // quintic start of a long contour moves the joints by less than an ulp per sample [rad]
 constexpr double kNodeProgress = 1e-9;
 
+// the joint with the largest |v|; ties, within a relative 1e-9 (the IK's round-off, as between
+// the base and wrist 3 of a tool held level), go to the lower joint
 int largest(const Joints& v) {
-  Eigen::Index j;
-  v.cwiseAbs().maxCoeff(&j);  // the first of equal values: ties go to the lower joint
-  return static_cast<int>(j);
+  const double top = v.cwiseAbs().maxCoeff();
+  int j = 0;
+  while (std::abs(v[j]) < (1 - 1e-9) * top) ++j;
+  return j;
 }
 
 // the first sample from which joint j's tangent no longer keeps the sign it starts with (n if

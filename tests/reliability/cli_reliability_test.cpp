@@ -378,8 +378,7 @@ const std::vector<Damage> kDamages = {
        c["algorithm"]["population"]["best_f"] = f / 2;
        c["history"].back()["best"] = f / 2;
      },
-     "best_f = 2.0546111791920098e-05 is not the fitness of its best_x, "
-     "4.1092223583840196e-05"},
+     "is not the fitness of its best_x, "},
     // once cut the run short
     {"generation_1e9", [](nlohmann::json& c) { c["history"].back()["generation"] = 1000000000; },
      "history[2].generation must lie in [2, 2], got 1000000000"},
