@@ -37,6 +37,9 @@ add_library(urtrace
   tune/run.cpp
   tune/driver.cpp
   study/tuning.cpp
+  export/trajectory_export.cpp
+  export/formats.cpp
+  export/run_source.cpp
   io/format.cpp
   ${URTRACE_SCENARIOS_CPP})
 add_library(urtrace::urtrace ALIAS urtrace)

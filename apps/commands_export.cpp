@@ -1,0 +1,148 @@
+// `urtrace export`: a run directory's trajectory as a file a real UR robot's drivers take.
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "urtrace/error.hpp"
+#include "urtrace/export/trajectory_export.hpp"
+#include "urtrace/io/format.hpp"
+
+namespace urtrace::cli {
+namespace {
+
+struct ExportOptions {
+  std::string run, format, out, trajectory = "desired", payload_com, topic;
+  bool check_only = false;
+  ExportSettings settings;
+};
+
+// the export's settings by their flags, so a bad value names the flag the user typed
+const std::map<std::string, std::string>& export_flags() {
+  static const std::map<std::string, std::string> flags{
+      {"format", "--format"},
+      {"trajectory", "--trajectory"},
+      {"robot_rate_hz", "--robot-rate"},
+      {"speed_derating", "--speed-derating"},
+      {"accel_max_rad_s2", "--accel-max"},
+      {"jerk_max_rad_s3", "--jerk-max"},
+      {"torque_derating", "--torque-derating"},
+      {"payload_kg", "--payload-kg"},
+      {"payload_com_m", "--payload-com"},
+      {"lookahead_time_s", "--lookahead-time"},
+      {"servo_gain", "--gain"},
+      {"movej_speed_rad_s", "--movej-speed"},
+      {"movej_accel_rad_s2", "--movej-accel"},
+      {"start_tolerance_rad", "--start-tolerance"},
+      {"rest_tolerance_rad_s", "--rest-tolerance"},
+      {"joint_prefix", "--joint-prefix"},
+      {"program_name", "--program-name"},
+      {"ros_yaml_version", "--ros-version"},
+      {"topic", "--topic"}};
+  return flags;
+}
+
+template <class Work>
+auto naming_export_flags(Work work) {
+  try {
+    return work();
+  } catch (const Error& e) {
+    const auto it = export_flags().find(e.field());
+    if (e.kind() != ErrorKind::BadInput || it == export_flags().end()) throw;
+    throw e.renamed(it->second);
+  }
+}
+
+std::string micro(double metres) {
+  if (!(metres == metres)) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g um", metres * 1e6);
+  return buf;
+}
+
+void run_export(const ExportOptions& o) {
+  naming_export_flags([&] {
+    ExportSettings s = o.settings;
+    if (!o.payload_com.empty()) {
+      const auto v = parse_number_list("--payload-com", o.payload_com, 3);
+      s.payload_com_m = Vec3(v[0], v[1], v[2]);
+    }
+    if (!o.topic.empty()) s.topic = o.topic;
+    s.validate();
+    const ExportFormat format = parse_export_format(o.format);
+    const TrajectoryChoice choice = parse_trajectory_choice(o.trajectory);
+    const ExportSource source = load_run(o.run, choice, s);
+    const ExportResult r = export_trajectory(source, format, s);
+    if (!o.check_only) write_export(o.out, r);
+    const ExportFigures& f = r.figures;
+    std::cout << source.run_kind << " '" << source.name << "' " << to_string(choice) << " -> "
+              << to_string(format) << ": " << f.set_points << " set-points at " << s.robot_rate_hz
+              << " Hz (" << format_number(f.duration_s) << " s), " << r.content.size()
+              << " bytes, checks passed; contour error at set-points max "
+              << micro(f.contour_error_set_points_max_m) << ", between them max "
+              << micro(f.contour_error_between_max_m) << " (straight joint lines "
+              << micro(f.contour_error_linear_max_m) << "); resampling "
+              << format_number(f.resampling_error_max_rad, 3) << " rad; "
+              << (o.check_only ? std::string("nothing written (--check-only)")
+                               : "-> " + o.out + " (+ .summary.json)")
+              << "\n";
+  });
+}
+
+}  // namespace
+
+void add_export_commands(CLI::App& app) {
+  auto o = std::make_shared<ExportOptions>();
+  ExportSettings& s = o->settings;
+  CLI::App* ex = app.add_subcommand(
+      "export", "Write a run's trajectory for a real UR robot (URScript, ROS, CSV), checked");
+  ex->add_option("run", o->run, "run directory of track, tune, plan (whole-arm or contour)")
+      ->required();
+  ex->add_option("--format", o->format, "urscript, ros-yaml, ros1-bag, mcap or csv")->required();
+  ex->add_option("--out", o->out, "file to write (and FILE.summary.json)");
+  ex->add_option("--trajectory", o->trajectory, "desired (the reference) or simulated")
+      ->capture_default_str();
+  ex->add_option("--robot-rate", s.robot_rate_hz, "controller rate: 125 (CB3) or 500 (e-Series)")
+      ->capture_default_str();
+  ex->add_option("--speed-derating", s.speed_derating, "joint speed at most this x the limit")
+      ->capture_default_str();
+  ex->add_option("--accel-max", s.accel_max_rad_s2, "joint acceleration bound [rad/s^2]")
+      ->capture_default_str();
+  ex->add_option("--jerk-max", s.jerk_max_rad_s3, "joint jerk bound [rad/s^3]")
+      ->capture_default_str();
+  ex->add_option("--torque-derating", s.torque_derating,
+                 "inverse-dynamics torque at most this x the limit")
+      ->capture_default_str();
+  ex->add_option("--payload-kg", s.payload_kg, "payload mass at the flange [kg]")
+      ->capture_default_str();
+  ex->add_option("--payload-com", o->payload_com, "payload centre x,y,z in the flange frame [m]");
+  ex->add_option("--lookahead-time", s.lookahead_time_s, "servoj lookahead_time [s], 0.03-0.2")
+      ->capture_default_str();
+  ex->add_option("--gain", s.servo_gain, "servoj gain, 100-2000")->capture_default_str();
+  ex->add_option("--movej-speed", s.movej_speed_rad_s, "movej speed to the start [rad/s]")
+      ->capture_default_str();
+  ex->add_option("--movej-accel", s.movej_accel_rad_s2, "movej acceleration [rad/s^2]")
+      ->capture_default_str();
+  ex->add_option("--start-tolerance", s.start_tolerance_rad,
+                 "first set-point vs the run's start [rad]")
+      ->capture_default_str();
+  ex->add_option("--rest-tolerance", s.rest_tolerance_rad_s,
+                 "last set-point speed taken as rest [rad/s]")
+      ->capture_default_str();
+  ex->add_option("--joint-prefix", s.joint_prefix, "prefix of the joint names (tf_prefix)");
+  ex->add_option("--program-name", s.program_name, "URScript function name")->capture_default_str();
+  ex->add_option("--ros-version", s.ros_yaml_version, "ros-yaml: 1 (secs/nsecs) or 2")
+      ->capture_default_str();
+  ex->add_option("--topic", o->topic, "bag/MCAP topic")->default_str(s.topic);
+  ex->add_flag("--check-only", o->check_only, "run every check, write nothing");
+  ex->callback([o] {
+    if (o->out.empty() && !o->check_only) throw_bad_input("--out: required (or --check-only)");
+    run_export(*o);
+  });
+}
+
+}  // namespace urtrace::cli

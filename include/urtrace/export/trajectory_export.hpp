@@ -1,0 +1,169 @@
+#pragma once
+// `urtrace export`: a run's joint trajectory resampled onto a real UR controller's period,
+// checked against the robot's limits on the signal it will follow between set-points, and turned
+// into the files its drivers take (URScript servoj, ROS JointTrajectory as YAML, ROS 1 bag and
+// ROS 2 MCAP, CSV). Everything here is file-free except write_export() and load_run().
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+#include <nlohmann/json.hpp>
+
+#include "urtrace/path/contour.hpp"
+#include "urtrace/robot/mjcf.hpp"
+#include "urtrace/robot/robot_model.hpp"
+
+namespace urtrace {
+
+enum class ExportFormat { UrScript, RosYaml, Ros1Bag, Mcap, Csv };
+const char* to_string(ExportFormat format);  ///< "urscript", "ros-yaml", "ros1-bag", "mcap", "csv"
+/// Parses a --format value; throws Error(BadInput) naming the value and the known formats.
+ExportFormat parse_export_format(const std::string& name);
+
+/// Which of a run's trajectories is exported.
+enum class TrajectoryChoice {
+  Desired,    ///< the smooth reference a position-controlled robot should be sent (default)
+  Simulated,  ///< the joint angles MuJoCo simulated under urtrace's controller
+};
+const char* to_string(TrajectoryChoice choice);  ///< "desired", "simulated"
+TrajectoryChoice parse_trajectory_choice(const std::string& name);
+
+/// A joint trajectory at a fixed period, sample k at time k·dt_s, as a run holds it (1 kHz).
+struct SampledTrajectory {
+  double dt_s = 0.001;
+  std::vector<Joints> q;   ///< [rad]
+  std::vector<Joints> dq;  ///< [rad/s]
+  double duration_s() const { return (static_cast<double>(q.size()) - 1) * dt_s; }
+};
+
+/// What a run directory holds for export: its trajectory, the robot, the start configuration it
+/// declares and, where it has one, the contour the tool should follow.
+struct ExportSource {
+  std::string run_kind;  ///< "track", "tune", "plan whole-arm", "plan contour"
+  std::string name;      ///< the scenario's name
+  TrajectoryChoice choice = TrajectoryChoice::Desired;
+  std::string robot = "ur5";
+  SampledTrajectory trajectory;
+  Joints start_q = Joints::Zero();  ///< the run's declared start configuration
+  std::optional<Contour> contour;   ///< none for a whole-arm path
+  std::string timing;               ///< how the trajectory was timed (for a plan's path)
+};
+
+/// Limits, rates and output settings of an export. Defaults: reference/ur5.md §1.5-1.6 and
+/// reference/ecosystem.md §1.1, §1.5.
+struct ExportSettings {
+  int robot_rate_hz = 125;            ///< 125 (CB3, t = 0.008 s) or 500 (e-Series, t = 0.002 s)
+  double speed_derating = 0.9;        ///< joint speed ≤ derating × the robot's limit, (0, 1]
+  double accel_max_rad_s2 = 5.0;      ///< UR's MoveIt config's conservative bound; ≤ 40 (ur_rtde)
+  double jerk_max_rad_s3 = 100.0;     ///< reach the acceleration bound in no less than 50 ms
+  double torque_derating = 1.0;       ///< |τ| ≤ derating × the torque limit, (0, 1]
+  double payload_kg = 0.0;            ///< a point mass at the flange, ≤ 5 kg on the UR5
+  Vec3 payload_com_m = Vec3::Zero();  ///< its position in the flange frame [m]
+  double lookahead_time_s = 0.1;      ///< servoj lookahead, [0.03, 0.2] (UR's manual default)
+  double servo_gain = 300.0;          ///< servoj gain, [100, 2000] (UR's manual default)
+  double movej_speed_rad_s = 0.25;    ///< movej to the first set-point, > 0, ≤ derated limit
+  double movej_accel_rad_s2 = 0.5;    ///< its acceleration, > 0, ≤ accel_max_rad_s2
+  double start_tolerance_rad = 1e-6;  ///< first set-point vs the declared start configuration
+  double rest_tolerance_rad_s = 1e-3;  ///< the last set-point's speed counted as rest
+  int check_substeps = 8;              ///< evaluations of the followed signal per period, ≥ 2
+  std::string joint_prefix;            ///< prepended to the UR joint names (a tf_prefix)
+  std::string program_name = "urtrace_trajectory";  ///< the URScript function's name
+  int ros_yaml_version = 2;  ///< 2: time_from_start {sec, nanosec}; 1: {secs, nsecs}
+  std::string topic = "/scaled_joint_trajectory_controller/joint_trajectory";  ///< bag/MCAP
+  /// Throws Error(BadInput) naming the field, its value and the range.
+  void validate() const;
+  double period_s() const { return robot_rate_hz == 500 ? 0.002 : 0.008; }
+  long long period_ns() const { return robot_rate_hz == 500 ? 2'000'000 : 8'000'000; }
+};
+
+/// Set-points on the robot's exact grid: point k at k·period_ns nanoseconds, with the
+/// velocities and accelerations a quintic spline through them needs.
+struct SetPoints {
+  long long period_ns = 8'000'000;
+  std::vector<Joints> q, dq, ddq;
+  int size() const { return static_cast<int>(q.size()); }
+  double period_s() const { return static_cast<double>(period_ns) / 1e9; }
+  /// k·period in s (correctly rounded from the integer nanoseconds)
+  double time_s(int k) const { return static_cast<double>(k * period_ns) / 1e9; }
+};
+
+/// Resamples `trajectory` onto the grid of `period_ns`: positions and velocities at k·period
+/// from the quintic Hermite spline through the samples (their q, dq and central-difference
+/// accelerations; exact at a sample instant), accelerations by central differences of that
+/// velocity over ± one robot period. The grid runs to the first multiple of the period at or
+/// after the end; the trajectory holds still after its last sample.
+SetPoints resample(const SampledTrajectory& trajectory, long long period_ns);
+
+/// The signal a robot follows between set-points k and k+1 at fraction u ∈ [0, 1]: the quintic
+/// Hermite through both ends' q, dq, ddq (joint_trajectory_controller's interpolation when
+/// positions, velocities and accelerations are given). Writes q, dq, ddq and the jerk.
+void followed_signal(const SetPoints& points, int k, double u, Joints& q, Joints& dq, Joints& ddq,
+                     Joints& jerk);
+
+/// The largest of the followed signal's peak speed, acceleration and jerk (every joint) as a
+/// fraction of the settings' bounds, for `trajectory` resampled at the settings' period.
+double followed_bound_fraction(const SampledTrajectory& trajectory, const RobotModel& robot,
+                               const ExportSettings& settings);
+
+/// The figures of a checked export (every one over set-points and the followed signal between).
+struct ExportFigures {
+  int set_points = 0;
+  double duration_s = 0;
+  Joints speed_peak = Joints::Zero(), accel_peak = Joints::Zero(), jerk_peak = Joints::Zero();
+  Joints torque_peak = Joints::Zero();
+  double resampling_error_max_rad = 0;  ///< followed signal vs every source sample
+  /// The tool's distance from the contour (NaN without one): at the set-points, on the followed
+  /// quintic between them, and on straight joint-space lines between them.
+  double contour_error_set_points_max_m = 0, contour_error_set_points_mean_m = 0;
+  double contour_error_between_max_m = 0, contour_error_between_mean_m = 0;
+  double contour_error_linear_max_m = 0;
+  bool has_contour = false;
+};
+
+/// Checks `points` as a robot would run them and throws Error(Infeasible) naming the first
+/// offence in time (time, joint, value and limit): the start configuration, position limits, a
+/// jump between set-points or a hidden 2π wrap, speed, acceleration, jerk and inverse-dynamics
+/// torque (MuJoCo mj_inverse on `plant` with the payload) on the followed signal, the last
+/// set-point at rest. Returns the figures, including the contour error against `source.contour`.
+ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
+                               const ExportSource& source, const SetPoints& points,
+                               const ExportSettings& settings);
+
+/// The robot's plant for inverse dynamics, with `payload_kg` at `payload_com_m` on the flange.
+MjModelPtr export_plant(const RobotModel& robot, const ExportSettings& settings);
+
+/// The six joint names in UR's order with `prefix`: shoulder_pan_joint ... wrist_3_joint.
+std::vector<std::string> ur_joint_names(const std::string& prefix);
+
+/// A checked export in memory: the file's bytes and the summary.
+struct ExportResult {
+  ExportFormat format = ExportFormat::Csv;
+  SetPoints points;
+  ExportFigures figures;
+  std::string content;     ///< the file's bytes
+  nlohmann::json summary;  ///< what was exported, the settings, the figures
+  double export_s = 0;     ///< wall time of resampling, checking and formatting
+};
+
+/// Resamples, checks (throwing before anything exists) and formats. Writes nothing.
+ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
+                               const ExportSettings& settings);
+
+/// The file in `format` from checked set-points (see formats in src/export/).
+std::string format_set_points(const SetPoints& points, ExportFormat format,
+                              const ExportSettings& settings, const std::string& header);
+
+/// Reads a run directory of `track`, `tune` (its best run), `plan --mode whole-arm` or
+/// `plan --mode contour`: the desired trajectory is rebuilt from the run's scenario (a plan's
+/// whole-arm path is timed within half the bounds of `settings`), the simulated one read from
+/// log.csv. Throws Error(BadInput) naming the file and what is missing or inconsistent.
+ExportSource load_run(const std::filesystem::path& dir, TrajectoryChoice choice,
+                      const ExportSettings& settings);
+
+/// Writes the file and its summary next to it (`out` + ".summary.json"), each atomically.
+void write_export(const std::filesystem::path& out, const ExportResult& result);
+
+}  // namespace urtrace

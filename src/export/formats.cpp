@@ -1,0 +1,534 @@
+// The export's file formats, written from their specifications: URScript (UR's script manual:
+// servoj, movej, stopj), trajectory_msgs/JointTrajectory as YAML, as a ROS 1 bag (format 2.0,
+// ROS 1 serialisation) and as a ROS 2 MCAP file (CDR serialisation), and CSV.
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "urtrace/error.hpp"
+#include "urtrace/export/trajectory_export.hpp"
+#include "urtrace/io/format.hpp"
+
+namespace urtrace {
+namespace {
+
+// ---- text -------------------------------------------------------------------------------------
+
+// a number YAML 1.1 readers (PyYAML) load as a float: shortest round-trip digits with a '.'
+std::string yaml_number(double v) {
+  std::string s = format_double(v);
+  if (s.find_first_of(".eEn") == std::string::npos) return s + ".0";
+  const auto e = s.find_first_of("eE");
+  if (e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
+  return s;
+}
+
+// fixed 10 decimals for URScript (1e-10 rad; no exponent notation, which the manual never shows)
+std::string script_number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10f", v);
+  std::string s = buf;
+  if (s == "-0.0000000000") s = "0.0000000000";
+  return s;
+}
+
+std::string joints_list(const Joints& q, std::string (*number)(double)) {
+  std::string s = "[";
+  for (int j = 0; j < 6; ++j) s += (j ? ", " : "") + number(q[j]);
+  return s + "]";
+}
+
+std::string urscript(const SetPoints& p, const ExportSettings& s, const std::string& header) {
+  const std::string t = script_number(s.period_s());
+  std::string out;
+  out.reserve(static_cast<std::size_t>(p.size()) * 90 + 2048);
+  out += "def " + s.program_name + "():\n";
+  out += "  # " + header + "\n";
+  out += "  # servoj(q, 0, 0, t = " + format_number(s.period_s()) +
+         " s, lookahead_time = " + format_number(s.lookahead_time_s) +
+         " s, gain = " + format_number(s.servo_gain) + ") at every control step;\n";
+  out += "  # the timing holds at 100 % speed slider and outside reduced mode\n";
+  out += "  textmsg(\"urtrace: " + std::to_string(p.size()) + " set-points at " +
+         std::to_string(s.robot_rate_hz) + " Hz\")\n";
+  out += "  if get_steptime() < " + script_number(s.period_s() - 1e-6) + " or get_steptime() > " +
+         script_number(s.period_s() + 1e-6) + ":\n";
+  out += "    popup(\"urtrace: this program is for a " + std::to_string(s.robot_rate_hz) +
+         " Hz controller (servoj t = " + format_number(s.period_s()) +
+         " s)\", \"urtrace\", False, True, True)\n";
+  out += "    halt\n";
+  out += "  end\n";
+  out += "  traj = [";
+  for (int k = 0; k < p.size(); ++k) out += (k ? ", " : "") + joints_list(p.q[k], script_number);
+  out += "]\n";
+  out += "  n = " + std::to_string(p.size()) + "\n";
+  out += "  movej(traj[0], a=" + script_number(s.movej_accel_rad_s2) +
+         ", v=" + script_number(s.movej_speed_rad_s) + ")\n";
+  out += "  i = 0\n";
+  out += "  while i < n:\n";
+  out += "    servoj(traj[i], 0, 0, " + t + ", " + script_number(s.lookahead_time_s) + ", " +
+         script_number(s.servo_gain) + ")\n";
+  out += "    i = i + 1\n";
+  out += "  end\n";
+  out += "  stopj(" + script_number(s.accel_max_rad_s2) + ")\n";
+  out += "end\n";
+  return out;
+}
+
+std::string ros_yaml(const SetPoints& p, const ExportSettings& s, const std::string& header) {
+  const bool ros1 = s.ros_yaml_version == 1;
+  const char* sec = ros1 ? "secs" : "sec";
+  const char* nsec = ros1 ? "nsecs" : "nanosec";
+  std::string out;
+  out.reserve(static_cast<std::size_t>(p.size()) * 400 + 1024);
+  out += "# " + header + "\n";
+  out += std::string("# trajectory_msgs/JointTrajectory (ROS ") + (ros1 ? "1" : "2") +
+         "); time_from_start of point k is (k + 1) x " + format_number(p.period_s()) + " s\n";
+  out += "header:\n";
+  if (ros1) out += "  seq: 0\n";
+  out += std::string("  stamp: {") + sec + ": 0, " + nsec + ": 0}\n";
+  out += "  frame_id: ''\n";
+  out += "joint_names: [";
+  const auto names = ur_joint_names(s.joint_prefix);
+  for (int j = 0; j < 6; ++j) out += (j ? ", " : "") + names[j];
+  out += "]\npoints:\n";
+  for (int k = 0; k < p.size(); ++k) {
+    const long long ns = (k + 1LL) * p.period_ns;
+    out += "  - positions: " + joints_list(p.q[k], yaml_number) + "\n";
+    out += "    velocities: " + joints_list(p.dq[k], yaml_number) + "\n";
+    out += "    accelerations: " + joints_list(p.ddq[k], yaml_number) + "\n";
+    out += "    effort: []\n";
+    out += std::string("    time_from_start: {") + sec + ": " + std::to_string(ns / 1'000'000'000) +
+           ", " + nsec + ": " + std::to_string(ns % 1'000'000'000) + "}\n";
+  }
+  return out;
+}
+
+std::string csv(const SetPoints& p, const std::string& header) {
+  std::string out = "# " + header + "\n";
+  out += "t_s";
+  for (int j = 1; j <= 6; ++j) out += ",q" + std::to_string(j) + "_rad";
+  for (int j = 1; j <= 6; ++j) out += ",dq" + std::to_string(j) + "_rad_s";
+  out += "\n";
+  for (int k = 0; k < p.size(); ++k) {
+    out += format_double(p.time_s(k));
+    for (int j = 0; j < 6; ++j) out += "," + format_double(p.q[k][j]);
+    for (int j = 0; j < 6; ++j) out += "," + format_double(p.dq[k][j]);
+    out += "\n";
+  }
+  return out;
+}
+
+// ---- binary -----------------------------------------------------------------------------------
+
+// little-endian byte writer (both formats are little-endian)
+struct Bytes {
+  std::string b;
+  void u8(std::uint8_t v) { b.push_back(static_cast<char>(v)); }
+  void u16(std::uint16_t v) { raw(&v, 2); }
+  void u32(std::uint32_t v) { raw(&v, 4); }
+  void i32(std::int32_t v) { raw(&v, 4); }
+  void u64(std::uint64_t v) { raw(&v, 8); }
+  void f64(double v) { raw(&v, 8); }
+  void raw(const void* p, std::size_t n) {
+    // the host is little-endian (x86-64, aarch64); both formats are too
+    b.append(static_cast<const char*>(p), n);
+  }
+  void str(const std::string& s) { b += s; }
+  std::size_t size() const { return b.size(); }
+};
+
+static_assert(sizeof(double) == 8, "IEEE doubles");
+
+std::int32_t seconds_of(long long ns) {
+  return static_cast<std::int32_t>(ns / 1'000'000'000);
+}
+std::int32_t nanos_of(long long ns) {
+  return static_cast<std::int32_t>(ns % 1'000'000'000);
+}
+
+// trajectory_msgs/JointTrajectory in ROS 1 serialisation (std_msgs/Header with seq)
+std::string ros1_message(const SetPoints& p, const ExportSettings& s) {
+  Bytes m;
+  m.u32(0);  // header.seq
+  m.u32(0);  // header.stamp.secs (0: start now)
+  m.u32(0);  // header.stamp.nsecs
+  m.u32(0);  // header.frame_id ""
+  const auto names = ur_joint_names(s.joint_prefix);
+  m.u32(6);
+  for (const auto& n : names) {
+    m.u32(static_cast<std::uint32_t>(n.size()));
+    m.str(n);
+  }
+  m.u32(static_cast<std::uint32_t>(p.size()));
+  for (int k = 0; k < p.size(); ++k) {
+    for (const Joints* v : {&p.q[k], &p.dq[k], &p.ddq[k]}) {
+      m.u32(6);
+      for (int j = 0; j < 6; ++j) m.f64((*v)[j]);
+    }
+    m.u32(0);  // effort
+    const long long ns = (k + 1LL) * p.period_ns;
+    m.i32(seconds_of(ns));
+    m.i32(nanos_of(ns));
+  }
+  return m.b;
+}
+
+// the message definitions, as the ROS 1 and ROS 2 .msg files declare the fields
+const char* const kRos1Definition =
+    "Header header\n"
+    "string[] joint_names\n"
+    "JointTrajectoryPoint[] points\n"
+    "\n"
+    "================================================================================\n"
+    "MSG: std_msgs/Header\n"
+    "uint32 seq\n"
+    "time stamp\n"
+    "string frame_id\n"
+    "\n"
+    "================================================================================\n"
+    "MSG: trajectory_msgs/JointTrajectoryPoint\n"
+    "float64[] positions\n"
+    "float64[] velocities\n"
+    "float64[] accelerations\n"
+    "float64[] effort\n"
+    "duration time_from_start\n";
+
+const char* const kRos2Definition =
+    "std_msgs/Header header\n"
+    "string[] joint_names\n"
+    "JointTrajectoryPoint[] points\n"
+    "\n"
+    "================================================================================\n"
+    "MSG: std_msgs/Header\n"
+    "builtin_interfaces/Time stamp\n"
+    "string frame_id\n"
+    "\n"
+    "================================================================================\n"
+    "MSG: trajectory_msgs/JointTrajectoryPoint\n"
+    "float64[] positions\n"
+    "float64[] velocities\n"
+    "float64[] accelerations\n"
+    "float64[] effort\n"
+    "builtin_interfaces/Duration time_from_start\n";
+
+// the ROS 1 MD5 sum of trajectory_msgs/JointTrajectory (a fact of the type; the tests compare it
+// with Debian's generated message class)
+const char* const kRos1Md5 = "65b4f94a94d1ed67169da35a02f33d3f";
+
+// one bag header field: length, name=value
+void bag_field(Bytes& h, const std::string& name, const std::string& value) {
+  h.u32(static_cast<std::uint32_t>(name.size() + 1 + value.size()));
+  h.str(name);
+  h.u8('=');
+  h.str(value);
+}
+std::string le32(std::uint32_t v) {
+  return std::string(reinterpret_cast<const char*>(&v), 4);
+}
+std::string le64(std::uint64_t v) {
+  return std::string(reinterpret_cast<const char*>(&v), 8);
+}
+std::string bag_time(std::uint32_t secs, std::uint32_t nsecs) {
+  return le32(secs) + le32(nsecs);
+}
+
+// a bag record: header length, header, data length, data
+void bag_record(Bytes& out, const Bytes& header, const std::string& data) {
+  out.u32(static_cast<std::uint32_t>(header.size()));
+  out.str(header.b);
+  out.u32(static_cast<std::uint32_t>(data.size()));
+  out.str(data);
+}
+
+// ROS bag format 2.0: the file header record, one uncompressed chunk holding the connection and
+// the message, its index, then the connection again and the chunk's info (the bag's index)
+std::string ros1_bag(const SetPoints& p, const ExportSettings& s) {
+  constexpr std::uint32_t kSecs = 1, kNsecs = 0;  // the message's log time: 1 s after the epoch
+  const std::string message = ros1_message(p, s);
+
+  Bytes conn_header;
+  bag_field(conn_header, "op", std::string(1, '\x07'));
+  bag_field(conn_header, "conn", le32(0));
+  bag_field(conn_header, "topic", s.topic);
+  Bytes conn_data;
+  bag_field(conn_data, "topic", s.topic);
+  bag_field(conn_data, "type", "trajectory_msgs/JointTrajectory");
+  bag_field(conn_data, "md5sum", kRos1Md5);
+  bag_field(conn_data, "message_definition", kRos1Definition);
+  bag_field(conn_data, "callerid", "/urtrace_export");
+  bag_field(conn_data, "latching", "0");
+  Bytes connection;
+  bag_record(connection, conn_header, conn_data.b);
+
+  Bytes chunk_data;
+  chunk_data.str(connection.b);
+  const std::uint32_t message_offset = static_cast<std::uint32_t>(chunk_data.size());
+  Bytes msg_header;
+  bag_field(msg_header, "op", std::string(1, '\x02'));
+  bag_field(msg_header, "conn", le32(0));
+  bag_field(msg_header, "time", bag_time(kSecs, kNsecs));
+  bag_record(chunk_data, msg_header, message);
+
+  constexpr std::size_t kFileHeaderRecord = 4096;
+  const std::string magic = "#ROSBAG V2.0\n";
+  const std::uint64_t chunk_pos = magic.size() + kFileHeaderRecord;
+
+  Bytes body;  // everything after the file header record
+  Bytes chunk_header;
+  bag_field(chunk_header, "op", std::string(1, '\x05'));
+  bag_field(chunk_header, "compression", "none");
+  bag_field(chunk_header, "size", le32(static_cast<std::uint32_t>(chunk_data.size())));
+  bag_record(body, chunk_header, chunk_data.b);
+  Bytes index_header;
+  bag_field(index_header, "op", std::string(1, '\x04'));
+  bag_field(index_header, "ver", le32(1));
+  bag_field(index_header, "conn", le32(0));
+  bag_field(index_header, "count", le32(1));
+  bag_record(body, index_header, bag_time(kSecs, kNsecs) + le32(message_offset));
+  const std::uint64_t index_pos = chunk_pos + body.size();
+  body.str(connection.b);
+  Bytes info_header;
+  bag_field(info_header, "op", std::string(1, '\x06'));
+  bag_field(info_header, "ver", le32(1));
+  bag_field(info_header, "chunk_pos", le64(chunk_pos));
+  bag_field(info_header, "start_time", bag_time(kSecs, kNsecs));
+  bag_field(info_header, "end_time", bag_time(kSecs, kNsecs));
+  bag_field(info_header, "count", le32(1));
+  bag_record(body, info_header, le32(0) + le32(1));
+
+  Bytes file_header;
+  bag_field(file_header, "op", std::string(1, '\x03'));
+  bag_field(file_header, "index_pos", le64(index_pos));
+  bag_field(file_header, "conn_count", le32(1));
+  bag_field(file_header, "chunk_count", le32(1));
+  Bytes out;
+  out.str(magic);
+  // the file header record is padded with spaces to 4096 bytes, as writers do
+  bag_record(out, file_header, std::string(kFileHeaderRecord - 8 - file_header.size(), ' '));
+  out.str(body.b);
+  return out.b;
+}
+
+// ---- MCAP (ROS 2) -----------------------------------------------------------------------------
+
+// CDR (XCDR1, little-endian) with alignment relative to the end of the 4-byte encapsulation
+struct Cdr {
+  Bytes b;
+  Cdr() {
+    const std::uint8_t encapsulation[4] = {0x00, 0x01, 0x00, 0x00};  // CDR_LE
+    b.raw(encapsulation, 4);
+  }
+  void align(std::size_t n) {
+    while ((b.size() - 4) % n != 0) b.u8(0);
+  }
+  void u32(std::uint32_t v) {
+    align(4);
+    b.u32(v);
+  }
+  void i32(std::int32_t v) {
+    align(4);
+    b.i32(v);
+  }
+  void f64(double v) {
+    align(8);
+    b.f64(v);
+  }
+  void string(const std::string& s) {
+    u32(static_cast<std::uint32_t>(s.size() + 1));
+    b.str(s);
+    b.u8(0);
+  }
+};
+
+std::string cdr_message(const SetPoints& p, const ExportSettings& s) {
+  Cdr c;
+  c.i32(0);  // header.stamp.sec (0: start now)
+  c.u32(0);  // header.stamp.nanosec
+  c.string("");
+  const auto names = ur_joint_names(s.joint_prefix);
+  c.u32(6);
+  for (const auto& n : names) c.string(n);
+  c.u32(static_cast<std::uint32_t>(p.size()));
+  for (int k = 0; k < p.size(); ++k) {
+    for (const Joints* v : {&p.q[k], &p.dq[k], &p.ddq[k]}) {
+      c.u32(6);
+      for (int j = 0; j < 6; ++j) c.f64((*v)[j]);
+    }
+    c.u32(0);  // effort
+    const long long ns = (k + 1LL) * p.period_ns;
+    c.i32(seconds_of(ns));
+    c.u32(static_cast<std::uint32_t>(nanos_of(ns)));
+  }
+  return c.b.b;
+}
+
+std::uint32_t crc32(const std::string& data, std::size_t from, std::size_t to) {
+  static const std::array<std::uint32_t, 256> table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = from; i < to; ++i)
+    c = table[(c ^ static_cast<std::uint8_t>(data[i])) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+void mcap_string(Bytes& b, const std::string& s) {
+  b.u32(static_cast<std::uint32_t>(s.size()));
+  b.str(s);
+}
+void mcap_record(Bytes& out, std::uint8_t opcode, const Bytes& content) {
+  out.u8(opcode);
+  out.u64(content.size());
+  out.str(content.b);
+}
+
+// MCAP with profile ros2: the schema, channel and message in one uncompressed chunk with its
+// message index, then a summary (schema, channel, statistics, chunk index, summary offsets) and
+// CRCs of the chunk, the data section and the summary
+std::string mcap(const SetPoints& p, const ExportSettings& s) {
+  constexpr std::uint64_t kLogTime = 1'000'000'000;  // 1 s after the epoch, in ns
+  const std::string magic = std::string("\x89MCAP0\r\n", 8);
+  Bytes out;
+  out.str(magic);
+  Bytes header;
+  mcap_string(header, "ros2");
+  mcap_string(header, "urtrace");
+  mcap_record(out, 0x01, header);
+
+  Bytes schema;
+  schema.u16(1);
+  mcap_string(schema, "trajectory_msgs/msg/JointTrajectory");
+  mcap_string(schema, "ros2msg");
+  mcap_string(schema, kRos2Definition);
+  Bytes channel;
+  channel.u16(1);  // id
+  channel.u16(1);  // schema id
+  mcap_string(channel, s.topic);
+  mcap_string(channel, "cdr");
+  channel.u32(0);  // metadata: an empty map
+  Bytes message;
+  message.u16(1);  // channel id
+  message.u32(0);  // sequence
+  message.u64(kLogTime);
+  message.u64(kLogTime);
+  message.str(cdr_message(p, s));
+
+  Bytes records;  // the chunk's records
+  mcap_record(records, 0x03, schema);
+  mcap_record(records, 0x04, channel);
+  const std::uint64_t message_offset = records.size();
+  mcap_record(records, 0x05, message);
+
+  const std::uint64_t chunk_start = out.size();
+  Bytes chunk;
+  chunk.u64(kLogTime);
+  chunk.u64(kLogTime);
+  chunk.u64(records.size());
+  chunk.u32(crc32(records.b, 0, records.size()));
+  mcap_string(chunk, "");  // no compression
+  chunk.u64(records.size());
+  chunk.str(records.b);
+  mcap_record(out, 0x06, chunk);
+  const std::uint64_t chunk_length = out.size() - chunk_start;
+
+  const std::uint64_t index_start = out.size();
+  Bytes index;
+  index.u16(1);
+  index.u32(16);  // one (log_time, offset) pair
+  index.u64(kLogTime);
+  index.u64(message_offset);
+  mcap_record(out, 0x07, index);
+  const std::uint64_t index_length = out.size() - index_start;
+
+  Bytes data_end;
+  data_end.u32(crc32(out.b, 0, out.size()));
+  mcap_record(out, 0x0F, data_end);
+
+  // summary: one group per record kind, each found through a summary offset
+  const std::uint64_t summary_start = out.size();
+  struct Group {
+    std::uint8_t opcode;
+    std::uint64_t start, length;
+  };
+  std::vector<Group> groups;
+  const auto group = [&](std::uint8_t opcode, const Bytes& content) {
+    const std::uint64_t start = out.size();
+    mcap_record(out, opcode, content);
+    groups.push_back({opcode, start, out.size() - start});
+  };
+  group(0x03, schema);
+  group(0x04, channel);
+  Bytes stats;
+  stats.u64(1);  // messages
+  stats.u16(1);  // schemas
+  stats.u32(1);  // channels
+  stats.u32(0);  // attachments
+  stats.u32(0);  // metadata
+  stats.u32(1);  // chunks
+  stats.u64(kLogTime);
+  stats.u64(kLogTime);
+  stats.u32(10);  // channel message counts: {1: 1}
+  stats.u16(1);
+  stats.u64(1);
+  group(0x0B, stats);
+  Bytes chunk_index;
+  chunk_index.u64(kLogTime);
+  chunk_index.u64(kLogTime);
+  chunk_index.u64(chunk_start);
+  chunk_index.u64(chunk_length);
+  chunk_index.u32(10);  // message index offsets: {1: index_start}
+  chunk_index.u16(1);
+  chunk_index.u64(index_start);
+  chunk_index.u64(index_length);
+  mcap_string(chunk_index, "");
+  chunk_index.u64(records.size());
+  chunk_index.u64(records.size());
+  group(0x08, chunk_index);
+  const std::uint64_t summary_offset_start = out.size();
+  for (const Group& g : groups) {
+    Bytes offset;
+    offset.u8(g.opcode);
+    offset.u64(g.start);
+    offset.u64(g.length);
+    mcap_record(out, 0x0E, offset);
+  }
+  // the footer; its CRC covers the summary up to and including summary_offset_start
+  out.u8(0x02);
+  out.u64(20);
+  out.u64(summary_start);
+  out.u64(summary_offset_start);
+  out.u32(crc32(out.b, summary_start, out.size()));
+  out.str(magic);
+  return out.b;
+}
+
+}  // namespace
+
+std::string format_set_points(const SetPoints& points, ExportFormat format,
+                              const ExportSettings& settings, const std::string& header) {
+  switch (format) {
+    case ExportFormat::UrScript:
+      return urscript(points, settings, header);
+    case ExportFormat::RosYaml:
+      return ros_yaml(points, settings, header);
+    case ExportFormat::Ros1Bag:
+      return ros1_bag(points, settings);
+    case ExportFormat::Mcap:
+      return mcap(points, settings);
+    case ExportFormat::Csv:
+      return csv(points, header);
+  }
+  throw Error(ErrorKind::Internal, "unknown export format");
+}
+
+}  // namespace urtrace

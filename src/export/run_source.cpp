@@ -1,0 +1,414 @@
+// Reading a run directory for export: track and tune runs rebuild their reference from the
+// scenario their summary names (and read the simulated joints from log.csv); a plan's contour is
+// rebuilt from its contour.toml, a plan's whole-arm path is timed here.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <sstream>
+
+#include "urtrace/error.hpp"
+#include "urtrace/export/trajectory_export.hpp"
+#include "urtrace/io/format.hpp"
+#include "urtrace/robot/kinematics.hpp"
+#include "urtrace/study/track.hpp"
+
+namespace urtrace {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json read_summary(const fs::path& dir) {
+  const fs::path file = dir / "summary.json";
+  if (!fs::is_regular_file(file))
+    throw_bad_input(dir.string() + ": not a urtrace run directory (no summary.json)");
+  try {
+    return nlohmann::json::parse(read_file(file));
+  } catch (const nlohmann::json::exception& e) {
+    throw_bad_input(file.string() + ": not valid JSON: " + e.what());
+  }
+}
+
+// the named numeric columns of a CSV file with a header row
+std::vector<std::vector<double>> read_columns(const fs::path& file,
+                                              const std::vector<std::string>& names) {
+  std::istringstream in(read_file(file));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  {
+    std::istringstream h(line);
+    std::string cell;
+    while (std::getline(h, cell, ',')) header.push_back(cell);
+  }
+  std::vector<int> index;
+  for (const auto& n : names) {
+    const auto it = std::find(header.begin(), header.end(), n);
+    if (it == header.end()) throw_bad_input(file.string() + ": no column '" + n + "'");
+    index.push_back(static_cast<int>(it - header.begin()));
+  }
+  std::vector<std::vector<double>> columns(names.size());
+  int row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.empty()) continue;
+    std::vector<double> cells;
+    const char* p = line.c_str();
+    while (true) {
+      char* end = nullptr;
+      cells.push_back(std::strtod(p, &end));
+      if (end == p) throw_bad_input(file.string() + ":" + std::to_string(row) + ": not a number");
+      p = end;
+      if (*p != ',') break;
+      ++p;
+    }
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      if (index[c] >= static_cast<int>(cells.size()))
+        throw_bad_input(file.string() + ":" + std::to_string(row) + ": too few columns");
+      columns[c].push_back(cells[index[c]]);
+    }
+  }
+  return columns;
+}
+
+Joints joints_from(const nlohmann::json& j, const std::string& what) {
+  if (!j.is_array() || j.size() != 6) throw_bad_input(what + ": expected six numbers");
+  Joints q;
+  for (int i = 0; i < 6; ++i) q[i] = j[i].get<double>();
+  return q;
+}
+
+Scenario scenario_of(const nlohmann::json& summary, const fs::path& dir) {
+  const auto& s = summary.at("scenario");
+  const std::string source = s.at("source").get<std::string>();
+  if (source == "built-in") return load_scenario(s.at("name").get<std::string>());
+  // a scenario file: as the run named it, else beside the run directory
+  if (fs::exists(source)) return load_scenario(source);
+  const fs::path beside = dir / fs::path(source).filename();
+  if (fs::exists(beside)) return load_scenario(beside.string());
+  throw_bad_input((dir / "summary.json").string() + ": the run's scenario file '" + source +
+                  "' is not found (needed to rebuild its reference)");
+}
+
+// cubic spline y(x) through (x_i, y_i): natural (zero second derivative at the ends) or clamped
+// (zero slope at the ends: a motion from rest to rest)
+struct Spline {
+  std::vector<double> x, y, m;  // knots, values, second derivatives
+  Spline(std::vector<double> xs, std::vector<double> ys, bool clamped)
+      : x(std::move(xs)), y(std::move(ys)) {
+    const std::size_t n = x.size();
+    m.assign(n, 0.0);
+    if (n < 2 || (n < 3 && !clamped)) return;
+    // tridiagonal system a_i m_{i-1} + b_i m_i + c_i m_{i+1} = r_i (Thomas algorithm)
+    std::vector<double> a(n, 0), b(n, 1), c(n, 0), r(n, 0);
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+      const double h0 = x[i] - x[i - 1], h1 = x[i + 1] - x[i];
+      a[i] = h0 / 6;
+      b[i] = (h0 + h1) / 3;
+      c[i] = h1 / 6;
+      r[i] = (y[i + 1] - y[i]) / h1 - (y[i] - y[i - 1]) / h0;
+    }
+    if (clamped) {
+      const double h0 = x[1] - x[0], hn = x[n - 1] - x[n - 2];
+      b[0] = h0 / 3;
+      c[0] = h0 / 6;
+      r[0] = (y[1] - y[0]) / h0;
+      a[n - 1] = hn / 6;
+      b[n - 1] = hn / 3;
+      r[n - 1] = -(y[n - 1] - y[n - 2]) / hn;
+    }
+    for (std::size_t i = 1; i < n; ++i) {
+      const double w = a[i] / b[i - 1];
+      b[i] -= w * c[i - 1];
+      r[i] -= w * r[i - 1];
+    }
+    m[n - 1] = r[n - 1] / b[n - 1];
+    for (std::size_t i = n - 1; i-- > 0;) m[i] = (r[i] - c[i] * m[i + 1]) / b[i];
+  }
+  // value and first three derivatives at x
+  void eval(double l, double out[4]) const {
+    const std::size_t n = x.size();
+    std::size_t i = static_cast<std::size_t>(std::upper_bound(x.begin(), x.end(), l) - x.begin());
+    i = std::min(std::max<std::size_t>(i, 1), n - 1) - 1;
+    const double h = x[i + 1] - x[i], t = l - x[i];
+    const double b = (y[i + 1] - y[i]) / h - h * (2 * m[i] + m[i + 1]) / 6;
+    const double k = (m[i + 1] - m[i]) / h;
+    out[0] = y[i] + t * (b + t * (m[i] / 2 + t * k / 6));
+    out[1] = b + t * (m[i] + t * k / 2);
+    out[2] = m[i] + t * k;
+    out[3] = k;
+  }
+};
+
+std::vector<Spline> joint_splines(const std::vector<double>& x, const std::vector<Joints>& q,
+                                  bool clamped) {
+  std::vector<Spline> splines;
+  for (int j = 0; j < 6; ++j) {
+    std::vector<double> ys;
+    for (const Joints& n : q) ys.push_back(n[j]);
+    splines.emplace_back(x, ys, clamped);
+  }
+  return splines;
+}
+
+double quintic_law(double tau) {
+  return tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
+}
+double quintic_law_rate(double tau) {
+  return 30 * tau * tau * (1 - tau) * (1 - tau);
+}
+
+// a plan's path is timed (whole-arm) or its timing stretched (contour) so that the followed
+// signal keeps within this fraction of every bound of the export: a margin for the robot's own
+// servo error, which the checks cannot see
+constexpr double kPlanBoundFraction = 0.8;
+
+// a whole-arm path timed along its joint-space length by a quintic rest-to-rest law, as fast as
+// keeps the followed signal's speed, acceleration and jerk within kPlanBoundFraction of the bounds
+SampledTrajectory time_joint_path(const std::vector<Joints>& nodes, const RobotModel& robot,
+                                  const ExportSettings& settings, std::string& timing) {
+  std::vector<Joints> q;
+  std::vector<double> lambda;
+  for (const Joints& n : nodes) {
+    if (!q.empty() && (n - q.back()).norm() < 1e-12) continue;
+    lambda.push_back(q.empty() ? 0.0 : lambda.back() + (n - q.back()).norm());
+    q.push_back(n);
+  }
+  if (q.size() < 2) throw_bad_input("path.csv: the whole-arm path does not move");
+  const std::vector<Spline> splines = joint_splines(lambda, q, false);
+  const double L = lambda.back();
+  const auto sample = [&](double T) {
+    const long long samples = std::max<long long>(2, std::llround(std::ceil(T * 1000 - 1e-9)));
+    if (samples > 3'600'000) throw_infeasible("path.csv: the whole-arm path would take an hour");
+    const double Tr = static_cast<double>(samples) / 1000;
+    SampledTrajectory out;
+    out.dt_s = 0.001;
+    for (long long i = 0; i <= samples; ++i) {
+      const double tau = static_cast<double>(i) / static_cast<double>(samples);
+      Joints qi, dqi;
+      for (int j = 0; j < 6; ++j) {
+        double y[4];
+        splines[j].eval(L * quintic_law(tau), y);
+        qi[j] = y[0];
+        dqi[j] = y[1] * L * quintic_law_rate(tau) / Tr;
+      }
+      out.q.push_back(qi);
+      out.dq.push_back(dqi);
+    }
+    out.q.front() = q.front();  // exactly the path's ends
+    out.q.back() = q.back();
+    return out;
+  };
+  // the speed bound alone gives a first duration (peak dλ/dt = 15L/(8T)); then stretch the
+  // timing until the followed signal keeps within half of every bound
+  double T = 0.01;
+  double speed_1s = 0;  // the largest speed/limit ratio at T = 1 s
+  for (int g = 0; g <= 2000; ++g) {
+    const double tau = g / 2000.0;
+    for (int j = 0; j < 6; ++j) {
+      double y[4];
+      splines[j].eval(L * quintic_law(tau), y);
+      speed_1s = std::max(speed_1s, std::abs(y[1] * L * quintic_law_rate(tau)) /
+                                        (settings.speed_derating * robot.speed_max[j]));
+    }
+  }
+  T = std::max(T, speed_1s / kPlanBoundFraction);
+  SampledTrajectory out = sample(T);
+  for (int attempt = 0; attempt < 40; ++attempt) {
+    const double f = followed_bound_fraction(out, robot, settings);
+    if (f <= kPlanBoundFraction) break;
+    T *= std::max(1.02, std::cbrt(f / kPlanBoundFraction));  // jerk scales as 1/T³
+    out = sample(T);
+  }
+  timing = "natural cubic spline through the " + std::to_string(q.size()) +
+           " path nodes over their joint-space length (" + format_number(L) +
+           " rad), timed by a quintic rest-to-rest law over " + format_number(out.duration_s()) +
+           " s: the shortest found that keeps the followed signal's speed, acceleration and "
+           "jerk within " +
+           format_number(kPlanBoundFraction * 100) + " % of the export's bounds";
+  return out;
+}
+
+// a zero-phase moving average of odd width `m` samples, the ends held
+std::vector<Joints> box_filter(const std::vector<Joints>& x, int m) {
+  const int n = static_cast<int>(x.size()), half = m / 2;
+  std::vector<Joints> prefix(n + 1, Joints::Zero()), y(n);
+  for (int i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + x[i];
+  for (int i = 0; i < n; ++i) {
+    const int lo = i - half, hi = i + half;  // inclusive; outside [0, n) the ends are held
+    Joints sum = prefix[std::min(hi, n - 1) + 1] - prefix[std::max(lo, 0)];
+    if (lo < 0) sum += static_cast<double>(-lo) * x.front();
+    if (hi > n - 1) sum += static_cast<double>(hi - (n - 1)) * x.back();
+    y[i] = sum / m;
+  }
+  return y;
+}
+
+// the largest distance of the flange from `contour` over the samples
+double deviation_max(const std::vector<Joints>& q, const RobotModel& robot, const Contour& c) {
+  double worst = 0;
+  for (const Joints& qi : q) worst = std::max(worst, c.distance(forward_kinematics(robot, qi).p));
+  return worst;
+}
+
+// a bent contour's motion a robot can follow. Its polyline's corners (the plan's sampling of
+// the field's equilibria: paper-pdc-apf turns by 1.2 rad where the lift starts and ends) ask,
+// followed at speed, an acceleration no robot has, and its reference's velocities (J⁻¹ times the
+// tangent) are one-sided there. So the reference (IK at every 1 kHz sample) is rounded: three
+// passes of a moving average of width W of the positions (a quadratic B-spline kernel 3W wide),
+// on the reference held at rest for 1.5 W before and after so the motion still starts at the
+// start configuration and ends at rest, velocities by central differences of the result; W the
+// least (from 8 ms up) that keeps the followed signal within kPlanBoundFraction of the export's
+// bounds. Where that rounding leaves the tool more than kRoundingTolerance from the contour, the
+// scenario's timing is stretched (a slower pass needs less rounding) until it does not.
+constexpr double kRoundingToleranceM = 0.001;
+
+SampledTrajectory rounded_contour_motion(const Scenario& bent, const ExportSettings& settings,
+                                         std::string& timing) {
+  const RobotModel& robot = robot_model(bent.robot);
+  Scenario s = bent;
+  double W = 0.008;
+  for (double stretch : {1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 14.0, 20.0}) {
+    s.contour.duration_s = bent.contour.duration_s * stretch;
+    const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
+    const Reference& ref = prepared.reference;
+    for (W = std::max(0.008, W / 2);; W *= 1.25) {
+      const int m = 2 * static_cast<int>(std::lround(W / ref.dt_s / 2)) + 1;
+      const int pad = 3 * (m / 2) + 1;
+      std::vector<Joints> q(pad, ref.q.front());
+      q.insert(q.end(), ref.q.begin(), ref.q.end());
+      q.insert(q.end(), pad, ref.q.back());
+      for (int pass = 0; pass < 3; ++pass) q = box_filter(q, m);
+      q.front() = ref.q.front();  // exactly (the kernel covers only held samples there)
+      q.back() = ref.q.back();
+      std::vector<Joints> dq(q.size(), Joints::Zero());
+      for (std::size_t i = 1; i + 1 < q.size(); ++i) dq[i] = (q[i + 1] - q[i - 1]) / (2 * ref.dt_s);
+      SampledTrajectory out{ref.dt_s, q, dq};
+      if (followed_bound_fraction(out, robot, settings) > kPlanBoundFraction) {
+        if (W > 5.0) break;
+        continue;
+      }
+      const double deviation = deviation_max(q, robot, prepared.contour);
+      if (deviation > kRoundingToleranceM) break;  // too much rounding: slower
+      timing =
+          "the bent contour's reference (IK at every sample of its polyline, the "
+          "scenario's quintic law, " +
+          format_number(bent.contour.duration_s) + " s stretched x " + format_number(stretch) +
+          " to " + format_number(s.contour.duration_s) +
+          " s) with its corners rounded by three "
+          "passes of a " +
+          format_number(m * ref.dt_s * 1000) +
+          " ms moving average of the positions (held at rest " + format_number(pad * ref.dt_s) +
+          " s before and after; the tool within " + format_number(deviation * 1000, 3) +
+          " mm of the contour): the least stretch and "
+          "rounding that keep the followed signal within " +
+          format_number(kPlanBoundFraction * 100) +
+          " % of the export's bounds and the tool "
+          "within " +
+          format_number(kRoundingToleranceM * 1000) + " mm";
+      return out;
+    }
+  }
+  throw_infeasible("the bent contour's corners cannot be rounded to within " +
+                   format_number(kRoundingToleranceM * 1000) +
+                   " mm and the export's bounds even 20 times slower");
+}
+
+}  // namespace
+
+ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
+                      const ExportSettings& settings) {
+  settings.validate();
+  const nlohmann::json summary = read_summary(dir);
+  ExportSource src;
+  src.choice = choice;
+  try {
+    src.name = summary.at("scenario").at("name").get<std::string>();
+    if (summary.contains("mode")) {
+      const std::string mode = summary.at("mode").get<std::string>();
+      if (choice == TrajectoryChoice::Simulated)
+        throw_bad_input(
+            dir.string() + ": a plan run holds no simulated trajectory" +
+            (mode == "contour" ? "; track its contour.toml and export that run" : std::string()));
+      if (mode == "contour") {
+        src.run_kind = "plan contour";
+        const Scenario bent = load_scenario((dir / "contour.toml").string());
+        const PreparedTrack prepared = prepare_track(bent, ControllerKind::Tdc);
+        src.robot = bent.robot;
+        src.trajectory = rounded_contour_motion(bent, settings, src.timing);
+        src.start_q = bent.start_q ? *bent.start_q : prepared.reference.q.front();
+        src.contour = prepared.contour;
+        src.name = bent.name;
+      } else if (mode == "whole-arm") {
+        src.run_kind = "plan whole-arm";
+        std::vector<std::string> names;
+        for (int j = 1; j <= 6; ++j) names.push_back("q" + std::to_string(j) + "_rad");
+        const auto cols = read_columns(dir / "path.csv", names);
+        std::vector<Joints> nodes(cols[0].size());
+        for (std::size_t i = 0; i < nodes.size(); ++i)
+          for (int j = 0; j < 6; ++j) nodes[i][j] = cols[j][i];
+        if (nodes.size() < 2) throw_bad_input((dir / "path.csv").string() + ": fewer than 2 rows");
+        src.start_q = nodes.front();
+        try {  // the scenario's own start, where it declares one and still loads
+          const Scenario s = scenario_of(summary, dir);
+          src.robot = s.robot;
+          if (s.start_q) src.start_q = *s.start_q;
+        } catch (const Error&) {
+        }
+        src.trajectory = time_joint_path(nodes, robot_model(src.robot), settings, src.timing);
+      } else {
+        throw_bad_input(dir.string() + ": a plan of mode '" + mode +
+                        "' has no joint trajectory (export whole-arm or contour plans)");
+      }
+      return src;
+    }
+    // track or tune: the reference rebuilt from the scenario, checked against the summary
+    src.run_kind = summary.contains("tuning") ? "tune" : "track";
+    const Scenario s = scenario_of(summary, dir);
+    src.robot = s.robot;
+    const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
+    const auto& rec = summary.at("reference");
+    src.start_q = joints_from(rec.at("start_q_rad"),
+                              (dir / "summary.json").string() + ": reference.start_q_rad");
+    const int samples = rec.at("samples").get<int>();
+    if (samples != prepared.reference.samples() ||
+        (prepared.reference.q.front() - src.start_q).cwiseAbs().maxCoeff() > 1e-9)
+      throw_bad_input((dir / "summary.json").string() + ": scenario '" + s.name +
+                      "' no longer gives the run's reference (" +
+                      std::to_string(prepared.reference.samples()) + " samples against " +
+                      std::to_string(samples) + ", or another start); re-run it");
+    src.contour = prepared.contour;
+    if (choice == TrajectoryChoice::Desired) {
+      src.trajectory.dt_s = prepared.reference.dt_s;
+      src.trajectory.q = prepared.reference.q;
+      src.trajectory.dq = prepared.reference.dq;
+    } else {
+      std::vector<std::string> names{"t_s"};
+      for (int j = 1; j <= 6; ++j) names.push_back("q" + std::to_string(j) + "_rad");
+      for (int j = 1; j <= 6; ++j) names.push_back("dq" + std::to_string(j) + "_rad_s");
+      const auto cols = read_columns(dir / "log.csv", names);
+      const std::size_t n = cols[0].size();
+      if (n < 2) throw_bad_input((dir / "log.csv").string() + ": fewer than 2 rows");
+      const double dt = cols[0][1] - cols[0][0];
+      for (std::size_t i = 0; i < n; ++i)
+        if (std::abs(cols[0][i] - cols[0][0] - static_cast<double>(i) * dt) > 1e-9)
+          throw_bad_input((dir / "log.csv").string() + ": row " + std::to_string(i + 2) + ": t_s " +
+                          format_double(cols[0][i]) + " is off the grid of " + format_double(dt) +
+                          " s");
+      src.trajectory.dt_s = std::round(dt * 1e9) / 1e9;
+      src.trajectory.q.resize(n);
+      src.trajectory.dq.resize(n);
+      for (std::size_t i = 0; i < n; ++i)
+        for (int j = 0; j < 6; ++j) {
+          src.trajectory.q[i][j] = cols[1 + j][i];
+          src.trajectory.dq[i][j] = cols[7 + j][i];
+        }
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw_bad_input((dir / "summary.json").string() + ": " + e.what());
+  }
+  return src;
+}
+
+}  // namespace urtrace

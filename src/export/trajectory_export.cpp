@@ -1,0 +1,552 @@
+// Resampling onto the robot's grid, the checks of the signal the robot follows, and the export's
+// summary (reference/ecosystem.md §1.5 lists the checks; reference/ur5.md §1.5-1.6 the limits).
+
+#include "urtrace/export/trajectory_export.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
+#include "urtrace/robot/kinematics.hpp"
+#include "urtrace/version.hpp"
+
+namespace urtrace {
+namespace {
+
+constexpr const char* kJointNames[6] = {"shoulder_pan_joint", "shoulder_lift_joint",
+                                        "elbow_joint",        "wrist_1_joint",
+                                        "wrist_2_joint",      "wrist_3_joint"};
+
+// the quintic through (p0, v0, a0) at τ = 0 and (p1, v1, a1) at τ = h, as coefficients of τ^i
+struct Quintic {
+  double c[6];
+  Quintic(double p0, double v0, double a0, double p1, double v1, double a1, double h) {
+    const double d = p1 - p0, h2 = h * h, h3 = h2 * h;
+    c[0] = p0;
+    c[1] = v0;
+    c[2] = 0.5 * a0;
+    c[3] = (20 * d - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h2) / (2 * h3);
+    c[4] = (-30 * d + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h2) / (2 * h3 * h);
+    c[5] = (12 * d - 6 * (v1 + v0) * h - (a0 - a1) * h2) / (2 * h3 * h2);
+  }
+  double p(double t) const {
+    return c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
+  }
+  double v(double t) const {
+    return c[1] + t * (2 * c[2] + t * (3 * c[3] + t * (4 * c[4] + t * 5 * c[5])));
+  }
+  double a(double t) const { return 2 * c[2] + t * (6 * c[3] + t * (12 * c[4] + t * 20 * c[5])); }
+  double j(double t) const { return 6 * c[3] + t * (24 * c[4] + t * 60 * c[5]); }
+  // the largest |jerk| on [0, h]: a quadratic, so at an end or at its vertex
+  double jerk_max(double h) const {
+    double m = std::max(std::abs(j(0)), std::abs(j(h)));
+    if (c[5] != 0) {
+      const double t = -24 * c[4] / (120 * c[5]);
+      if (t > 0 && t < h) m = std::max(m, std::abs(j(t)));
+    }
+    return m;
+  }
+};
+
+// the source's accelerations: central differences of its velocities (one-sided at the ends)
+std::vector<Joints> source_accelerations(const SampledTrajectory& s) {
+  const int n = static_cast<int>(s.q.size());
+  std::vector<Joints> a(n, Joints::Zero());
+  for (int i = 0; i < n; ++i) {
+    const int lo = std::max(i - 1, 0), hi = std::min(i + 1, n - 1);
+    if (hi > lo) a[i] = (s.dq[hi] - s.dq[lo]) / ((hi - lo) * s.dt_s);
+  }
+  return a;
+}
+
+long long source_period_ns(const SampledTrajectory& s) {
+  const double ns = s.dt_s * 1e9;
+  const long long r = std::llround(ns);
+  if (r <= 0 || std::abs(ns - static_cast<double>(r)) > 1e-6)
+    throw_bad_input("trajectory: sample period " + format_number(s.dt_s) +
+                    " s is not a whole number of nanoseconds");
+  return r;
+}
+
+// the source's spline at t_ns (held still after its last sample, and before its first)
+void source_at(const SampledTrajectory& s, const std::vector<Joints>& acc, long long dt_ns,
+               long long t_ns, Joints& q, Joints& dq) {
+  const long long last = static_cast<long long>(s.q.size()) - 1;
+  if (t_ns <= 0) {
+    q = s.q.front();
+    dq = s.dq.front();
+    return;
+  }
+  const long long i = t_ns / dt_ns, rem = t_ns % dt_ns;
+  if (i >= last) {
+    q = s.q.back();
+    dq = s.dq.back();
+    return;
+  }
+  if (rem == 0) {
+    q = s.q[i];
+    dq = s.dq[i];
+    return;
+  }
+  const double h = s.dt_s, t = static_cast<double>(rem) * 1e-9;
+  for (int j = 0; j < 6; ++j) {
+    const Quintic f(s.q[i][j], s.dq[i][j], acc[i][j], s.q[i + 1][j], s.dq[i + 1][j], acc[i + 1][j],
+                    h);
+    q[j] = f.p(t);
+    dq[j] = f.v(t);
+  }
+}
+
+std::string joint_label(int j) {
+  return "joint " + std::to_string(j + 1) + " (" + kJointNames[j] + ")";
+}
+
+std::string at_time(double t) {
+  return "time " + format_number(t, 7) + " s, ";
+}
+
+[[noreturn]] void offence(double t, int j, const std::string& what) {
+  throw_infeasible("export refused: " + at_time(t) + joint_label(j) + ": " + what);
+}
+
+void check_range(const char* field, double value, double lo, double hi, const char* unit) {
+  if (!(value >= lo && value <= hi))
+    throw_bad_setting(field, std::string(field) + ": " + format_number(value) + unit +
+                                 " is outside [" + format_number(lo) + ", " + format_number(hi) +
+                                 "]" + unit);
+}
+
+}  // namespace
+
+const char* to_string(ExportFormat format) {
+  switch (format) {
+    case ExportFormat::UrScript:
+      return "urscript";
+    case ExportFormat::RosYaml:
+      return "ros-yaml";
+    case ExportFormat::Ros1Bag:
+      return "ros1-bag";
+    case ExportFormat::Mcap:
+      return "mcap";
+    case ExportFormat::Csv:
+      return "csv";
+  }
+  return "?";
+}
+
+ExportFormat parse_export_format(const std::string& name) {
+  for (ExportFormat f : {ExportFormat::UrScript, ExportFormat::RosYaml, ExportFormat::Ros1Bag,
+                         ExportFormat::Mcap, ExportFormat::Csv})
+    if (name == to_string(f)) return f;
+  throw_bad_setting("format",
+                    "format: '" + name + "' is not one of urscript, ros-yaml, ros1-bag, mcap, csv");
+}
+
+const char* to_string(TrajectoryChoice choice) {
+  return choice == TrajectoryChoice::Desired ? "desired" : "simulated";
+}
+
+TrajectoryChoice parse_trajectory_choice(const std::string& name) {
+  if (name == "desired") return TrajectoryChoice::Desired;
+  if (name == "simulated") return TrajectoryChoice::Simulated;
+  throw_bad_setting("trajectory", "trajectory: '" + name + "' is not one of desired, simulated");
+}
+
+void ExportSettings::validate() const {
+  if (robot_rate_hz != 125 && robot_rate_hz != 500)
+    throw_bad_setting("robot_rate_hz", "robot_rate_hz: " + std::to_string(robot_rate_hz) +
+                                           " Hz is neither 125 (CB3, servoj t = 0.008 s) nor "
+                                           "500 (e-Series, t = 0.002 s)");
+  check_range("speed_derating", speed_derating, 1e-6, 1.0, "");
+  check_range("accel_max_rad_s2", accel_max_rad_s2, 1e-6, 40.0, " rad/s^2");
+  check_range("jerk_max_rad_s3", jerk_max_rad_s3, 1e-6, 1e6, " rad/s^3");
+  check_range("torque_derating", torque_derating, 1e-6, 1.0, "");
+  check_range("payload_kg", payload_kg, 0.0, 100.0, " kg");
+  if (!payload_com_m.allFinite() || payload_com_m.norm() > 1.0)
+    throw_bad_setting("payload_com_m",
+                      "payload_com_m: must be finite and within 1 m of the "
+                      "flange");
+  check_range("lookahead_time_s", lookahead_time_s, 0.03, 0.2, " s");
+  check_range("servo_gain", servo_gain, 100.0, 2000.0, "");
+  check_range("movej_speed_rad_s", movej_speed_rad_s, 1e-6, 3.14, " rad/s");
+  check_range("movej_accel_rad_s2", movej_accel_rad_s2, 1e-6, accel_max_rad_s2, " rad/s^2");
+  check_range("start_tolerance_rad", start_tolerance_rad, 0.0, 0.01, " rad");
+  check_range("rest_tolerance_rad_s", rest_tolerance_rad_s, 0.0, 0.01, " rad/s");
+  if (check_substeps < 2 || check_substeps > 1000)
+    throw_bad_setting("check_substeps", "check_substeps: " + std::to_string(check_substeps) +
+                                            " is outside [2, 1000]");
+  if (ros_yaml_version != 1 && ros_yaml_version != 2)
+    throw_bad_setting("ros_yaml_version", "ros_yaml_version: " + std::to_string(ros_yaml_version) +
+                                              " is neither 1 nor 2");
+  const auto identifier = [](const std::string& s, bool allow_empty) {
+    if (s.empty()) return allow_empty;
+    if (!(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+    return std::all_of(s.begin(), s.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+    });
+  };
+  if (!identifier(program_name, false))
+    throw_bad_setting("program_name", "program_name: '" + program_name +
+                                          "' is not a URScript name (a letter or _, then "
+                                          "letters, digits, _)");
+  const bool prefix_ok = std::all_of(joint_prefix.begin(), joint_prefix.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/';
+  });
+  if (!prefix_ok)
+    throw_bad_setting("joint_prefix", "joint_prefix: '" + joint_prefix +
+                                          "' may hold only letters, digits, _ and /");
+  if (topic.empty() || topic[0] != '/' || !std::all_of(topic.begin(), topic.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/';
+      }))
+    throw_bad_setting("topic", "topic: '" + topic + "' is not a ROS topic name (/a/b_c)");
+}
+
+std::vector<std::string> ur_joint_names(const std::string& prefix) {
+  std::vector<std::string> names;
+  for (const char* n : kJointNames) names.push_back(prefix + n);
+  return names;
+}
+
+SetPoints resample(const SampledTrajectory& s, long long period_ns) {
+  if (s.q.size() < 2 || s.dq.size() != s.q.size())
+    throw_bad_input("trajectory: needs at least two samples with positions and velocities");
+  if (period_ns <= 0) throw_bad_input("period_ns: must be positive");
+  const long long dt_ns = source_period_ns(s);
+  const std::vector<Joints> acc = source_accelerations(s);
+  const long long end_ns = (static_cast<long long>(s.q.size()) - 1) * dt_ns;
+  const long long n = (end_ns + period_ns - 1) / period_ns + 1;  // to the first multiple ≥ end
+  if (n > 3'600'000) throw_bad_input("trajectory: more than 3 600 000 set-points");
+  SetPoints p;
+  p.period_ns = period_ns;
+  p.q.resize(n);
+  p.dq.resize(n);
+  p.ddq.resize(n);
+  for (long long k = 0; k < n; ++k) source_at(s, acc, dt_ns, k * period_ns, p.q[k], p.dq[k]);
+  // accelerations: the central difference of the velocity over ± one robot period
+  const double T = static_cast<double>(period_ns) * 1e-9;
+  for (long long k = 0; k < n; ++k) {
+    Joints q, v_before, v_after;
+    source_at(s, acc, dt_ns, (k - 1) * period_ns, q, v_before);
+    source_at(s, acc, dt_ns, (k + 1) * period_ns, q, v_after);
+    p.ddq[k] = (v_after - v_before) / (2 * T);
+  }
+  return p;
+}
+
+void followed_signal(const SetPoints& p, int k, double u, Joints& q, Joints& dq, Joints& ddq,
+                     Joints& jerk) {
+  const double h = p.period_s(), t = u * h;
+  for (int j = 0; j < 6; ++j) {
+    const Quintic f(p.q[k][j], p.dq[k][j], p.ddq[k][j], p.q[k + 1][j], p.dq[k + 1][j],
+                    p.ddq[k + 1][j], h);
+    q[j] = f.p(t);
+    dq[j] = f.v(t);
+    ddq[j] = f.a(t);
+    jerk[j] = f.j(t);
+  }
+}
+
+double followed_bound_fraction(const SampledTrajectory& trajectory, const RobotModel& robot,
+                               const ExportSettings& settings) {
+  const SetPoints p = resample(trajectory, settings.period_ns());
+  const double h = p.period_s();
+  const int S = settings.check_substeps;
+  double worst = 0;
+  for (int k = 0; k + 1 < p.size(); ++k)
+    for (int j = 0; j < 6; ++j) {
+      const Quintic f(p.q[k][j], p.dq[k][j], p.ddq[k][j], p.q[k + 1][j], p.dq[k + 1][j],
+                      p.ddq[k + 1][j], h);
+      worst = std::max(worst, f.jerk_max(h) / settings.jerk_max_rad_s3);
+      for (int s = 0; s <= S; ++s) {
+        const double t = h * s / S;
+        worst = std::max(worst, std::abs(f.v(t)) / (settings.speed_derating * robot.speed_max[j]));
+        worst = std::max(worst, std::abs(f.a(t)) / settings.accel_max_rad_s2);
+      }
+    }
+  return worst;
+}
+
+MjModelPtr export_plant(const RobotModel& robot, const ExportSettings& settings) {
+  std::string mjcf = generate_mjcf(robot);
+  if (settings.payload_kg > 0) {
+    // a small sphere's inertia (radius 5 cm) around the payload's point, on the flange's body
+    const MjModelPtr bare = load_mjcf(mjcf);
+    const int site = mj_name2id(bare.get(), mjOBJ_SITE, "flange");
+    if (site < 0) throw Error(ErrorKind::Internal, "the model has no flange site");
+    const Eigen::Map<const Eigen::Vector3d> sp(bare->site_pos + 3 * site);
+    const Eigen::Vector3d pos = sp + settings.payload_com_m;  // the flange site is not rotated
+    const double I = 0.4 * settings.payload_kg * 0.05 * 0.05;
+    const std::string body =
+        "<body name=\"payload\" pos=\"" + format_double(pos.x()) + " " + format_double(pos.y()) +
+        " " + format_double(pos.z()) + "\"><inertial pos=\"0 0 0\" mass=\"" +
+        format_double(settings.payload_kg) + "\" diaginertia=\"" + format_double(I) + " " +
+        format_double(I) + " " + format_double(I) + "\"/></body>";
+    const auto at = mjcf.find("<site name=\"flange\"");
+    if (at == std::string::npos) throw Error(ErrorKind::Internal, "no flange site in the MJCF");
+    mjcf.insert(at, body);
+  }
+  return load_mjcf(mjcf);
+}
+
+ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
+                               const ExportSource& source, const SetPoints& p,
+                               const ExportSettings& settings) {
+  settings.validate();
+  if (p.size() < 2) throw_bad_input("set-points: at least two are needed");
+  ExportFigures f;
+  f.set_points = p.size();
+  f.duration_s = p.time_s(p.size() - 1);
+  f.has_contour = source.contour.has_value();
+  const MjDataPtr data = make_data(plant);
+  const double T = p.period_s();
+  const Joints vmax = settings.speed_derating * robot.speed_max;
+  const Joints tmax = settings.torque_derating * robot.torque_max;
+  const int S = settings.check_substeps;
+  double ec_sum_points = 0, ec_sum_between = 0;
+  long long between_count = 0;
+
+  // one evaluation of the followed signal at time t
+  const auto evaluate = [&](double t, const Joints& q, const Joints& dq, const Joints& ddq) {
+    for (int j = 0; j < 6; ++j) {
+      if (!std::isfinite(q[j]) || !std::isfinite(dq[j]) || !std::isfinite(ddq[j]))
+        offence(t, j, "a value is not finite");
+      if (q[j] < robot.q_min[j] || q[j] > robot.q_max[j])
+        offence(t, j,
+                "position " + format_number(q[j]) + " rad outside the limits [" +
+                    format_number(robot.q_min[j]) + ", " + format_number(robot.q_max[j]) + "] rad");
+      if (std::abs(dq[j]) > vmax[j])
+        offence(t, j,
+                "speed " + format_number(dq[j]) + " rad/s above the limit " +
+                    format_number(vmax[j]) + " rad/s (" + format_number(settings.speed_derating) +
+                    " x " + format_number(robot.speed_max[j]) + ")");
+      if (std::abs(ddq[j]) > settings.accel_max_rad_s2)
+        offence(t, j,
+                "acceleration " + format_number(ddq[j]) + " rad/s^2 above the bound " +
+                    format_number(settings.accel_max_rad_s2) + " rad/s^2");
+      f.speed_peak[j] = std::max(f.speed_peak[j], std::abs(dq[j]));
+      f.accel_peak[j] = std::max(f.accel_peak[j], std::abs(ddq[j]));
+    }
+    // inverse dynamics: the joint torques this motion needs on the model with the payload
+    for (int j = 0; j < 6; ++j) {
+      data->qpos[j] = q[j];
+      data->qvel[j] = dq[j];
+      data->qacc[j] = ddq[j];
+    }
+    mj_inverse(&plant, data.get());
+    for (int j = 0; j < 6; ++j) {
+      const double tau = data->qfrc_inverse[j];
+      if (std::abs(tau) > tmax[j])
+        offence(t, j,
+                "inverse-dynamics torque " + format_number(tau) + " N m above the limit " +
+                    format_number(tmax[j]) + " N m (" + format_number(settings.torque_derating) +
+                    " x " + format_number(robot.torque_max[j]) + ", payload " +
+                    format_number(settings.payload_kg) + " kg)");
+      f.torque_peak[j] = std::max(f.torque_peak[j], std::abs(tau));
+    }
+  };
+  const auto contour_error = [&](const Joints& q) {
+    return source.contour->distance(forward_kinematics(robot, q).p);
+  };
+
+  // the first set-point is the run's start configuration
+  for (int j = 0; j < 6; ++j)
+    if (!(std::abs(p.q[0][j] - source.start_q[j]) <= settings.start_tolerance_rad))
+      offence(0, j,
+              "first set-point " + format_number(p.q[0][j], 10) +
+                  " rad differs from the start configuration " +
+                  format_number(source.start_q[j], 10) + " rad by more than " +
+                  format_number(settings.start_tolerance_rad) + " rad");
+  for (int k = 0; k + 1 < p.size(); ++k) {
+    const double t0 = p.time_s(k), t1 = p.time_s(k + 1);
+    // a jump the speed limit forbids, or a hidden 2π wrap, between consecutive set-points
+    for (int j = 0; j < 6; ++j) {
+      const double step = p.q[k + 1][j] - p.q[k][j];
+      if (std::abs(step) >= std::numbers::pi)
+        offence(t1, j,
+                "jump of " + format_number(step) + " rad from the previous set-point: a " +
+                    "hidden 2pi wrap (no step may reach pi)");
+      if (std::abs(step) > vmax[j] * T * (1 + 1e-9))
+        offence(t1, j,
+                "jump of " + format_number(step) + " rad in one period, above " +
+                    format_number(vmax[j] * T) + " rad (the speed limit " + format_number(vmax[j]) +
+                    " rad/s x " + format_number(T) + " s)");
+    }
+    Joints q, dq, ddq, jerk;
+    for (int s = 0; s < S; ++s) {
+      followed_signal(p, k, static_cast<double>(s) / S, q, dq, ddq, jerk);
+      evaluate(t0 + T * s / S, q, dq, ddq);
+      if (f.has_contour) {
+        const double e = contour_error(q);
+        if (s == 0) {
+          ec_sum_points += e;
+          f.contour_error_set_points_max_m = std::max(f.contour_error_set_points_max_m, e);
+        } else {
+          ec_sum_between += e;
+          ++between_count;
+          f.contour_error_between_max_m = std::max(f.contour_error_between_max_m, e);
+          const double u = static_cast<double>(s) / S;
+          const Joints lin = (1 - u) * p.q[k] + u * p.q[k + 1];
+          f.contour_error_linear_max_m = std::max(f.contour_error_linear_max_m, contour_error(lin));
+        }
+      }
+    }
+    // jerk: exact on each segment (a quadratic)
+    for (int j = 0; j < 6; ++j) {
+      const Quintic g(p.q[k][j], p.dq[k][j], p.ddq[k][j], p.q[k + 1][j], p.dq[k + 1][j],
+                      p.ddq[k + 1][j], T);
+      const double jm = g.jerk_max(T);
+      if (jm > settings.jerk_max_rad_s3)
+        offence(t0, j,
+                "jerk " + format_number(jm) + " rad/s^3 between this set-point and the " +
+                    "next, above the bound " + format_number(settings.jerk_max_rad_s3) +
+                    " rad/s^3");
+      f.jerk_peak[j] = std::max(f.jerk_peak[j], jm);
+    }
+  }
+  // the last set-point, which must be at rest
+  const int last = p.size() - 1;
+  evaluate(p.time_s(last), p.q[last], p.dq[last], p.ddq[last]);
+  for (int j = 0; j < 6; ++j)
+    if (p.dq[last][j] != 0 || p.ddq[last][j] != 0)
+      offence(p.time_s(last), j,
+              "the last set-point is not at rest: speed " + format_number(p.dq[last][j]) +
+                  " rad/s, acceleration " + format_number(p.ddq[last][j]) + " rad/s^2 (at most " +
+                  format_number(settings.rest_tolerance_rad_s) + " rad/s is taken as rest)");
+  if (f.has_contour) {
+    const double e = contour_error(p.q[last]);
+    ec_sum_points += e;
+    f.contour_error_set_points_max_m = std::max(f.contour_error_set_points_max_m, e);
+    f.contour_error_set_points_mean_m = ec_sum_points / p.size();
+    f.contour_error_between_mean_m =
+        between_count ? ec_sum_between / static_cast<double>(between_count) : 0;
+  } else {
+    f.contour_error_set_points_max_m = f.contour_error_set_points_mean_m = std::nan("");
+    f.contour_error_between_max_m = f.contour_error_between_mean_m = std::nan("");
+    f.contour_error_linear_max_m = std::nan("");
+  }
+  // how closely the followed signal reproduces every source sample
+  const SampledTrajectory& src = source.trajectory;
+  const long long dt_ns = std::llround(src.dt_s * 1e9);
+  for (std::size_t i = 0; i < src.q.size(); ++i) {
+    const long long t_ns = static_cast<long long>(i) * dt_ns;
+    const long long k = std::min<long long>(t_ns / p.period_ns, last - 1);
+    const double u = static_cast<double>(t_ns - k * p.period_ns) / static_cast<double>(p.period_ns);
+    Joints q, dq, ddq, jerk;
+    followed_signal(p, static_cast<int>(k), u, q, dq, ddq, jerk);
+    f.resampling_error_max_rad =
+        std::max(f.resampling_error_max_rad, (q - src.q[i]).cwiseAbs().maxCoeff());
+  }
+  return f;
+}
+
+namespace {
+
+nlohmann::json joints_json(const Joints& v) {
+  return nlohmann::json::array({v[0], v[1], v[2], v[3], v[4], v[5]});
+}
+
+nlohmann::json nullable(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nullptr;
+}
+
+}  // namespace
+
+ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
+                               const ExportSettings& settings) {
+  const auto t_begin = std::chrono::steady_clock::now();
+  settings.validate();
+  const RobotModel& robot = robot_model(source.robot);
+  ExportResult r;
+  r.format = format;
+  r.points = resample(source.trajectory, settings.period_ns());
+  // a last set-point within the rest tolerance is written at exact rest (the trajectory
+  // controllers require a zero last velocity); one above it is refused by the checks
+  Joints& v_last = r.points.dq.back();
+  if (v_last.cwiseAbs().maxCoeff() <= settings.rest_tolerance_rad_s) {
+    v_last.setZero();
+    r.points.ddq.back().setZero();
+  }
+  const MjModelPtr plant = export_plant(robot, settings);
+  r.figures = check_set_points(robot, *plant, source, r.points, settings);
+
+  const ExportFigures& f = r.figures;
+  nlohmann::json& j = r.summary;
+  j["urtrace_version"] = URTRACE_VERSION;
+  j["format"] = to_string(format);
+  j["run"] = {{"kind", source.run_kind}, {"scenario", source.name}, {"robot", source.robot}};
+  j["trajectory"] = to_string(source.choice);
+  if (!source.timing.empty()) j["timing"] = source.timing;
+  j["resampling"] =
+      "set-points at k x " + format_number(settings.period_s()) +
+      " s from the quintic Hermite spline through the run's samples (their positions, "
+      "velocities and central-difference accelerations), accelerations by central differences "
+      "over +-1 period; checked on the quintic through the set-points' positions, velocities and "
+      "accelerations, at " +
+      std::to_string(settings.check_substeps) + " points per period (jerk exactly)";
+  j["robot_rate_hz"] = settings.robot_rate_hz;
+  j["period_s"] = settings.period_s();
+  j["set_points"] = f.set_points;
+  j["duration_s"] = f.duration_s;
+  j["joint_names"] = ur_joint_names(settings.joint_prefix);
+  j["start_q_rad"] = joints_json(r.points.q.front());
+  j["limits"] = {
+      {"speed_derating", settings.speed_derating},
+      {"speed_max_rad_s", joints_json(settings.speed_derating * robot.speed_max)},
+      {"accel_max_rad_s2", settings.accel_max_rad_s2},
+      {"jerk_max_rad_s3", settings.jerk_max_rad_s3},
+      {"torque_derating", settings.torque_derating},
+      {"torque_max_Nm", joints_json(settings.torque_derating * robot.torque_max)},
+      {"q_min_rad", joints_json(robot.q_min)},
+      {"q_max_rad", joints_json(robot.q_max)},
+      {"payload_kg", settings.payload_kg},
+      {"payload_com_m",
+       {settings.payload_com_m.x(), settings.payload_com_m.y(), settings.payload_com_m.z()}}};
+  j["peaks"] = {{"speed_rad_s", joints_json(f.speed_peak)},
+                {"accel_rad_s2", joints_json(f.accel_peak)},
+                {"jerk_rad_s3", joints_json(f.jerk_peak)},
+                {"torque_Nm", joints_json(f.torque_peak)}};
+  j["resampling_error_max_rad"] = f.resampling_error_max_rad;
+  j["contour_error"] = {{"set_points_max_m", nullable(f.contour_error_set_points_max_m)},
+                        {"set_points_mean_m", nullable(f.contour_error_set_points_mean_m)},
+                        {"between_max_m", nullable(f.contour_error_between_max_m)},
+                        {"between_mean_m", nullable(f.contour_error_between_mean_m)},
+                        {"linear_between_max_m", nullable(f.contour_error_linear_max_m)}};
+  if (format == ExportFormat::UrScript)
+    j["servoj"] = {{"t_s", settings.period_s()},
+                   {"lookahead_time_s", settings.lookahead_time_s},
+                   {"gain", settings.servo_gain},
+                   {"movej_speed_rad_s", settings.movej_speed_rad_s},
+                   {"movej_accel_rad_s2", settings.movej_accel_rad_s2}};
+  if (format == ExportFormat::Ros1Bag || format == ExportFormat::Mcap) j["topic"] = settings.topic;
+  j["assumptions"] =
+      "timing holds at 100 % speed slider and no reduced mode; bring the robot to start_q_rad "
+      "first";
+
+  std::string header = "urtrace " + std::string(URTRACE_VERSION) + " export of " + source.run_kind +
+                       " '" + source.name + "', " + to_string(source.choice) + " trajectory, " +
+                       source.robot + " at " + std::to_string(settings.robot_rate_hz) + " Hz, " +
+                       std::to_string(f.set_points) + " set-points, " +
+                       format_number(f.duration_s) + " s";
+  r.content = format_set_points(r.points, format, settings, header);
+  j["bytes"] = r.content.size();
+  r.export_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_begin).count();
+  j["export_s"] = r.export_s;
+  return r;
+}
+
+void write_export(const std::filesystem::path& out, const ExportResult& result) {
+  const std::filesystem::path summary = out.string() + ".summary.json";
+  write_file_atomic(out, result.content);
+  try {
+    write_file_atomic(summary, result.summary.dump(2) + "\n");
+  } catch (...) {
+    std::error_code ignored;  // no file without its summary
+    std::filesystem::remove(out, ignored);
+    throw;
+  }
+}
+
+}  // namespace urtrace
