@@ -10,20 +10,26 @@ CMAKE_ARGS ?=
 # Debian 12 packages the build and the tests need (see README "Dependencies").
 PACKAGES := cmake make g++ libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev \
             nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev \
-            libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev
+            libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev \
+            python3-yaml python3-genpy python3-trajectory-msgs python3-rosbag
+# Node.js and npm for the export's MCAP client test (tools/export-check), from Debian unless a
+# node is on PATH already (a NodeSource install bundles its own npm)
+NODE_PACKAGES := $(shell command -v node >/dev/null 2>&1 || echo nodejs npm)
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps configure build test test-release test-sanitize demo bench bench-tuners format clean
 
 deps:
-	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
+	@missing=$$(for p in $(PACKAGES) $(NODE_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
 	    | grep -q 'install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
 	  echo "installing: $$missing"; \
 	  $(SUDO) apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends $$missing; \
 	fi
+	@[ -d tools/export-check/node_modules/@mcap/core ] || \
+	  npm ci --prefix tools/export-check --no-audit --no-fund
 
 $(BUILD)/CMakeCache.txt: | deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_ARGS)
@@ -40,7 +46,7 @@ test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS)
+	  ctest --output-on-failure -j$(JOBS) -LE clients
 
 # one build at a time, even under make -j
 test:

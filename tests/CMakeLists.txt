@@ -23,9 +23,19 @@ urtrace_test(test_plan plan/obstacles_test.cpp plan/potential_field_test.cpp pla
 urtrace_test(test_io io/format_test.cpp)
 urtrace_test(test_tune tune/algorithms_test.cpp)
 target_link_libraries(test_tune PRIVATE Pagmo::pagmo)
+urtrace_test(test_export export/export_test.cpp)
 urtrace_test(test_apps apps/cli_kinematics_test.cpp apps/cli_track_test.cpp apps/cli_tune_test.cpp
-             apps/cli_plan_test.cpp)
+             apps/cli_plan_test.cpp apps/cli_export_test.cpp)
 add_dependencies(test_apps urtrace_cli)
+
+# the export read back by real clients (Debian's genpy and rosbag, npm's @mcap/core and
+# @foxglove/rosmsg2-serialization in tools/export-check): label `clients`, which the sanitizer
+# phase leaves out (it tests Python and Node, not C++; the C++ export is test_export)
+add_test(NAME export_clients
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export/clients_test.py
+                 $<TARGET_FILE:urtrace_cli> ${PROJECT_SOURCE_DIR}/tools/export-check
+                 ${CMAKE_CURRENT_BINARY_DIR}/export_clients)
+set_tests_properties(export_clients PROPERTIES LABELS clients TIMEOUT 900)
 
 # the installed package, used by a project of its own (tests/cmake_export): install the build tree
 # into a prefix inside it, then configure, build and run the consumer against that prefix

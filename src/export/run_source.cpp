@@ -268,12 +268,13 @@ SampledTrajectory rounded_contour_motion(const Scenario& bent, const ExportSetti
                                          std::string& timing) {
   const RobotModel& robot = robot_model(bent.robot);
   Scenario s = bent;
-  double W = 0.008;
-  for (double stretch : {1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 14.0, 20.0}) {
+  double W = 0.008, stretch = 1;
+  for (int attempt = 0; attempt < 12 && stretch <= 20; ++attempt) {
     s.contour.duration_s = bent.contour.duration_s * stretch;
     const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
     const Reference& ref = prepared.reference;
-    for (W = std::max(0.008, W / 2);; W *= 1.25) {
+    double next = stretch;
+    for (W = std::max(0.008, W / stretch);; W *= 1.25) {
       const int m = 2 * static_cast<int>(std::lround(W / ref.dt_s / 2)) + 1;
       const int pad = 3 * (m / 2) + 1;
       std::vector<Joints> q(pad, ref.q.front());
@@ -286,11 +287,19 @@ SampledTrajectory rounded_contour_motion(const Scenario& bent, const ExportSetti
       for (std::size_t i = 1; i + 1 < q.size(); ++i) dq[i] = (q[i + 1] - q[i - 1]) / (2 * ref.dt_s);
       SampledTrajectory out{ref.dt_s, q, dq};
       if (followed_bound_fraction(out, robot, settings) > kPlanBoundFraction) {
-        if (W > 5.0) break;
+        if (W > 5.0) {
+          next = stretch * 1.5;
+          break;
+        }
         continue;
       }
       const double deviation = deviation_max(q, robot, prepared.contour);
-      if (deviation > kRoundingToleranceM) break;  // too much rounding: slower
+      if (deviation > kRoundingToleranceM) {
+        // too much rounding: slower; the rounding a corner needs falls as 1/stretch², so aim
+        // there directly, with a 5 % margin
+        next = stretch * std::max(1.25, 1.05 * std::sqrt(deviation / kRoundingToleranceM));
+        break;
+      }
       timing =
           "the bent contour's reference (IK at every sample of its polyline, the "
           "scenario's quintic law, " +
@@ -309,6 +318,7 @@ SampledTrajectory rounded_contour_motion(const Scenario& bent, const ExportSetti
           format_number(kRoundingToleranceM * 1000) + " mm";
       return out;
     }
+    stretch = next;
   }
   throw_infeasible("the bent contour's corners cannot be rounded to within " +
                    format_number(kRoundingToleranceM * 1000) +

@@ -1,0 +1,349 @@
+// The export's resampling, checks and formats against analytic trajectories and independent
+// computations (tests/export/clients_test.py reads the files back with real ROS clients).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <regex>
+#include <sstream>
+
+#include "urtrace/error.hpp"
+#include "urtrace/export/trajectory_export.hpp"
+#include "urtrace/robot/kinematics.hpp"
+
+namespace urtrace {
+namespace {
+
+const Joints kHome = (Joints() << 0.3, -1.6, 1.4, -1.4, -1.57, 0.2).finished();
+
+// a quintic rest-to-rest move from q0 by `delta` over T s at 1 kHz, exact velocities, held
+// `hold_s` after
+SampledTrajectory quintic_move(const Joints& q0, const Joints& delta, double T,
+                               double hold_s = 0) {
+  SampledTrajectory s;
+  const int n = static_cast<int>(std::lround((T + hold_s) / 0.001));
+  for (int i = 0; i <= n; ++i) {
+    const double tau = std::min(i * 0.001 / T, 1.0);
+    s.q.push_back(q0 + delta * (tau * tau * tau * (10 - 15 * tau + 6 * tau * tau)));
+    s.dq.push_back(delta * (30 * tau * tau * (1 - tau) * (1 - tau) / T));
+  }
+  return s;
+}
+
+ExportSource source_of(const SampledTrajectory& t) {
+  ExportSource s;
+  s.run_kind = "test";
+  s.name = "test";
+  s.trajectory = t;
+  s.start_q = t.q.front();
+  return s;
+}
+
+std::string refusal(const ExportSource& src, const ExportSettings& settings = {}) {
+  try {
+    export_trajectory(src, ExportFormat::Csv, settings);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Infeasible) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "not refused";
+  return "";
+}
+
+TEST(Resample, SetPointsLieOnTheExactGridToTheFirstMultipleAfterTheEnd) {
+  const SampledTrajectory t = quintic_move(kHome, Joints::Constant(0.1), 1.0037);
+  for (long long period : {8'000'000LL, 2'000'000LL}) {
+    const SetPoints p = resample(t, period);
+    const long long end_ns = 1'003'000'000 + 700'000;  // 1003.7 ms
+    EXPECT_EQ(p.size(), (end_ns + period - 1) / period + 1);
+    EXPECT_EQ(p.period_ns, period);
+    // a set-point at a sample instant is that sample, exactly; after the end the last is held
+    for (int k = 0; k < p.size(); ++k) {
+      const long long ns = k * period;
+      const std::size_t i = std::min<std::size_t>(ns / 1'000'000, t.q.size() - 1);
+      EXPECT_EQ(p.q[k], t.q[i]) << k;
+      EXPECT_EQ(p.dq[k], t.dq[i]) << k;
+    }
+    EXPECT_DOUBLE_EQ(p.time_s(125), 125 * period / 1e9);
+  }
+}
+
+TEST(Resample, ReproducesAnAnalyticTrajectoryWithinAMicroradian) {
+  // q_j = A_j sin(ω_j t + φ_j): not a polynomial, so the quintic is only an approximation
+  SampledTrajectory t;
+  const Joints A = (Joints() << 0.8, 0.5, 0.6, 1.0, 1.2, 2.0).finished();
+  const Joints w = (Joints() << 1.1, 0.9, 1.7, 2.3, 1.4, 1.0).finished();
+  const auto q_at = [&](double time) {
+    Joints q;
+    for (int j = 0; j < 6; ++j) q[j] = A[j] * std::sin(w[j] * time + j);
+    return q;
+  };
+  for (int i = 0; i <= 3000; ++i) {
+    const double time = i * 0.001;
+    Joints dq;
+    for (int j = 0; j < 6; ++j) dq[j] = A[j] * w[j] * std::cos(w[j] * time + j);
+    t.q.push_back(q_at(time));
+    t.dq.push_back(dq);
+  }
+  for (long long period : {8'000'000LL, 2'000'000LL}) {
+    const SetPoints p = resample(t, period);
+    double worst = 0;
+    Joints q, dq, ddq, jerk;
+    for (int k = 0; k + 1 < p.size(); ++k)
+      for (int s = 0; s < 40; ++s) {
+        followed_signal(p, k, s / 40.0, q, dq, ddq, jerk);
+        worst = std::max(worst, (q - q_at(p.time_s(k) + p.period_s() * s / 40.0))
+                                    .cwiseAbs()
+                                    .maxCoeff());
+      }
+    // the stated tolerance: 1e-6 rad, under a micrometre at the UR5's 0.85 m reach
+    EXPECT_LT(worst, 1e-6) << period;
+  }
+}
+
+TEST(Resample, TheFollowedSignalPassesThroughTheSetPoints) {
+  const SetPoints p = resample(quintic_move(kHome, Joints::Constant(0.2), 0.5), 8'000'000);
+  Joints q, dq, ddq, jerk;
+  for (int k = 0; k + 1 < p.size(); ++k) {
+    followed_signal(p, k, 0, q, dq, ddq, jerk);
+    EXPECT_LT((q - p.q[k]).norm() + (dq - p.dq[k]).norm() + (ddq - p.ddq[k]).norm(), 1e-12);
+    followed_signal(p, k, 1, q, dq, ddq, jerk);
+    EXPECT_LT((q - p.q[k + 1]).norm(), 1e-12);
+    EXPECT_LT((dq - p.dq[k + 1]).norm(), 1e-9);
+    EXPECT_LT((ddq - p.ddq[k + 1]).norm(), 1e-6);
+  }
+}
+
+TEST(Check, PeaksOfAQuinticMoveAreItsAnalyticOnes) {
+  // Δ = 0.3 rad in 2 s: speed 15Δ/8T, acceleration 10Δ/(√3 T²), jerk 60Δ/T³
+  const double D = 0.3, T = 2.0;
+  Joints delta = Joints::Zero();
+  delta[0] = D;
+  for (int rate : {125, 500}) {
+    ExportSettings settings;
+    settings.robot_rate_hz = rate;
+    const ExportResult r = export_trajectory(source_of(quintic_move(kHome, delta, T, 0.1)),
+                                             ExportFormat::Csv, settings);
+    EXPECT_NEAR(r.figures.speed_peak[0], 15 * D / (8 * T), 1e-9);
+    EXPECT_NEAR(r.figures.accel_peak[0], 10 * D / (std::sqrt(3.0) * T * T), 2e-3);
+    EXPECT_NEAR(r.figures.jerk_peak[0], 60 * D / (T * T * T), 0.01 * 60 * D / (T * T * T));
+    EXPECT_LT(r.figures.resampling_error_max_rad, 1e-9);
+    EXPECT_EQ(r.points.dq.back(), Joints::Zero());
+  }
+}
+
+// the torque holding the arm still, from the link masses and centres alone: the generalised
+// force against gravity, Σ_i m_i g (z_{j-1} × (c_i − o_{j-1}))·e_z for every link i ≥ j
+Joints static_torque(const RobotModel& robot, const Joints& q, double payload_kg,
+                     const Vec3& payload_com) {
+  const auto frames = link_frames(robot, q);
+  std::vector<std::pair<double, Vec3>> masses;
+  for (int i = 0; i < 6; ++i)
+    masses.emplace_back(robot.links[i].mass_kg,
+                        frames[i + 1].p + frames[i + 1].R * robot.links[i].com_m);
+  masses.emplace_back(payload_kg, frames[6].p + frames[6].R * payload_com);
+  Joints tau = Joints::Zero();
+  for (int j = 0; j < 6; ++j)
+    for (std::size_t i = j; i < masses.size(); ++i) {
+      const Vec3 z = frames[j].R.col(2), r = masses[i].second - frames[j].p;
+      tau[j] += masses[i].first * 9.81 * z.cross(r).z();
+    }
+  return tau;
+}
+
+TEST(Check, InverseDynamicsTorquesAtRestAreTheGravityTorquesWithThePayload) {
+  const RobotModel& robot = robot_model("ur5");
+  ExportSettings settings;
+  settings.payload_kg = 3.0;
+  settings.payload_com_m = Vec3(0.02, -0.01, 0.06);
+  for (const Joints& q : {kHome, Joints((Joints() << 1.0, -0.4, 0.9, 0.3, 1.1, -0.7).finished())}) {
+    SampledTrajectory still;
+    still.q.assign(200, q);
+    still.dq.assign(200, Joints::Zero());
+    const ExportResult r = export_trajectory(source_of(still), ExportFormat::Csv, settings);
+    const Joints expected = static_torque(robot, q, 3.0, settings.payload_com_m).cwiseAbs();
+    for (int j = 0; j < 6; ++j)
+      EXPECT_NEAR(r.figures.torque_peak[j], expected[j], 1e-6 * (1 + expected[j])) << j;
+  }
+}
+
+TEST(Check, EveryKindOfViolationIsRefusedNamingTimeJointValueAndLimit) {
+  const auto only = [](int j, double v) {
+    Joints d = Joints::Zero();
+    d[j] = v;
+    return d;
+  };
+  // a joint beyond its limit (the elbow's ±π)
+  Joints near_limit = kHome;
+  near_limit[2] = 3.0;
+  EXPECT_NE(refusal(source_of(quintic_move(near_limit, only(2, 0.3), 3.0)))
+                .find("joint 3 (elbow_joint): position"),
+            std::string::npos);
+  // speed: 2 rad in 1 s peaks at 3.75 rad/s against 0.9 π
+  const std::string speed = refusal(source_of(quintic_move(kHome, only(1, 2.0), 1.0)));
+  EXPECT_NE(speed.find("joint 2 (shoulder_lift_joint): speed"), std::string::npos) << speed;
+  EXPECT_NE(speed.find("above the limit 2.82743 rad/s (0.9 x 3.14159)"), std::string::npos);
+  EXPECT_NE(speed.find("time "), std::string::npos);
+  // acceleration: 0.5 rad in 0.5 s peaks at 11.5 rad/s² (speed 1.9 rad/s)
+  EXPECT_NE(refusal(source_of(quintic_move(kHome, only(3, 0.5), 0.5)))
+                .find("joint 4 (wrist_1_joint): acceleration"),
+            std::string::npos);
+  // jerk: 0.05 rad in 0.3 s: 111 rad/s³ (acceleration 3.2 rad/s²)
+  const std::string jerk = refusal(source_of(quintic_move(kHome, only(4, 0.05), 0.3, 0.1)));
+  EXPECT_NE(jerk.find("joint 5 (wrist_2_joint): jerk"), std::string::npos) << jerk;
+  EXPECT_NE(jerk.find("above the bound 100 rad/s^3"), std::string::npos) << jerk;
+  // torque: 40 kg held with the arm stretched out
+  ExportSettings heavy;
+  heavy.payload_kg = 40;
+  Joints out = Joints::Zero();
+  out[1] = -0.2;
+  SampledTrajectory still;
+  still.q.assign(100, out);
+  still.dq.assign(100, Joints::Zero());
+  const std::string torque = refusal(source_of(still), heavy);
+  EXPECT_NE(torque.find("joint 2 (shoulder_lift_joint): inverse-dynamics torque"),
+            std::string::npos)
+      << torque;
+  EXPECT_NE(torque.find("payload 40 kg"), std::string::npos);
+  // a jump the speed limit forbids, and a hidden 2π wrap
+  SampledTrajectory jump = quintic_move(kHome, Joints::Zero(), 0.2, 0.2);
+  for (std::size_t i = 200; i < jump.q.size(); ++i) jump.q[i][5] += 0.1;
+  EXPECT_NE(refusal(source_of(jump)).find("joint 6 (wrist_3_joint): jump of 0.1 rad in one period"),
+            std::string::npos);
+  SampledTrajectory wrap = quintic_move(kHome, Joints::Zero(), 0.2, 0.2);
+  for (std::size_t i = 200; i < wrap.q.size(); ++i) wrap.q[i][0] += 2 * M_PI - 0.01;
+  EXPECT_NE(refusal(source_of(wrap)).find("joint 1 (shoulder_pan_joint): jump of 6.27319 rad"),
+            std::string::npos);
+  EXPECT_NE(refusal(source_of(wrap)).find("hidden 2pi wrap"), std::string::npos);
+  // the first set-point away from the run's start configuration
+  ExportSource moved = source_of(quintic_move(kHome, only(0, 0.1), 1.0));
+  moved.start_q[3] += 1e-4;
+  EXPECT_NE(refusal(moved).find("time 0 s, joint 4 (wrist_1_joint): first set-point"),
+            std::string::npos);
+  // not at rest at the end: a move cut at its middle
+  SampledTrajectory cut = quintic_move(kHome, only(0, 0.4), 2.0);
+  cut.q.resize(1001);
+  cut.dq.resize(1001);
+  EXPECT_NE(refusal(source_of(cut)).find("joint 1 (shoulder_pan_joint): the last set-point is not "
+                                         "at rest"),
+            std::string::npos);
+}
+
+TEST(Settings, RatesAndServojParametersOutsideTheirRangesAreBadInput) {
+  const auto bad = [](auto change, const std::string& field, const std::string& text) {
+    ExportSettings s;
+    change(s);
+    try {
+      s.validate();
+      ADD_FAILURE() << field << " accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::BadInput);
+      EXPECT_EQ(e.field(), field);
+      EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+  };
+  bad([](ExportSettings& s) { s.robot_rate_hz = 200; }, "robot_rate_hz", "200 Hz is neither 125");
+  bad([](ExportSettings& s) { s.lookahead_time_s = 0.01; }, "lookahead_time_s",
+      "0.01 s is outside [0.03, 0.2] s");
+  bad([](ExportSettings& s) { s.servo_gain = 2500; }, "servo_gain", "2500 is outside [100, 2000]");
+  bad([](ExportSettings& s) { s.accel_max_rad_s2 = 50; }, "accel_max_rad_s2", "[1e-06, 40]");
+  bad([](ExportSettings& s) { s.program_name = "1x"; }, "program_name", "not a URScript name");
+  bad([](ExportSettings& s) { s.speed_derating = 1.2; }, "speed_derating", "1.2");
+  EXPECT_NO_THROW(ExportSettings{}.validate());
+}
+
+// the URScript parsed back: one def ... end, indentation, blocks closed, the set-points at the
+// period, every call's arguments in range
+TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
+  Joints delta = Joints::Zero();
+  delta << 0.3, -0.2, 0.25, 0.1, -0.15, 0.4;
+  for (int rate : {125, 500}) {
+    ExportSettings s;
+    s.robot_rate_hz = rate;
+    const ExportResult r =
+        export_trajectory(source_of(quintic_move(kHome, delta, 1.5)), ExportFormat::UrScript, s);
+    std::istringstream in(r.content);
+    std::string line;
+    std::vector<std::string> lines;
+    while (std::getline(in, line)) lines.push_back(line);
+    ASSERT_GE(lines.size(), 3u);
+    EXPECT_TRUE(std::regex_match(lines.front(), std::regex(R"(def urtrace_trajectory\(\):)")));
+    EXPECT_EQ(lines.back(), "end");
+    int defs = 0, opened = 0, ends = 0, servojs = 0;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      const std::string& l = lines[i];
+      for (char c : l) EXPECT_TRUE(c >= 32 && c < 127) << "non-ASCII on line " << i;
+      if (i > 0 && i + 1 < lines.size()) EXPECT_EQ(l.rfind("  ", 0), 0u) << l.substr(0, 40);
+      if (l.rfind("def ", 0) == 0) ++defs;
+      const std::string body = l.substr(l.find_first_not_of(' '));
+      if (std::regex_match(body, std::regex(R"((def|if|while) .*:)"))) ++opened;
+      if (body == "end") ++ends;
+    }
+    EXPECT_EQ(defs, 1);
+    EXPECT_EQ(opened, ends);
+    std::smatch m;
+    // the set-point list: n entries, each the set-point to 10 decimals
+    const std::regex list_re(R"(^  traj = \[(.*)\]$)");
+    const std::regex n_re(R"(^  n = (\d+)$)");
+    const std::regex servoj_re(R"(servoj\(traj\[i\], 0, 0, ([0-9.]+), ([0-9.]+), ([0-9.]+)\))");
+    const std::regex movej_re(R"(movej\(traj\[0\], a=([0-9.]+), v=([0-9.]+)\))");
+    std::vector<Joints> points;
+    for (const std::string& l : lines) {
+      if (std::regex_match(l, m, list_re)) {
+        const std::regex point_re(R"(\[([-0-9., ]+)\])");
+        const std::string all = m[1];
+        for (auto it = std::sregex_iterator(all.begin(), all.end(), point_re);
+             it != std::sregex_iterator(); ++it) {
+          std::istringstream nums((*it)[1].str());
+          Joints q;
+          char comma;
+          for (int j = 0; j < 6; ++j) {
+            nums >> q[j];
+            if (j < 5) nums >> comma;
+          }
+          points.push_back(q);
+        }
+      } else if (std::regex_match(l, m, n_re)) {
+        EXPECT_EQ(std::stoi(m[1]), r.points.size());
+      } else if (std::regex_search(l, m, servoj_re)) {
+        ++servojs;
+        EXPECT_DOUBLE_EQ(std::stod(m[1]), rate == 125 ? 0.008 : 0.002);
+        EXPECT_GE(std::stod(m[2]), 0.03);
+        EXPECT_LE(std::stod(m[2]), 0.2);
+        EXPECT_GE(std::stod(m[3]), 100);
+        EXPECT_LE(std::stod(m[3]), 2000);
+      } else if (std::regex_search(l, m, movej_re)) {
+        EXPECT_GT(std::stod(m[1]), 0);
+        EXPECT_LE(std::stod(m[1]), s.accel_max_rad_s2);
+        EXPECT_GT(std::stod(m[2]), 0);
+        EXPECT_LE(std::stod(m[2]), 0.9 * M_PI);
+      }
+    }
+    EXPECT_EQ(servojs, 1);  // one loop
+    ASSERT_EQ(static_cast<int>(points.size()), r.points.size());
+    for (int k = 0; k < r.points.size(); ++k)
+      EXPECT_LT((points[k] - r.points.q[k]).cwiseAbs().maxCoeff(), 5.0001e-11) << k;
+    // at the period: the set-points are the move sampled at k x t
+    const SampledTrajectory t = quintic_move(kHome, delta, 1.5);
+    const int step = rate == 125 ? 8 : 2;
+    for (int k = 0; k * step < static_cast<int>(t.q.size()); ++k)
+      EXPECT_LT((points[k] - t.q[k * step]).cwiseAbs().maxCoeff(), 5.0001e-11);
+  }
+}
+
+TEST(Formats, BinaryFilesStartAndEndWithTheirMagic) {
+  const ExportSource src = source_of(quintic_move(kHome, Joints::Constant(0.1), 0.8));
+  const ExportResult bag = export_trajectory(src, ExportFormat::Ros1Bag, {});
+  EXPECT_EQ(bag.content.rfind("#ROSBAG V2.0\n", 0), 0u);
+  const ExportResult mcap = export_trajectory(src, ExportFormat::Mcap, {});
+  const std::string magic("\x89MCAP0\r\n", 8);
+  EXPECT_EQ(mcap.content.substr(0, 8), magic);
+  EXPECT_EQ(mcap.content.substr(mcap.content.size() - 8), magic);
+  const ExportResult csv = export_trajectory(src, ExportFormat::Csv, {});
+  EXPECT_NE(csv.content.find("\nt_s,q1_rad,"), std::string::npos);
+  EXPECT_EQ(parse_export_format("mcap"), ExportFormat::Mcap);
+  EXPECT_THROW(parse_export_format("bag"), Error);
+}
+
+}  // namespace
+}  // namespace urtrace
