@@ -51,14 +51,19 @@ struct Quintic {
   }
 };
 
-// the source's accelerations: central differences of its velocities (one-sided at the ends)
+// the source's accelerations: central differences of its velocities, second-order one-sided
+// ones at the ends (a velocity starting as t², a quintic start from rest, gives exactly 0 there)
 std::vector<Joints> source_accelerations(const SampledTrajectory& s) {
   const int n = static_cast<int>(s.q.size());
+  const double h = s.dt_s;
   std::vector<Joints> a(n, Joints::Zero());
-  for (int i = 0; i < n; ++i) {
-    const int lo = std::max(i - 1, 0), hi = std::min(i + 1, n - 1);
-    if (hi > lo) a[i] = (s.dq[hi] - s.dq[lo]) / ((hi - lo) * s.dt_s);
+  if (n < 3) {
+    if (n == 2) a[0] = a[1] = (s.dq[1] - s.dq[0]) / h;
+    return a;
   }
+  for (int i = 1; i + 1 < n; ++i) a[i] = (s.dq[i + 1] - s.dq[i - 1]) / (2 * h);
+  a[0] = (-3 * s.dq[0] + 4 * s.dq[1] - s.dq[2]) / (2 * h);
+  a[n - 1] = (3 * s.dq[n - 1] - 4 * s.dq[n - 2] + s.dq[n - 3]) / (2 * h);
   return a;
 }
 
@@ -71,24 +76,17 @@ long long source_period_ns(const SampledTrajectory& s) {
   return r;
 }
 
-// the source's spline at t_ns (held still after its last sample, and before its first)
+// the source's spline at t_ns: position, velocity and acceleration (the samples' own at a sample
+// instant; held still, at the first or last sample, outside the samples)
 void source_at(const SampledTrajectory& s, const std::vector<Joints>& acc, long long dt_ns,
-               long long t_ns, Joints& q, Joints& dq) {
+               long long t_ns, Joints& q, Joints& dq, Joints& ddq) {
   const long long last = static_cast<long long>(s.q.size()) - 1;
-  if (t_ns <= 0) {
-    q = s.q.front();
-    dq = s.dq.front();
-    return;
-  }
-  const long long i = t_ns / dt_ns, rem = t_ns % dt_ns;
-  if (i >= last) {
-    q = s.q.back();
-    dq = s.dq.back();
-    return;
-  }
-  if (rem == 0) {
-    q = s.q[i];
-    dq = s.dq[i];
+  const long long i = t_ns <= 0 ? 0 : t_ns / dt_ns, rem = t_ns <= 0 ? 0 : t_ns % dt_ns;
+  if (i >= last || rem == 0) {
+    const long long at = std::min(i, last);
+    q = s.q[at];
+    dq = s.dq[at];
+    ddq = acc[at];
     return;
   }
   const double h = s.dt_s, t = static_cast<double>(rem) * 1e-9;
@@ -97,6 +95,7 @@ void source_at(const SampledTrajectory& s, const std::vector<Joints>& acc, long 
                     h);
     q[j] = f.p(t);
     dq[j] = f.v(t);
+    ddq[j] = f.a(t);
   }
 }
 
@@ -224,15 +223,8 @@ SetPoints resample(const SampledTrajectory& s, long long period_ns) {
   p.q.resize(n);
   p.dq.resize(n);
   p.ddq.resize(n);
-  for (long long k = 0; k < n; ++k) source_at(s, acc, dt_ns, k * period_ns, p.q[k], p.dq[k]);
-  // accelerations: the central difference of the velocity over ± one robot period
-  const double T = static_cast<double>(period_ns) * 1e-9;
-  for (long long k = 0; k < n; ++k) {
-    Joints q, v_before, v_after;
-    source_at(s, acc, dt_ns, (k - 1) * period_ns, q, v_before);
-    source_at(s, acc, dt_ns, (k + 1) * period_ns, q, v_after);
-    p.ddq[k] = (v_after - v_before) / (2 * T);
-  }
+  for (long long k = 0; k < n; ++k)
+    source_at(s, acc, dt_ns, k * period_ns, p.q[k], p.dq[k], p.ddq[k]);
   return p;
 }
 
@@ -368,7 +360,10 @@ ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
         offence(t1, j,
                 "jump of " + format_number(step) + " rad from the previous set-point: a " +
                     "hidden 2pi wrap (no step may reach pi)");
-      if (std::abs(step) > vmax[j] * T * (1 + 1e-9))
+      // a step too long for the speed limit while both set-points' speeds are within it: a
+      // jump (a step the speeds explain is left to the speed check of the followed signal)
+      const bool speeds_ok = std::abs(p.dq[k][j]) <= vmax[j] && std::abs(p.dq[k + 1][j]) <= vmax[j];
+      if (speeds_ok && std::abs(step) > vmax[j] * T * (1 + 1e-9))
         offence(t1, j,
                 "jump of " + format_number(step) + " rad in one period, above " +
                     format_number(vmax[j] * T) + " rad (the speed limit " + format_number(vmax[j]) +
@@ -482,8 +477,8 @@ ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
   j["resampling"] =
       "set-points at k x " + format_number(settings.period_s()) +
       " s from the quintic Hermite spline through the run's samples (their positions, "
-      "velocities and central-difference accelerations), accelerations by central differences "
-      "over +-1 period; checked on the quintic through the set-points' positions, velocities and "
+      "velocities and central-difference accelerations; a set-point at a sample instant is that "
+      "sample); checked on the quintic through the set-points' positions, velocities and "
       "accelerations, at " +
       std::to_string(settings.check_substeps) + " points per period (jerk exactly)";
   j["robot_rate_hz"] = settings.robot_rate_hz;

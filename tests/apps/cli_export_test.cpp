@@ -10,6 +10,7 @@ namespace urtrace {
 namespace {
 
 namespace fs = std::filesystem;
+using namespace urtrace::testing;
 
 const fs::path& linear_run() {
   static const fs::path dir = [] {
@@ -23,8 +24,8 @@ const fs::path& linear_run() {
 
 TEST(CliExport, WritesTheFileAndItsSummary) {
   const fs::path out = scratch_dir() / "linear.script";
-  const CliRun r = run_cli("export " + linear_run().string() + " --format urscript --out " +
-                           out.string());
+  const CliRun r =
+      run_cli("export " + linear_run().string() + " --format urscript --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_TRUE(fs::exists(out));
   const nlohmann::json s = read_json(out.string() + ".summary.json");
@@ -37,8 +38,9 @@ TEST(CliExport, WritesTheFileAndItsSummary) {
 
 TEST(CliExport, ARefusedExportExitsThreeAndLeavesNoFile) {
   const fs::path out = scratch_dir() / "refused.mcap";
-  const CliRun r = run_cli("export " + linear_run().string() +
-                           " --format mcap --accel-max 0.05 --out " + out.string());
+  const CliRun r =
+      run_cli("export " + linear_run().string() +
+              " --format mcap --accel-max 0.05 --movej-accel 0.01 --out " + out.string());
   EXPECT_EQ(r.exit_code, 3) << r.out;
   EXPECT_NE(r.out.find("export refused: time "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("acceleration"), std::string::npos) << r.out;
@@ -52,14 +54,15 @@ TEST(CliExport, ARefusedExportExitsThreeAndLeavesNoFile) {
 TEST(CliExport, BadFlagsExitTwoNamingTheFlag) {
   const fs::path out = scratch_dir() / "bad.csv";
   const auto expect = [&](const std::string& flags, const std::string& text) {
-    const CliRun r = run_cli("export " + linear_run().string() + " --out " + out.string() + " " +
-                             flags);
+    const CliRun r =
+        run_cli("export " + linear_run().string() + " --out " + out.string() + " " + flags);
     EXPECT_EQ(r.exit_code, 2) << flags << ": " << r.out;
     EXPECT_NE(r.out.find(text), std::string::npos) << r.out;
     EXPECT_FALSE(fs::exists(out));
   };
   expect("--format csv --robot-rate 250", "--robot-rate: 250 Hz is neither 125");
-  expect("--format urscript --lookahead-time 0.5", "--lookahead-time: 0.5 s is outside [0.03, 0.2]");
+  expect("--format urscript --lookahead-time 0.5",
+         "--lookahead-time: 0.5 s is outside [0.03, 0.2]");
   expect("--format urscript --gain 50", "--gain: 50 is outside [100, 2000]");
   expect("--format bag", "--format: 'bag' is not one of");
   expect("--format csv --trajectory planned", "--trajectory: 'planned'");
@@ -78,8 +81,8 @@ TEST(CliExport, ThePlanWholeArmPathExportsAndHoldsNoSimulation) {
   const nlohmann::json s = read_json(out.string() + ".summary.json");
   EXPECT_EQ(s["run"]["kind"], "plan whole-arm");
   EXPECT_TRUE(s["contour_error"]["set_points_max_m"].is_null());
-  const CliRun sim = run_cli("export " + dir.string() +
-                             " --format csv --trajectory simulated --check-only");
+  const CliRun sim =
+      run_cli("export " + dir.string() + " --format csv --trajectory simulated --check-only");
   EXPECT_EQ(sim.exit_code, 2);
   EXPECT_NE(sim.out.find("holds no simulated trajectory"), std::string::npos) << sim.out;
 }

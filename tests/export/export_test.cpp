@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <regex>
 #include <sstream>
 
@@ -18,8 +22,7 @@ const Joints kHome = (Joints() << 0.3, -1.6, 1.4, -1.4, -1.57, 0.2).finished();
 
 // a quintic rest-to-rest move from q0 by `delta` over T s at 1 kHz, exact velocities, held
 // `hold_s` after
-SampledTrajectory quintic_move(const Joints& q0, const Joints& delta, double T,
-                               double hold_s = 0) {
+SampledTrajectory quintic_move(const Joints& q0, const Joints& delta, double T, double hold_s = 0) {
   SampledTrajectory s;
   const int n = static_cast<int>(std::lround((T + hold_s) / 0.001));
   for (int i = 0; i <= n; ++i) {
@@ -64,7 +67,7 @@ TEST(Resample, SetPointsLieOnTheExactGridToTheFirstMultipleAfterTheEnd) {
       EXPECT_EQ(p.q[k], t.q[i]) << k;
       EXPECT_EQ(p.dq[k], t.dq[i]) << k;
     }
-    EXPECT_DOUBLE_EQ(p.time_s(125), 125 * period / 1e9);
+    EXPECT_DOUBLE_EQ(p.time_s(125), static_cast<double>(125 * period) / 1e9);
   }
 }
 
@@ -92,9 +95,8 @@ TEST(Resample, ReproducesAnAnalyticTrajectoryWithinAMicroradian) {
     for (int k = 0; k + 1 < p.size(); ++k)
       for (int s = 0; s < 40; ++s) {
         followed_signal(p, k, s / 40.0, q, dq, ddq, jerk);
-        worst = std::max(worst, (q - q_at(p.time_s(k) + p.period_s() * s / 40.0))
-                                    .cwiseAbs()
-                                    .maxCoeff());
+        worst = std::max(worst,
+                         (q - q_at(p.time_s(k) + p.period_s() * s / 40.0)).cwiseAbs().maxCoeff());
       }
     // the stated tolerance: 1e-6 rad, under a micrometre at the UR5's 0.85 m reach
     EXPECT_LT(worst, 1e-6) << period;
@@ -122,11 +124,12 @@ TEST(Check, PeaksOfAQuinticMoveAreItsAnalyticOnes) {
   for (int rate : {125, 500}) {
     ExportSettings settings;
     settings.robot_rate_hz = rate;
-    const ExportResult r = export_trajectory(source_of(quintic_move(kHome, delta, T, 0.1)),
+    const ExportResult r = export_trajectory(source_of(quintic_move(kHome, delta, T)),
                                              ExportFormat::Csv, settings);
     EXPECT_NEAR(r.figures.speed_peak[0], 15 * D / (8 * T), 1e-9);
     EXPECT_NEAR(r.figures.accel_peak[0], 10 * D / (std::sqrt(3.0) * T * T), 2e-3);
     EXPECT_NEAR(r.figures.jerk_peak[0], 60 * D / (T * T * T), 0.01 * 60 * D / (T * T * T));
+    EXPECT_NEAR(r.figures.jerk_peak[1], 0, 1e-9);
     EXPECT_LT(r.figures.resampling_error_max_rad, 1e-9);
     EXPECT_EQ(r.points.dq.back(), Joints::Zero());
   }
@@ -179,17 +182,16 @@ TEST(Check, EveryKindOfViolationIsRefusedNamingTimeJointValueAndLimit) {
   EXPECT_NE(refusal(source_of(quintic_move(near_limit, only(2, 0.3), 3.0)))
                 .find("joint 3 (elbow_joint): position"),
             std::string::npos);
-  // speed: 2 rad in 1 s peaks at 3.75 rad/s against 0.9 π
-  const std::string speed = refusal(source_of(quintic_move(kHome, only(1, 2.0), 1.0)));
-  EXPECT_NE(speed.find("joint 2 (shoulder_lift_joint): speed"), std::string::npos) << speed;
+  // speed: 5 rad in 3 s peaks at 3.1 rad/s against 0.9 π (acceleration 3.2 rad/s², jerk 11)
+  const std::string speed = refusal(source_of(quintic_move(kHome, only(0, 5.0), 3.0)));
+  EXPECT_NE(speed.find("joint 1 (shoulder_pan_joint): speed"), std::string::npos) << speed;
   EXPECT_NE(speed.find("above the limit 2.82743 rad/s (0.9 x 3.14159)"), std::string::npos);
   EXPECT_NE(speed.find("time "), std::string::npos);
-  // acceleration: 0.5 rad in 0.5 s peaks at 11.5 rad/s² (speed 1.9 rad/s)
-  EXPECT_NE(refusal(source_of(quintic_move(kHome, only(3, 0.5), 0.5)))
-                .find("joint 4 (wrist_1_joint): acceleration"),
-            std::string::npos);
-  // jerk: 0.05 rad in 0.3 s: 111 rad/s³ (acceleration 3.2 rad/s²)
-  const std::string jerk = refusal(source_of(quintic_move(kHome, only(4, 0.05), 0.3, 0.1)));
+  // acceleration: 1.5 rad in 1.2 s peaks at 6.0 rad/s² (speed 2.3 rad/s, jerk 52 rad/s³)
+  const std::string accel = refusal(source_of(quintic_move(kHome, only(3, 1.5), 1.2)));
+  EXPECT_NE(accel.find("joint 4 (wrist_1_joint): acceleration"), std::string::npos) << accel;
+  // jerk: 0.06 rad in 0.3 s: 133 rad/s³ at the ends (acceleration 3.8 rad/s²)
+  const std::string jerk = refusal(source_of(quintic_move(kHome, only(4, 0.06), 0.3, 0.1)));
   EXPECT_NE(jerk.find("joint 5 (wrist_2_joint): jerk"), std::string::npos) << jerk;
   EXPECT_NE(jerk.find("above the bound 100 rad/s^3"), std::string::npos) << jerk;
   // torque: 40 kg held with the arm stretched out
@@ -224,8 +226,9 @@ TEST(Check, EveryKindOfViolationIsRefusedNamingTimeJointValueAndLimit) {
   SampledTrajectory cut = quintic_move(kHome, only(0, 0.4), 2.0);
   cut.q.resize(1001);
   cut.dq.resize(1001);
-  EXPECT_NE(refusal(source_of(cut)).find("joint 1 (shoulder_pan_joint): the last set-point is not "
-                                         "at rest"),
+  EXPECT_NE(refusal(source_of(cut))
+                .find("joint 1 (shoulder_pan_joint): the last set-point is not "
+                      "at rest"),
             std::string::npos);
 }
 
@@ -270,40 +273,52 @@ TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
     EXPECT_TRUE(std::regex_match(lines.front(), std::regex(R"(def urtrace_trajectory\(\):)")));
     EXPECT_EQ(lines.back(), "end");
     int defs = 0, opened = 0, ends = 0, servojs = 0;
-    for (std::size_t i = 0; i < lines.size(); ++i) {
-      const std::string& l = lines[i];
-      for (char c : l) EXPECT_TRUE(c >= 32 && c < 127) << "non-ASCII on line " << i;
-      if (i > 0 && i + 1 < lines.size()) EXPECT_EQ(l.rfind("  ", 0), 0u) << l.substr(0, 40);
-      if (l.rfind("def ", 0) == 0) ++defs;
-      const std::string body = l.substr(l.find_first_not_of(' '));
-      if (std::regex_match(body, std::regex(R"((def|if|while) .*:)"))) ++opened;
-      if (body == "end") ++ends;
-    }
-    EXPECT_EQ(defs, 1);
-    EXPECT_EQ(opened, ends);
+    std::vector<Joints> points;
     std::smatch m;
-    // the set-point list: n entries, each the set-point to 10 decimals
-    const std::regex list_re(R"(^  traj = \[(.*)\]$)");
     const std::regex n_re(R"(^  n = (\d+)$)");
     const std::regex servoj_re(R"(servoj\(traj\[i\], 0, 0, ([0-9.]+), ([0-9.]+), ([0-9.]+)\))");
     const std::regex movej_re(R"(movej\(traj\[0\], a=([0-9.]+), v=([0-9.]+)\))");
-    std::vector<Joints> points;
-    for (const std::string& l : lines) {
-      if (std::regex_match(l, m, list_re)) {
-        const std::regex point_re(R"(\[([-0-9., ]+)\])");
-        const std::string all = m[1];
-        for (auto it = std::sregex_iterator(all.begin(), all.end(), point_re);
-             it != std::sregex_iterator(); ++it) {
-          std::istringstream nums((*it)[1].str());
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      const std::string& l = lines[i];
+      EXPECT_TRUE(std::all_of(l.begin(), l.end(), [](char c) { return c >= 32 && c < 127; }))
+          << "non-ASCII on line " << i;
+      if (i > 0 && i + 1 < lines.size()) {
+        EXPECT_EQ(l.rfind("  ", 0), 0u) << l.substr(0, 40);
+      }
+      if (l.rfind("def ", 0) == 0) ++defs;
+      const std::string body = l.substr(l.find_first_not_of(' '));
+      const bool block =
+          body.rfind("def ", 0) == 0 || body.rfind("if ", 0) == 0 || body.rfind("while ", 0) == 0;
+      if (block && body.back() == ':') ++opened;
+      if (body == "end") ++ends;
+      // the set-point list (one long line: parsed by hand, not by std::regex)
+      const std::string list_head = "  traj = [";
+      if (l.rfind(list_head, 0) == 0) {
+        ASSERT_EQ(l.back(), ']');
+        const char* p = l.c_str() + list_head.size();
+        while (*p == '[') {
           Joints q;
-          char comma;
+          ++p;
           for (int j = 0; j < 6; ++j) {
-            nums >> q[j];
-            if (j < 5) nums >> comma;
+            char* end = nullptr;
+            q[j] = std::strtod(p, &end);
+            ASSERT_NE(end, p) << "set-point " << points.size();
+            p = end;
+            if (j < 5) {
+              ASSERT_EQ(std::string(p, 2), ", ");
+              p += 2;
+            }
           }
+          ASSERT_EQ(*p, ']');
+          ++p;
           points.push_back(q);
+          if (*p == ',') p += 2;
         }
-      } else if (std::regex_match(l, m, n_re)) {
+        EXPECT_EQ(std::string(p), "]");
+        continue;
+      }
+      if (l.size() > 200) continue;
+      if (std::regex_match(l, m, n_re)) {
         EXPECT_EQ(std::stoi(m[1]), r.points.size());
       } else if (std::regex_search(l, m, servoj_re)) {
         ++servojs;
@@ -319,6 +334,8 @@ TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
         EXPECT_LE(std::stod(m[2]), 0.9 * M_PI);
       }
     }
+    EXPECT_EQ(defs, 1);
+    EXPECT_EQ(opened, ends);
     EXPECT_EQ(servojs, 1);  // one loop
     ASSERT_EQ(static_cast<int>(points.size()), r.points.size());
     for (int k = 0; k < r.points.size(); ++k)

@@ -90,10 +90,9 @@ struct SetPoints {
   double time_s(int k) const { return static_cast<double>(k * period_ns) / 1e9; }
 };
 
-/// Resamples `trajectory` onto the grid of `period_ns`: positions and velocities at k·period
-/// from the quintic Hermite spline through the samples (their q, dq and central-difference
-/// accelerations; exact at a sample instant), accelerations by central differences of that
-/// velocity over ± one robot period. The grid runs to the first multiple of the period at or
+/// Resamples `trajectory` onto the grid of `period_ns`: positions, velocities and accelerations
+/// at k·period from the quintic Hermite spline through the samples (their q, dq and
+/// central-difference accelerations; exactly the sample at a sample instant). The grid runs to the first multiple of the period at or
 /// after the end; the trajectory holds still after its last sample.
 SetPoints resample(const SampledTrajectory& trajectory, long long period_ns);
 
