@@ -8,6 +8,42 @@ add_custom_command(
   DEPENDS ${URTRACE_SCENARIO_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_scenarios.cmake
   COMMENT "Embedding built-in scenarios")
 
+# the report's page inlines its JavaScript and CSS (it must open offline from file://): plotly as
+# npm ships it, and the viewer bundled with three by esbuild; every one comes from node_modules,
+# which `make deps` installs with npm ci from package-lock.json
+set(URTRACE_NODE_MODULES ${PROJECT_SOURCE_DIR}/node_modules)
+set(URTRACE_PLOTLY_JS ${URTRACE_NODE_MODULES}/plotly.js-dist-min/plotly.min.js)
+set(URTRACE_ESBUILD ${URTRACE_NODE_MODULES}/.bin/esbuild)
+foreach(f ${URTRACE_PLOTLY_JS} ${URTRACE_ESBUILD} ${URTRACE_NODE_MODULES}/three/package.json)
+  if(NOT EXISTS ${f})
+    message(FATAL_ERROR "${f} is missing: the report needs the npm packages of package.json; "
+                        "run `make deps` (or `npm ci` in ${PROJECT_SOURCE_DIR})")
+  endif()
+endforeach()
+set(URTRACE_VIEWER_JS ${CMAKE_CURRENT_SOURCE_DIR}/report/assets/report.js)
+set(URTRACE_VIEWER_BUNDLE ${CMAKE_CURRENT_BINARY_DIR}/report_viewer.js)
+add_custom_command(
+  OUTPUT ${URTRACE_VIEWER_BUNDLE}
+  COMMAND ${URTRACE_ESBUILD} ${URTRACE_VIEWER_JS} --bundle --minify --format=iife --target=es2020
+          --log-level=warning --outfile=${URTRACE_VIEWER_BUNDLE}
+  DEPENDS ${URTRACE_VIEWER_JS} ${URTRACE_NODE_MODULES}/three/package.json
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  COMMENT "Bundling the report viewer with three (esbuild)"
+  VERBATIM)
+set(URTRACE_REPORT_CSS ${CMAKE_CURRENT_SOURCE_DIR}/report/assets/report.css)
+set(URTRACE_ASSETS_CPP ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp)
+add_custom_command(
+  OUTPUT ${URTRACE_ASSETS_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${URTRACE_ASSETS_CPP} "-DNAMES=plotly.js|viewer.js|report.css"
+          "-DFILES=${URTRACE_PLOTLY_JS}|${URTRACE_VIEWER_BUNDLE}|${URTRACE_REPORT_CSS}"
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_report_assets.cmake
+  DEPENDS ${URTRACE_PLOTLY_JS} ${URTRACE_VIEWER_BUNDLE} ${URTRACE_REPORT_CSS}
+          ${PROJECT_SOURCE_DIR}/cmake/embed_report_assets.cmake
+  COMMENT "Embedding the report's JavaScript and CSS"
+  VERBATIM)
+# a 5 MB raw string is beyond the 64 KiB ISO C++ asks compilers to support; GCC takes it
+set_source_files_properties(${URTRACE_ASSETS_CPP} PROPERTIES COMPILE_OPTIONS -Wno-overlength-strings)
+
 add_library(urtrace
   robot/robot_model.cpp
   robot/kinematics.cpp
@@ -38,7 +74,13 @@ add_library(urtrace
   tune/driver.cpp
   study/tuning.cpp
   io/format.cpp
-  ${URTRACE_SCENARIOS_CPP})
+  report/csv.cpp
+  report/page.cpp
+  report/run_pages.cpp
+  report/study_page.cpp
+  report/report.cpp
+  ${URTRACE_SCENARIOS_CPP}
+  ${URTRACE_ASSETS_CPP})
 add_library(urtrace::urtrace ALIAS urtrace)
 
 # urtrace/version.hpp, generated from project(VERSION) into the build tree

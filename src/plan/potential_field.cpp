@@ -79,17 +79,6 @@ bool planar_scene(const Vec3& start, const Vec3& goal, const std::vector<Obstacl
   return true;
 }
 
-// the world segment of link b's capsule: body b is DH frame b turned by q_b about its z axis
-void capsule_segment(const RobotModel& robot, const std::array<Pose, 7>& f, const Joints& q, int b,
-                     Vec3& a, Vec3& e) {
-  const double cq = std::cos(q[b]), sq = std::sin(q[b]);
-  Mat3 rz;
-  rz << cq, -sq, 0, sq, cq, 0, 0, 0, 1;
-  const Mat3 R = f[b].R * rz;
-  a = f[b].p + R * robot.capsules[b].from_m;
-  e = f[b].p + R * robot.capsules[b].to_m;
-}
-
 // progress towards the goal measured over windows of steps: a window that ends having gained less
 // than a tenth of what its steps could give is a stall (a local minimum, or a saddle)
 struct StallMonitor {

@@ -97,6 +97,16 @@ std::array<Pose, 7> link_frames(const RobotModel& model, const Joints& q) {
   return f;
 }
 
+void capsule_segment(const RobotModel& model, const std::array<Pose, 7>& f, const Joints& q, int b,
+                     Vec3& from, Vec3& to) {
+  const double cq = std::cos(q[b]), sq = std::sin(q[b]);
+  Mat3 rz;
+  rz << cq, -sq, 0, sq, cq, 0, 0, 0, 1;
+  const Mat3 R = f[b].R * rz;
+  from = f[b].p + R * model.capsules[b].from_m;
+  to = f[b].p + R * model.capsules[b].to_m;
+}
+
 Pose forward_kinematics(const RobotModel& model, const Joints& q) {
   Pose t;
   for (int i = 0; i < 6; ++i) t = compose(t, dh_joint(model, i, q[i]));

@@ -74,6 +74,9 @@ nlohmann::json obstacles_json(const std::vector<Obstacle>& obstacles) {
       j["radius_m"] = o.radius_m;
     } else if (o.type == ObstacleType::Box) {
       j["center_m"] = json_array(o.center_m), j["half_extents_m"] = json_array(o.half_extents_m);
+      nlohmann::json rows = nlohmann::json::array();
+      for (int r = 0; r < 3; ++r) rows.push_back(json_array(o.rotation.row(r).transpose()));
+      j["rotation"] = rows;  // row-major, box frame to base frame
     } else {
       j["center_m"] = json_array(o.center_m), j["radius_m"] = o.radius_m;
     }

@@ -32,6 +32,11 @@ Pose forward_kinematics(const RobotModel& model, const Joints& q);
 /// Poses of DH frames 0..6 in DH frame 0 (frames[0] is the identity).
 std::array<Pose, 7> link_frames(const RobotModel& model, const Joints& q);
 
+/// World end points (DH frame 0) of link `link`'s collision capsule (0-5, RobotModel::capsules)
+/// at q, given frames = link_frames(model, q): body i is DH frame i turned by q_i about its z axis.
+void capsule_segment(const RobotModel& model, const std::array<Pose, 7>& frames, const Joints& q,
+                     int link, Vec3& from, Vec3& to);
+
 /// Geometric Jacobian (6×6) of the flange origin in DH frame 0: rows 0-2 linear velocity
 /// [m/s per rad/s], rows 3-5 angular velocity.
 Jacobian geometric_jacobian(const RobotModel& model, const Joints& q);

@@ -1,0 +1,101 @@
+#include "urtrace/report/report.hpp"
+
+#include <chrono>
+
+#include "pages.hpp"
+#include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
+
+namespace urtrace::report {
+
+namespace fs = std::filesystem;
+
+const char* to_string(RunKind kind) {
+  switch (kind) {
+    case RunKind::Track:
+      return "track";
+    case RunKind::Tune:
+      return "tune";
+    case RunKind::Plan:
+      return "plan";
+    case RunKind::Step:
+      return "step";
+    case RunKind::Study:
+      return "study";
+  }
+  return "?";
+}
+
+RunKind detect_run_kind(const fs::path& dir) {
+  if (!fs::is_directory(dir)) throw_bad_input("report: " + dir.string() + " is not a directory");
+  if (fs::exists(dir / "study.json")) return RunKind::Study;
+  if (!fs::exists(dir / "summary.json"))
+    throw_bad_input("report: " + dir.string() +
+                    " holds neither study.json (a study) nor summary.json (a track, tune, plan "
+                    "or step run)");
+  const nlohmann::json s = read_json(dir / "summary.json");
+  if (!s.is_object()) throw_bad_input((dir / "summary.json").string() + ": not a JSON object");
+  if (s.contains("mode") && fs::exists(dir / "path.csv")) return RunKind::Plan;
+  if (s.contains("pdc") || s.contains("tdc")) return RunKind::Step;
+  if (s.contains("tuning") && s.contains("metrics") && fs::exists(dir / "history.csv") &&
+      fs::exists(dir / "log.csv"))
+    return RunKind::Tune;
+  if (s.contains("metrics") && fs::exists(dir / "log.csv")) return RunKind::Track;
+  throw_bad_input("report: " + (dir / "summary.json").string() +
+                  " is no run urtrace knows: it needs `mode` and path.csv (plan), `pdc`/`tdc` "
+                  "(step), or `metrics` and log.csv (track; with `tuning` and history.csv, tune)");
+}
+
+namespace {
+
+Page page_of(const fs::path& dir, RunKind kind) {
+  if (kind == RunKind::Study) return study_page(dir, read_json(dir / "study.json"));
+  const nlohmann::json s = read_json(dir / "summary.json");
+  try {
+    switch (kind) {
+      case RunKind::Track:
+        return track_page(dir, s, false);
+      case RunKind::Tune:
+        return track_page(dir, s, true);
+      case RunKind::Plan:
+        return plan_page(dir, s);
+      case RunKind::Step:
+        return step_page(dir, s);
+      case RunKind::Study:
+        break;
+    }
+  } catch (const nlohmann::json::exception& e) {
+    // a summary whose field has another type or is missing
+    throw_bad_input((dir / "summary.json").string() + ": " + e.what());
+  }
+  throw Error(ErrorKind::Internal, "report: unknown run kind");
+}
+
+}  // namespace
+
+std::string report_html(const fs::path& dir) {
+  return render_page(page_of(dir, detect_run_kind(dir)));
+}
+
+ReportInfo write_report(const fs::path& dir) {
+  const auto start = std::chrono::steady_clock::now();
+  ReportInfo info;
+  info.kind = detect_run_kind(dir);
+  Page page;
+  try {
+    page = page_of(dir, info.kind);
+  } catch (const nlohmann::json::exception& e) {
+    throw_bad_input((dir / (info.kind == RunKind::Study ? "study.json" : "summary.json")).string() +
+                    ": " + e.what());
+  }
+  const std::string html = render_page(page);
+  info.path = dir / "report.html";
+  write_file_atomic(info.path, html);
+  info.bytes = html.size();
+  info.figures = page.figures();
+  info.tables = page.tables();
+  info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return info;
+}
+
+}  // namespace urtrace::report

@@ -1,0 +1,552 @@
+// The study's whole report, from the study.json that `urtrace paper` writes (its contract is in
+// docs/architecture.md): settings and machine, tables, figures, claims, deviations and parts.
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "csv.hpp"
+#include "pages.hpp"
+#include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
+
+namespace urtrace::report {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+const char* const kStudy = "study.json";
+
+[[noreturn]] void missing(const std::string& where, const std::string& field) {
+  throw_bad_input(std::string(kStudy) + ": " + where + ": no field '" + field + "'");
+}
+
+std::string need_string(const json& j, const std::string& where, const char* key) {
+  if (!j.contains(key) || !j[key].is_string()) missing(where, key);
+  return j[key].get<std::string>();
+}
+
+std::string opt_string(const json& j, const char* key) {
+  return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : "";
+}
+
+std::string text_of(const json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_null()) return "—";
+  if (v.is_number()) return format_sig(v.get<double>(), 4);
+  if (v.is_array()) {
+    std::string s;
+    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + text_of(v[i]);
+    return s;
+  }
+  return v.dump();
+}
+
+// the display unit of a column from its SI suffix: lengths in µm, mm or m by their size
+struct Unit {
+  std::string label;
+  double scale = 1;
+};
+
+Unit unit_of(const std::string& column, const std::vector<double>& values) {
+  auto ends = [&](const char* suffix) {
+    const std::string s(suffix);
+    return column.size() > s.size() && column.compare(column.size() - s.size(), s.size(), s) == 0;
+  };
+  if (ends("_m")) {
+    std::vector<double> a;
+    for (double v : values)
+      if (std::isfinite(v) && v != 0) a.push_back(std::abs(v));
+    double median = 1;
+    if (!a.empty()) {
+      std::nth_element(a.begin(), a.begin() + long(a.size() / 2), a.end());
+      median = a[a.size() / 2];
+    }
+    if (median < 1e-3) return {column.substr(0, column.size() - 2) + " [µm]", 1e6};
+    if (median < 1) return {column.substr(0, column.size() - 2) + " [mm]", 1e3};
+    return {column.substr(0, column.size() - 2) + " [m]", 1};
+  }
+  if (ends("_Nm")) return {column.substr(0, column.size() - 3) + " [N·m]", 1};
+  if (ends("_rad")) return {column.substr(0, column.size() - 4) + " [rad]", 1};
+  if (ends("_s")) return {column.substr(0, column.size() - 2) + " [s]", 1};
+  if (ends("_pct")) return {column.substr(0, column.size() - 4) + " [%]", 1};
+  return {column, 1};
+}
+
+bool numeric_column(const Csv& csv, int c) {
+  bool any = false;
+  for (const auto& row : csv.cells) {
+    double v;
+    if (row[std::size_t(c)].empty()) continue;
+    if (!parse_cell(row[std::size_t(c)], v)) return false;
+    any = true;
+  }
+  return any;
+}
+
+// the dirs of the study's parts by name, for cells traced to a part's summary
+std::map<std::string, std::string> part_dirs(const json& study) {
+  std::map<std::string, std::string> dirs;
+  for (const auto& p : study.value("parts", json::array()))
+    if (p.contains("name") && p.contains("dir")) dirs[p["name"].get<std::string>()] = p["dir"];
+  return dirs;
+}
+
+Table csv_table(const fs::path& dir, const json& entry, const std::string& where,
+                const std::map<std::string, std::string>& parts) {
+  Table t;
+  t.id = need_string(entry, where, "id");
+  t.title = opt_string(entry, "title");
+  t.caption = opt_string(entry, "caption");
+  t.command = opt_string(entry, "command");
+  t.csv = need_string(entry, where, "csv");
+  const Csv csv = read_csv(dir / t.csv);
+  const std::string part_column = opt_string(entry, "part_column");
+  const int pc = part_column.empty() ? -1 : csv.require(part_column);
+  const json sources = entry.value("sources", json::object());
+  std::vector<Unit> units;
+  std::vector<bool> numeric;
+  for (std::size_t c = 0; c < csv.header.size(); ++c) {
+    numeric.push_back(numeric_column(csv, int(c)));
+    units.push_back(numeric.back() ? unit_of(csv.header[c], csv.numbers(int(c)))
+                                   : Unit{csv.header[c], 1});
+    t.head.push_back(units.back().label);
+  }
+  for (std::size_t r = 0; r < csv.rows(); ++r) {
+    std::vector<Cell> row;
+    for (std::size_t c = 0; c < csv.header.size(); ++c) {
+      const std::string& cell = csv.cells[r][c];
+      double v;
+      if (!numeric[c] || !parse_cell(cell, v)) {
+        row.push_back(text_cell(cell.empty() ? "—" : cell));
+        continue;
+      }
+      std::string source = t.csv + "#row=" + std::to_string(r + 1) + "&column=" + csv.header[c];
+      const std::string& name = csv.header[c];
+      if (pc >= 0 && sources.contains(name) && sources[name].is_string()) {
+        const auto it = parts.find(csv.cells[r][std::size_t(pc)]);
+        if (it == parts.end())
+          throw_bad_input(t.csv + ":" + std::to_string(r + 2) + ": column '" + part_column +
+                          "': '" + csv.cells[r][std::size_t(pc)] + "' is not a part of " + kStudy);
+        source = it->second + "/summary.json#" + sources[name].get<std::string>();
+      }
+      row.push_back(number_cell(v, units[c].scale, 5, source));
+    }
+    t.rows.push_back(row);
+  }
+  return t;
+}
+
+// the series of a figure: one per distinct value of the group column (in order of appearance)
+std::vector<std::pair<std::string, std::vector<std::size_t>>> groups(const Csv& csv,
+                                                                     const std::string& group) {
+  std::vector<std::pair<std::string, std::vector<std::size_t>>> out;
+  if (group.empty()) {
+    std::vector<std::size_t> all(csv.rows());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+    out.push_back({"", all});
+    return out;
+  }
+  const int g = csv.require(group);
+  std::map<std::string, std::size_t> index;
+  for (std::size_t r = 0; r < csv.rows(); ++r) {
+    const std::string& key = csv.cells[r][std::size_t(g)];
+    auto it = index.find(key);
+    if (it == index.end()) {
+      it = index.emplace(key, out.size()).first;
+      out.push_back({key, {}});
+    }
+    out[it->second].second.push_back(r);
+  }
+  return out;
+}
+
+std::vector<double> pick(const std::vector<double>& v, const std::vector<std::size_t>& rows) {
+  std::vector<double> out;
+  out.reserve(rows.size());
+  for (std::size_t r : rows) out.push_back(v[r]);
+  return out;
+}
+
+std::vector<std::string> y_columns(const json& entry, const std::string& where) {
+  if (!entry.contains("y")) missing(where, "y");
+  std::vector<std::string> ys;
+  if (entry["y"].is_string()) ys.push_back(entry["y"]);
+  if (entry["y"].is_array())
+    for (const auto& y : entry["y"]) ys.push_back(y.get<std::string>());
+  if (ys.empty()) missing(where, "y");
+  return ys;
+}
+
+std::string rgba(const std::string& hex, double alpha) {
+  const int r = std::stoi(hex.substr(1, 2), nullptr, 16),
+            g = std::stoi(hex.substr(3, 2), nullptr, 16),
+            b = std::stoi(hex.substr(5, 2), nullptr, 16);
+  return "rgba(" + std::to_string(r) + "," + std::to_string(g) + "," + std::to_string(b) + "," +
+         format_sig(alpha, 3) + ")";
+}
+
+json obstacles_for(const fs::path& dir, const json& entry) {
+  if (entry.contains("obstacles") && entry["obstacles"].is_array()) return entry["obstacles"];
+  const std::string from = opt_string(entry, "obstacles_from");
+  if (from.empty()) return json::array();
+  const json s = read_json(dir / from / "summary.json");
+  return s.value("obstacles", json::array());
+}
+
+Figure replay_entry(const fs::path& dir, const json& entry, const std::string& where) {
+  Figure f;
+  if (!entry.contains("runs") || !entry["runs"].is_array() || entry["runs"].empty())
+    missing(where, "runs");
+  const RobotModel& robot = robot_model(entry.value("robot", std::string("ur5")));
+  const json labels = entry.value("labels", json::array());
+  json runs = json::array(), lines = json::array();
+  for (std::size_t i = 0; i < entry["runs"].size(); ++i) {
+    const std::string run = entry["runs"][i].get<std::string>();
+    const std::string label = i < labels.size() ? labels[i].get<std::string>() : run;
+    const std::string color = palette(int(i));
+    if (fs::exists(dir / run / "log.csv")) {
+      const Csv log = read_csv(dir / run / "log.csv");
+      runs.push_back(replay_run(robot, label, color, log.numbers("t_s"), joint_rows(log)));
+      lines.push_back(replay_line(label + ": desired contour", "#777777", log.numbers("xd_m"),
+                                  log.numbers("yd_m"), log.numbers("zd_m"), 1500, 0.6));
+    } else if (fs::exists(dir / run / "path.csv")) {
+      const Csv path = read_csv(dir / run / "path.csv");
+      if (path.column("q1_rad") >= 0) {
+        const auto q = joint_rows(path);
+        runs.push_back(replay_run(robot, label, color, replay_clock(q.size()), q, 30));
+      }
+      lines.push_back(replay_line(label, color, path.numbers("x_m"), path.numbers("y_m"),
+                                  path.numbers("z_m"), 1500, 0.9));
+    } else {
+      throw_bad_input(std::string(kStudy) + ": " + where + ": run '" + run +
+                      "' has neither log.csv nor path.csv");
+    }
+  }
+  if (runs.empty())
+    throw_bad_input(std::string(kStudy) + ": " + where + ": no run has joint angles to replay");
+  f.data = replay_figure(robot, runs, lines, obstacles_for(dir, entry));
+  return f;
+}
+
+Figure csv_figure(const fs::path& dir, const json& entry, const std::string& where) {
+  const std::string type = need_string(entry, where, "type");
+  if (type == "replay3d") return replay_entry(dir, entry, where);
+  const std::string csv_name = need_string(entry, where, "csv");
+  const Csv csv = read_csv(dir / csv_name);
+  const std::string group = opt_string(entry, "group");
+  const auto series = groups(csv, group);
+  const bool log_y = entry.value("log_y", false);
+  json traces = json::array();
+  json layout;
+
+  if (type == "lines" || type == "step" || type == "band") {
+    const std::string xc = need_string(entry, where, "x");
+    const auto ys = y_columns(entry, where);
+    const auto x = csv.numbers(xc);
+    const Unit xu = unit_of(xc, x);
+    std::vector<double> first = csv.numbers(ys[0]);
+    const Unit yu = unit_of(ys[0], first);
+    std::vector<double> xs = x;
+    for (double& v : xs) v *= xu.scale;
+    int k = 0;
+    for (const auto& [name, rows] : series) {
+      const std::string color = palette(k++);
+      if (type == "band") {
+        if (!entry.contains("band") || !entry["band"].is_array() || entry["band"].size() != 2)
+          missing(where, "band");
+        const auto lo = csv.numbers(entry["band"][0].get<std::string>());
+        const auto hi = csv.numbers(entry["band"][1].get<std::string>());
+        json l = line_trace(name + " low", pick(xs, rows), pick(lo, rows), yu.scale);
+        json h = line_trace(name + " high", pick(xs, rows), pick(hi, rows), yu.scale);
+        l["line"] = h["line"] = {{"width", 0}, {"color", color}};
+        l["showlegend"] = h["showlegend"] = false;
+        h["fill"] = "tonexty";
+        h["fillcolor"] = rgba(color, 0.2);
+        traces.push_back(l);
+        traces.push_back(h);
+        json m =
+            line_trace(name.empty() ? ys[0] : name, pick(xs, rows), pick(first, rows), yu.scale);
+        m["line"] = {{"color", color}};
+        traces.push_back(m);
+      } else {
+        int dash = 0;
+        for (const std::string& yc : ys) {
+          const std::string label = name.empty() ? yc : ys.size() > 1 ? name + " " + yc : name;
+          json tr = line_trace(label, pick(xs, rows), pick(csv.numbers(yc), rows), yu.scale);
+          tr["line"] = {{"color", ys.size() > 1 && series.size() == 1 ? palette(dash) : color}};
+          if (ys.size() > 1 && series.size() > 1 && dash)
+            tr["line"]["dash"] = dash == 1 ? "dot" : "dash";
+          ++dash;
+          traces.push_back(tr);
+        }
+      }
+    }
+    layout = layout2d(entry.value("x_label", xu.label), entry.value("y_label", yu.label), log_y);
+  } else if (type == "bars") {
+    const std::string xc = need_string(entry, where, "x");
+    const auto ys = y_columns(entry, where);
+    const int xi = csv.require(xc);
+    const Unit yu = unit_of(ys[0], csv.numbers(ys[0]));
+    int k = 0;
+    for (const auto& [name, rows] : series)
+      for (const std::string& yc : ys) {
+        const auto v = csv.numbers(yc);
+        json xs = json::array(), vs = json::array();
+        for (std::size_t r : rows) {
+          xs.push_back(csv.cells[r][std::size_t(xi)]);
+          vs.push_back(round6(v[r] * yu.scale));
+        }
+        traces.push_back({{"type", "bar"},
+                          {"name", name.empty()    ? yc
+                                   : ys.size() > 1 ? name + " " + yc
+                                                   : name},
+                          {"x", xs},
+                          {"y", vs},
+                          {"marker", {{"color", palette(k++)}}}});
+      }
+    layout = layout2d(entry.value("x_label", xc), entry.value("y_label", yu.label), log_y);
+    layout["barmode"] = "group";
+    layout["xaxis"]["type"] = "category";
+  } else if (type == "path3d") {
+    const std::string xc = need_string(entry, where, "x"), zc = need_string(entry, where, "z");
+    const std::string yc = entry.contains("y") && entry["y"].is_array()
+                               ? y_columns(entry, where)[0]
+                               : need_string(entry, where, "y");
+    const auto x = csv.numbers(xc), y = csv.numbers(yc), z = csv.numbers(zc);
+    int k = 0;
+    for (const auto& [name, rows] : series) {
+      std::vector<std::size_t> idx;
+      for (std::size_t i : stride_indices(rows.size(), 2000)) idx.push_back(rows[i]);
+      json tr = line3d_trace(name.empty() ? "path" : name, x, y, z, idx);
+      tr["line"] = {{"color", palette(k++)}, {"width", 4}};
+      traces.push_back(tr);
+    }
+    for (auto& o : obstacle_traces(obstacles_for(dir, entry))) traces.push_back(o);
+    layout = layout3d();
+  } else if (type == "surface") {
+    const std::string xc = need_string(entry, where, "x"), zc = need_string(entry, where, "z");
+    const std::string yc = entry.contains("y") && entry["y"].is_array()
+                               ? y_columns(entry, where)[0]
+                               : need_string(entry, where, "y");
+    const auto x = csv.numbers(xc), y = csv.numbers(yc), z = csv.numbers(zc);
+    std::set<double> xs(x.begin(), x.end()), ys(y.begin(), y.end());
+    std::vector<double> xv(xs.begin(), xs.end()), yv(ys.begin(), ys.end());
+    std::vector<std::vector<double>> grid(yv.size(), std::vector<double>(xv.size(), NAN));
+    for (std::size_t r = 0; r < csv.rows(); ++r) {
+      const auto i = std::size_t(std::lower_bound(xv.begin(), xv.end(), x[r]) - xv.begin());
+      const auto j = std::size_t(std::lower_bound(yv.begin(), yv.end(), y[r]) - yv.begin());
+      grid[j][i] = z[r];
+    }
+    const bool log_z = entry.value("log_z", false);
+    json zj = json::array(), xj = json::array(), yj = json::array();
+    for (const auto& row : grid) {
+      json rj = json::array();
+      for (double v : row)
+        rj.push_back(!std::isfinite(v) || (log_z && v <= 0)
+                         ? json()
+                         : json(round6(log_z ? std::log10(v) : v)));
+      zj.push_back(rj);
+    }
+    for (double v : xv) xj.push_back(round6(v));
+    for (double v : yv) yj.push_back(round6(v));
+    traces.push_back({{"type", "surface"},
+                      {"name", zc},
+                      {"x", xj},
+                      {"y", yj},
+                      {"z", zj},
+                      {"colorscale", "Viridis"}});
+    layout = layout3d();
+    layout["scene"]["aspectmode"] = "manual";
+    layout["scene"]["aspectratio"] = {{"x", 1}, {"y", 1}, {"z", 0.6}};
+    layout["scene"]["zaxis"]["title"]["text"] = log_z ? "log10 " + zc : zc;
+  } else {
+    throw_bad_input(std::string(kStudy) + ": " + where + ": type '" + type +
+                    "' is none of lines, step, band, bars, path3d, surface, replay3d");
+  }
+  Figure f;
+  f.data = plotly(traces, layout);
+  return f;
+}
+
+Table claims_table(const json& claims) {
+  Table t;
+  t.id = "claims";
+  t.title = "The paper's claims, tested";
+  t.caption =
+      "Every claim of the paper's §3–5 with urtrace's evidence, the test, its p-value "
+      "(raw and Holm-corrected), the bootstrap confidence interval and the verdict.";
+  t.csv = kStudy;
+  t.head = {"claim", "section", "figures", "test", "p", "p (Holm)", "CI", "verdict", "reason"};
+  for (std::size_t i = 0; i < claims.size(); ++i) {
+    const json& c = claims[i];
+    const std::string p = "/claims/" + std::to_string(i);
+    const std::string verdict = opt_string(c, "verdict");
+    std::string css = "verdict-";
+    for (char ch : verdict) css += ch == ' ' ? '-' : ch;
+    const json ci = c.value("ci", json());
+    std::string ci_text = "—";
+    if (ci.is_array() && ci.size() == 2 && ci[0].is_number() && ci[1].is_number())
+      ci_text = "[" + format_sig(ci[0].get<double>(), 4) + ", " +
+                format_sig(ci[1].get<double>(), 4) + "]";
+    // the p-values name their place in study.json
+    auto p_cell = [&](const char* key) {
+      if (!c.contains(key) || !c[key].is_number()) return text_cell("—");
+      return number_cell(c[key].get<double>(), 1, 3, std::string(kStudy) + "#" + p + "/" + key);
+    };
+    t.rows.push_back({text_cell(opt_string(c, "claim")), text_cell(opt_string(c, "section")),
+                      text_cell(text_of(c.value("figures", json("")))),
+                      text_cell(opt_string(c, "test")), p_cell("p"), p_cell("p_holm"),
+                      text_cell(ci_text), text_cell(verdict, css),
+                      text_cell(opt_string(c, "reason"))});
+  }
+  return t;
+}
+
+}  // namespace
+
+Page study_page(const fs::path& dir, const json& study) {
+  Page page;
+  const json settings = study.value("settings", json::object());
+  const json env = study.value("environment", json::object());
+  const json timing = study.value("timing", json::object());
+  page.title = "urtrace paper study";
+  page.lead.push_back(
+      "Integration of DE with PDC-APF for contour path planning of a UR5 (Appl. Sci. 2021, 11, "
+      "6532), reproduced and tested by urtrace " +
+      html_escape(opt_string(study, "urtrace_version")) + ".");
+  page.lead.push_back(html_escape(std::to_string(settings.value("seeds", 0)) + " seeds per cell" +
+                                  (settings.value("quick", false) ? ", --quick budgets" : "") +
+                                  "; machine " + opt_string(env, "machine") + ", " +
+                                  std::to_string(env.value("cores", 0)) + " cores"));
+
+  Section overview{"overview", "Settings, machine and run time", {}};
+  {
+    Table t;
+    t.id = "timing";
+    t.title = "Run time against its floor";
+    t.caption =
+        "The study's wall time against its floor: its own rollout count × the bare "
+        "mj_step time ÷ cores, measured in the same run.";
+    t.csv = kStudy;
+    t.head = {"quantity", "value"};
+    for (const auto& [key, value] : timing.items())
+      if (value.is_number())
+        t.rows.push_back(
+            {text_cell(key), number_cell(value.get<double>(), 1, 5,
+                                         std::string(kStudy) + "#/timing/" + pointer_token(key))});
+    overview.items.push_back(t);
+    Table e;
+    e.id = "environment";
+    e.title = "Software and machine";
+    e.caption = "The versions and the machine the study ran on.";
+    e.csv = kStudy;
+    e.head = {"item", "value"};
+    for (const auto& [key, value] : env.items()) {
+      if (value.is_number())
+        e.rows.push_back({text_cell(key), number_cell(value.get<double>(), 1, 6,
+                                                      std::string(kStudy) + "#/environment/" +
+                                                          pointer_token(key))});
+      else
+        e.rows.push_back({text_cell(key), text_cell(text_of(value))});
+    }
+    overview.items.push_back(e);
+    Table s;
+    s.id = "study-settings";
+    s.title = "Settings and budgets";
+    s.caption = "Seeds per compared cell and the budgets every part used.";
+    s.csv = kStudy;
+    s.head = {"setting", "value"};
+    for (const auto& [key, value] : settings.items()) {
+      if (value.is_object()) {
+        for (const auto& [k2, v2] : value.items())
+          s.rows.push_back({text_cell(key + "." + k2), text_cell(text_of(v2))});
+      } else {
+        s.rows.push_back({text_cell(key), text_cell(text_of(value))});
+      }
+    }
+    overview.items.push_back(s);
+  }
+  page.sections.push_back(overview);
+
+  const auto parts = part_dirs(study);
+  Section tables{"tables", "Tables", {}};
+  const json table_list = study.value("tables", json::array());
+  for (std::size_t i = 0; i < table_list.size(); ++i)
+    tables.items.push_back(csv_table(
+        dir, table_list[i], "tables[" + table_list[i].value("id", std::to_string(i)) + "]", parts));
+  page.sections.push_back(tables);
+
+  Section figures{"figures", "Figures", {}};
+  const json figure_list = study.value("figures", json::array());
+  for (std::size_t i = 0; i < figure_list.size(); ++i) {
+    const json& entry = figure_list[i];
+    const std::string where = "figures[" + entry.value("id", std::to_string(i)) + "]";
+    Figure f = csv_figure(dir, entry, where);
+    f.id = need_string(entry, where, "id");
+    f.title = opt_string(entry, "title");
+    f.caption = opt_string(entry, "caption");
+    f.command = opt_string(entry, "command");
+    f.csv = opt_string(entry, "csv");
+    const bool replay = entry.value("type", "") == "replay3d";
+    if (replay) f.csv.clear();
+    figures.items.push_back(f);
+    if (replay && entry.contains("csv")) {
+      json as_table = entry;
+      as_table["id"] = f.id + "-table";
+      as_table["title"] = f.title + ": the cases";
+      as_table["caption"] = "Per case: " + opt_string(entry, "caption");
+      figures.items.push_back(csv_table(dir, as_table, where, parts));
+    }
+  }
+  page.sections.push_back(figures);
+
+  Section claims{"claims", "Claims", {}};
+  claims.items.push_back(claims_table(study.value("claims", json::array())));
+  page.sections.push_back(claims);
+
+  Section deviations{"deviations", "Deviations from the paper", {}};
+  {
+    Table t;
+    t.id = "deviations-table";
+    t.title = "Where urtrace departs from the paper, and why";
+    t.caption = "Each departure, what the paper says, what urtrace does and the consequence.";
+    t.csv = kStudy;
+    t.head = {"topic", "paper", "urtrace", "consequence"};
+    for (const auto& d : study.value("deviations", json::array()))
+      t.rows.push_back({text_cell(opt_string(d, "topic")), text_cell(opt_string(d, "paper")),
+                        text_cell(opt_string(d, "urtrace")),
+                        text_cell(opt_string(d, "consequence"))});
+    deviations.items.push_back(t);
+  }
+  page.sections.push_back(deviations);
+
+  Section runs{"parts", "Parts: every run of the study", {}};
+  {
+    Table t;
+    t.id = "parts-table";
+    t.title = "The study's runs";
+    t.caption =
+        "Every part's run directory (each one what track, tune, plan or step writes; "
+        "`urtrace report` on it draws its own page), the command and its wall time.";
+    t.csv = kStudy;
+    t.head = {"part", "kind", "directory", "command", "wall time [s]"};
+    const json list = study.value("parts", json::array());
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const json& p = list[i];
+      Cell seconds = text_cell("—");
+      if (p.contains("seconds") && p["seconds"].is_number())
+        seconds = number_cell(p["seconds"].get<double>(), 1, 4,
+                              std::string(kStudy) + "#/parts/" + std::to_string(i) + "/seconds");
+      t.rows.push_back({text_cell(opt_string(p, "name")), text_cell(opt_string(p, "kind")),
+                        text_cell(opt_string(p, "dir")), text_cell(opt_string(p, "command")),
+                        seconds});
+    }
+    runs.items.push_back(t);
+  }
+  page.sections.push_back(runs);
+  return page;
+}
+
+}  // namespace urtrace::report
