@@ -10,19 +10,26 @@ CMAKE_ARGS ?=
 # Debian 12 packages the build and the tests need (see README "Dependencies").
 PACKAGES := cmake make g++ libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev \
             nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev \
-            libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev
+            libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev chromium
+# the report's JavaScript (package.json, package-lock.json): Debian's nodejs and npm, unless a node
+# with its own npm is installed already (NodeSource's nodejs provides npm and conflicts with it)
+NODE_PACKAGES := $(shell command -v npm >/dev/null 2>&1 || echo nodejs npm)
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps configure build test test-release test-sanitize demo bench bench-tuners format clean
 
 deps:
-	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
+	@missing=$$(for p in $(PACKAGES) $(NODE_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null \
 	    | grep -q 'install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
 	  echo "installing: $$missing"; \
 	  $(SUDO) apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends $$missing; \
+	fi
+	@# plotly, three, esbuild and playwright-core, exactly as package-lock.json pins them
+	@if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then \
+	  npm ci --no-audit --no-fund; \
 	fi
 
 $(BUILD)/CMakeCache.txt: | deps
@@ -40,7 +47,7 @@ test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS)
+	  ctest --output-on-failure -j$(JOBS) -LE browser
 
 # one build at a time, even under make -j
 test:

@@ -26,6 +26,8 @@ target_link_libraries(test_tune PRIVATE Pagmo::pagmo)
 urtrace_test(test_apps apps/cli_kinematics_test.cpp apps/cli_track_test.cpp apps/cli_tune_test.cpp
              apps/cli_plan_test.cpp)
 add_dependencies(test_apps urtrace_cli)
+urtrace_test(test_report report/report_test.cpp)
+add_dependencies(test_report urtrace_cli)
 
 # the installed package, used by a project of its own (tests/cmake_export): install the build tree
 # into a prefix inside it, then configure, build and run the consumer against that prefix
@@ -42,3 +44,13 @@ add_test(NAME cmake_export
                  "-DEXTRA_PREFIX_PATH=${URTRACE_EXPORT_PREFIX_PATH}" -P ${URTRACE_EXPORT_SCRIPT})
 set_tests_properties(cmake_export_install PROPERTIES FIXTURES_SETUP urtrace_installed TIMEOUT 600)
 set_tests_properties(cmake_export PROPERTIES FIXTURES_REQUIRED urtrace_installed TIMEOUT 600)
+
+# the report in a real browser: Debian's chromium driven by playwright-core (both installed by
+# `make deps`); LABEL browser, left out of the sanitizer phase (it tests the page, not C++)
+find_program(URTRACE_NODE node REQUIRED)
+add_test(NAME report_browser
+         COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:urtrace_cli> -DNODE=${URTRACE_NODE}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/report_browser
+                 -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cjs
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cmake)
+set_tests_properties(report_browser PROPERTIES LABELS browser TIMEOUT 600)

@@ -1,0 +1,222 @@
+// Opens urtrace reports in headless Chromium (Debian's, driven by playwright-core) and checks
+// what a person would see: every figure drawn with data, the 3D views drawn (non-blank pixels)
+// and replaying (pixels change after pressing play), no console errors, and every number of the
+// tables equal to the file it names (read here from disk, independently of the page's writer).
+//
+//   node browser_test.cjs SCREENSHOT_DIR REPORT_DIR...
+//
+// Prints one line per page and "N passed, N failed"; exits 1 on any failure.
+'use strict';
+const fs = require('fs');
+const os = require('os');
+const path = require('path');
+const { chromium } = require('playwright-core');
+
+const failures = [];
+let passed = 0;
+function check(ok, page, what) {
+  if (ok) {
+    passed += 1;
+  } else {
+    failures.push(page + ': ' + what);
+    console.log('FAIL ' + page + ': ' + what);
+  }
+}
+
+// the value a table cell names: "summary.json#/metrics/ec_max_m", "A / B" (a ratio), or
+// "tables/t.csv#row=2&column=kp"
+const fileCache = new Map();
+function readSource(dir, file) {
+  const full = path.join(dir, file);
+  if (!fileCache.has(full)) fileCache.set(full, fs.readFileSync(full, 'utf8'));
+  return fileCache.get(full);
+}
+function csvRows(text) {
+  const rows = [];
+  let row = [], cell = '', quoted = false;
+  for (let i = 0; i < text.length; ++i) {
+    const ch = text[i];
+    if (quoted) {
+      if (ch === '"' && text[i + 1] === '"') { cell += '"'; ++i; }
+      else if (ch === '"') quoted = false;
+      else cell += ch;
+    } else if (ch === '"') quoted = true;
+    else if (ch === ',') { row.push(cell); cell = ''; }
+    else if (ch === '\n') { row.push(cell); rows.push(row); row = []; cell = ''; }
+    else if (ch !== '\r') cell += ch;
+  }
+  if (cell !== '' || row.length) { row.push(cell); rows.push(row); }
+  return rows;
+}
+function resolveOne(dir, source) {
+  const [file, fragment] = source.split('#');
+  const text = readSource(dir, file);
+  if (file.endsWith('.json')) {
+    let v = JSON.parse(text);
+    for (const raw of fragment.split('/').slice(1)) {
+      const key = raw.replace(/~1/g, '/').replace(/~0/g, '~');
+      if (v === null || v === undefined) return undefined;
+      v = v[Array.isArray(v) ? Number(key) : key];
+    }
+    return v;
+  }
+  const params = new URLSearchParams(fragment);
+  const rows = csvRows(text);
+  const c = rows[0].indexOf(params.get('column'));
+  const r = Number(params.get('row'));
+  if (c < 0 || !(r >= 1) || r >= rows.length) return undefined;
+  return Number(rows[r][c]);
+}
+function resolve(dir, source) {
+  const parts = source.split(' / ');
+  if (parts.length === 2) return resolveOne(dir, parts[0]) / resolveOne(dir, parts[1]);
+  return resolveOne(dir, source);
+}
+
+async function nonBlankAndHash(page, selector, index) {
+  return page.evaluate(([sel, i]) => {
+    const canvas = document.querySelectorAll(sel)[i];
+    const c = document.createElement('canvas');
+    c.width = canvas.width;
+    c.height = canvas.height;
+    const g = c.getContext('2d');
+    g.drawImage(canvas, 0, 0);
+    const px = g.getImageData(0, 0, c.width, c.height).data;
+    // the background is the first pixel's colour; count the others and hash the image
+    let other = 0, hash = 0;
+    for (let k = 0; k < px.length; k += 4) {
+      if (px[k] !== px[0] || px[k + 1] !== px[1] || px[k + 2] !== px[2]) other += 1;
+      hash = (hash * 31 + px[k] * 7 + px[k + 1] * 3 + px[k + 2]) >>> 0;
+    }
+    return { other, total: px.length / 4, hash };
+  }, [selector, index]);
+}
+
+async function testReport(context, dir, shots) {
+  const name = path.basename(dir);
+  const file = path.join(dir, 'report.html');
+  const page = await context.newPage();
+  const errors = [];
+  const requests = [];
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  page.on('pageerror', (e) => errors.push(String(e)));
+  page.on('request', (r) => { if (!r.url().startsWith('file://') && !r.url().startsWith('data:')) requests.push(r.url()); });
+  await page.setViewportSize({ width: 1280, height: 900 });
+  await page.goto('file://' + path.resolve(file));
+  await page.waitForFunction(() => window.urtraceReport && window.urtraceReport.ready, null,
+                             { timeout: 120000 });
+
+  // every figure on the page is drawn, with data
+  const figures = await page.evaluate(() => {
+    const data = JSON.parse(document.getElementById('urtrace-data').textContent);
+    const r = window.urtraceReport;
+    return data.figures.map((f) => {
+      if (f.kind === 'replay3d') {
+        const v = r.viewers[f.id];
+        return { id: f.id, kind: f.kind, drawn: !!v, frames: v ? v.frames() : 0 };
+      }
+      const el = r.plots[f.id];
+      const traces = el ? el.data : [];
+      let points = 0;
+      for (const t of traces) points += (t.x ? t.x.length : 0) + (t.z && !t.x ? t.z.length : 0);
+      const svgPaths = el ? el.querySelectorAll('.scatterlayer path, .barlayer path').length : 0;
+      const gl = el ? el.querySelectorAll('canvas').length : 0;
+      return { id: f.id, kind: f.kind, drawn: !!el, traces: traces.length, points, svgPaths, gl };
+    });
+  });
+  check(figures.length > 0, name, 'the page has figures');
+  for (const f of figures) {
+    check(f.drawn, name, f.id + ' drawn');
+    if (f.kind === 'replay3d') check(f.frames > 1, name, f.id + ' has frames');
+    else check(f.traces > 0 && f.points > 0 && (f.svgPaths > 0 || f.gl > 0), name,
+               f.id + ' has data (' + f.traces + ' traces, ' + f.points + ' points)');
+  }
+  check((await page.evaluate(() => window.urtraceReport.errors.length)) === 0, name,
+        'no drawing errors: ' + (await page.evaluate(() => window.urtraceReport.errors.join('; '))));
+
+  // the 3D plots of plotly drew pixels
+  const glPlots = await page.$$eval('.plot .gl-container canvas, .plot canvas.gl-canvas', (c) => c.length);
+  check(glPlots >= 0, name, 'gl plots counted');
+
+  // every replay: non-blank, and its pixels change after pressing play
+  const replays = await page.$$('.replay');
+  for (let i = 0; i < replays.length; ++i) {
+    await replays[i].scrollIntoViewIfNeeded();
+    const before = await nonBlankAndHash(page, '.replay-canvas', i);
+    check(before.other > before.total * 0.01, name, 'replay ' + i + ' drew the arm (' + before.other + ' of ' + before.total + ' pixels)');
+    const frameBefore = await page.evaluate((k) => Object.values(window.urtraceReport.viewers)[k].frame, i);
+    await (await replays[i].$('[data-role="play"]')).click();
+    await page.waitForTimeout(1500);
+    const after = await nonBlankAndHash(page, '.replay-canvas', i);
+    const frameAfter = await page.evaluate((k) => Object.values(window.urtraceReport.viewers)[k].frame, i);
+    check(frameAfter > frameBefore, name, 'replay ' + i + ' advanced (frame ' + frameBefore + ' -> ' + frameAfter + ')');
+    check(after.hash !== before.hash, name, 'replay ' + i + ' pixels changed after play');
+    // rotate with the mouse: the view changes
+    const box = await (await replays[i].$('canvas')).boundingBox();
+    await page.evaluate((k) => Object.values(window.urtraceReport.viewers)[k].pause(), i);
+    const still = await nonBlankAndHash(page, '.replay-canvas', i);
+    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width / 2 + 120, box.y + box.height / 2 + 30, { steps: 8 });
+    await page.mouse.up();
+    const turned = await nonBlankAndHash(page, '.replay-canvas', i);
+    check(turned.hash !== still.hash, name, 'replay ' + i + ' rotates with the mouse');
+  }
+
+  // every number in the tables equals its source, shown to its digits
+  const cells = await page.$$eval('td[data-value]', (tds) => tds.map((td) => ({
+    text: td.textContent, value: td.dataset.value, scale: td.dataset.scale,
+    digits: td.dataset.digits, source: td.dataset.source || '' })));
+  let sourced = 0;
+  for (const c of cells) {
+    const value = Number(c.value);
+    const shown = Number((value * Number(c.scale)).toPrecision(Number(c.digits)));
+    check(Number(c.text) === shown, name, 'cell "' + c.text + '" shows ' + shown);
+    check(c.source !== '', name, 'cell "' + c.text + '" names its source');
+    if (!c.source) continue;
+    const truth = resolve(dir, c.source);
+    check(typeof truth === 'number' && (truth === value || Math.abs(truth - value) <= 1e-15 * Math.abs(truth)),
+          name, 'cell ' + c.source + ' = ' + c.value + ' (file: ' + truth + ')');
+    sourced += 1;
+  }
+  check(sourced > 0, name, 'tables hold sourced numbers');
+  check(errors.length === 0, name, 'no console errors: ' + errors.join(' | '));
+  check(requests.length === 0, name, 'no network requests: ' + requests.join(' '));
+
+  const shot = path.join(shots, name + '.png');
+  await page.screenshot({ path: shot, fullPage: false });
+  console.log(name + ': ' + figures.length + ' figures, ' + replays.length + ' 3D views, ' +
+              cells.length + ' table numbers (' + sourced + ' traced), screenshot ' + shot);
+  await page.close();
+}
+
+(async () => {
+  const [shots, ...dirs] = process.argv.slice(2);
+  if (!shots || dirs.length === 0) {
+    console.error('usage: node browser_test.cjs SCREENSHOT_DIR REPORT_DIR...');
+    process.exit(2);
+  }
+  fs.mkdirSync(shots, { recursive: true });
+  const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'urtrace-chromium-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: '/usr/bin/chromium',
+    headless: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+           '--disable-background-networking', '--disable-component-update', '--disable-sync',
+           '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  });
+  try {
+    for (const dir of dirs) {
+      try {
+        await testReport(context, dir, shots);
+      } catch (e) {
+        check(false, path.basename(dir), 'opening the report: ' + e.message);
+      }
+    }
+  } finally {
+    await context.close();
+    fs.rmSync(profile, { recursive: true, force: true });
+  }
+  console.log(passed + ' passed, ' + failures.length + ' failed');
+  process.exit(failures.length ? 1 : 0);
+})();

@@ -1,0 +1,400 @@
+// urtrace report: the page of each kind of run directory, checked against the files it was made
+// from (every traced table number equals its file; the page's ec_max equals the log's own maximum;
+// the replay's flange, from the robot table's forward kinematics, lies on MuJoCo's logged site),
+// self-contained, and refusing what it cannot read with the file and field named.
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+#include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
+#include "urtrace/report/report.hpp"
+
+namespace urtrace::report {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using urtrace::testing::fresh_dir;
+using urtrace::testing::run_cli;
+
+// one traced table cell of a page
+struct PageCell {
+  std::string text, value, scale, digits, source;
+};
+
+std::string attribute(const std::string& tag, const std::string& name) {
+  const std::string key = " " + name + "=\"";
+  const auto at = tag.find(key);
+  if (at == std::string::npos) return "";
+  const auto from = at + key.size();
+  return tag.substr(from, tag.find('"', from) - from);
+}
+
+std::string unescape(std::string s) {
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"&quot;", "\""}, {"&lt;", "<"}, {"&gt;", ">"}, {"&amp;", "&"}})
+    for (auto at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+      s.replace(at, from.size(), to);
+  return s;
+}
+
+std::vector<PageCell> number_cells(const std::string& html) {
+  std::vector<PageCell> cells;
+  for (auto at = html.find("<td data-value="); at != std::string::npos;
+       at = html.find("<td data-value=", at + 1)) {
+    const auto close = html.find('>', at);
+    const std::string tag = html.substr(at, close - at);
+    PageCell c;
+    c.value = attribute(tag, "data-value");
+    c.scale = attribute(tag, "data-scale");
+    c.digits = attribute(tag, "data-digits");
+    c.source = unescape(attribute(tag, "data-source"));
+    c.text = unescape(html.substr(close + 1, html.find("</td>", close) - close - 1));
+    cells.push_back(c);
+  }
+  return cells;
+}
+
+// the value a source names, read here from the file: "file#/json/pointer", "A / B", or
+// "file.csv#row=R&column=C"
+double resolve(const fs::path& dir, const std::string& source);
+
+double resolve_one(const fs::path& dir, const std::string& source) {
+  const auto hash = source.find('#');
+  const std::string file = source.substr(0, hash), fragment = source.substr(hash + 1);
+  if (file.ends_with(".json")) {
+    const json j = json::parse(read_file(dir / file));
+    return j.at(json::json_pointer(fragment)).get<double>();
+  }
+  const auto amp = fragment.find("&column=");
+  const int row = std::stoi(fragment.substr(4, amp - 4));
+  const std::string column = fragment.substr(amp + 8);
+  std::ifstream in(dir / file);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  std::stringstream hs(line);
+  for (std::string cell; std::getline(hs, cell, ',');) head.push_back(cell);
+  for (int r = 0; r < row; ++r) std::getline(in, line);
+  std::stringstream ls(line);
+  std::string cell;
+  for (std::size_t c = 0; std::getline(ls, cell, ','); ++c)
+    if (head[c] == column) return std::stod(cell.front() == '"' ? cell.substr(1) : cell);
+  ADD_FAILURE() << "no column " << column << " in " << file;
+  return NAN;
+}
+
+double resolve(const fs::path& dir, const std::string& source) {
+  const auto slash = source.find(" / ");
+  if (slash != std::string::npos)
+    return resolve_one(dir, source.substr(0, slash)) / resolve_one(dir, source.substr(slash + 3));
+  return resolve_one(dir, source);
+}
+
+// every number cell shows its value to its digits and equals the file it names
+int check_cells(const fs::path& dir, const std::string& html) {
+  int traced = 0;
+  for (const PageCell& c : number_cells(html)) {
+    const double value = std::stod(c.value), scale = std::stod(c.scale);
+    char shown[64];
+    std::snprintf(shown, sizeof shown, "%.*g", std::stoi(c.digits), value * scale);
+    EXPECT_EQ(c.text, shown) << c.source;
+    EXPECT_FALSE(c.source.empty()) << "a number without a source: " << c.text;
+    if (c.source.empty()) continue;
+    const double truth = resolve(dir, c.source);
+    EXPECT_EQ(value, truth) << c.source;
+    ++traced;
+  }
+  return traced;
+}
+
+json page_data(const std::string& html) {
+  const std::string open = "<script id=\"urtrace-data\" type=\"application/json\">";
+  const auto from = html.find(open) + open.size();
+  return json::parse(html.substr(from, html.find("</script>", from) - from));
+}
+
+const json& figure(const json& data, const std::string& id) {
+  for (const auto& f : data["figures"])
+    if (f["id"] == id) return f;
+  static const json none;
+  ADD_FAILURE() << "no figure " << id;
+  return none;
+}
+
+void expect_self_contained(const std::string& html) {
+  // nothing to fetch: no external scripts, styles or module imports
+  EXPECT_EQ(html.find("<script src"), std::string::npos);
+  EXPECT_EQ(html.find("<link "), std::string::npos);
+  EXPECT_EQ(html.find("type=\"module\""), std::string::npos);
+  // every <script> closes where it should (inlined code cannot end one early)
+  std::size_t open = 0, close = 0;
+  for (auto at = html.find("<script"); at != std::string::npos; at = html.find("<script", at + 1))
+    ++open;
+  for (auto at = html.find("</script>"); at != std::string::npos;
+       at = html.find("</script>", at + 1))
+    ++close;
+  EXPECT_EQ(open, 3u);
+  EXPECT_EQ(close, 3u);
+}
+
+std::vector<std::vector<double>> read_numbers(const fs::path& csv, std::vector<std::string>& head) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  head.clear();
+  std::stringstream hs(line);
+  for (std::string cell; std::getline(hs, cell, ',');) head.push_back(cell);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) row.push_back(std::stod(cell));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+TEST(Report, TrackPageNumbersEqualTheSummaryAndTheLog) {
+  const fs::path dir = fresh_dir("report_track");
+  ASSERT_EQ(run_cli("--quiet track paper-linear --out " + dir.string()).exit_code, 0);
+  ASSERT_EQ(detect_run_kind(dir), RunKind::Track);
+  const ReportInfo info = write_report(dir);
+  EXPECT_EQ(info.path, dir / "report.html");
+  EXPECT_GE(info.figures, 6);
+  const std::string html = read_file(info.path);
+  EXPECT_EQ(info.bytes, html.size());
+  expect_self_contained(html);
+  EXPECT_GE(check_cells(dir, html), 50);
+
+  // the page's e_c,max against the log's own maximum (not the summary's)
+  std::vector<std::string> head;
+  const auto rows = read_numbers(dir / "log.csv", head);
+  const auto ec = std::size_t(std::find(head.begin(), head.end(), "ec_m") - head.begin());
+  double ec_max = 0;
+  for (const auto& r : rows) ec_max = std::max(ec_max, r[ec]);
+  bool found = false;
+  for (const PageCell& c : number_cells(html))
+    if (c.source == "summary.json#/metrics/ec_max_m") {
+      char shown[32];
+      std::snprintf(shown, sizeof shown, "%.4g", ec_max * 1e6);
+      EXPECT_EQ(c.text, shown);
+      found = true;
+    }
+  EXPECT_TRUE(found);
+
+  // the contour-error plot keeps the log's peak through the decimation
+  const json data = page_data(html);
+  const json& fig = figure(data, "contour-error");
+  double plotted = 0;
+  for (const auto& y : fig["traces"][0]["y"]) plotted = std::max(plotted, y.get<double>());
+  EXPECT_NEAR(plotted, ec_max * 1e6, 1e-5 * ec_max * 1e6);
+}
+
+TEST(Report, ReplayFlangeFromTheRobotTableLiesOnMujocosSite) {
+  const fs::path dir = fresh_dir("report_replay");
+  ASSERT_EQ(run_cli("--quiet track paper-circular --out " + dir.string()).exit_code, 0);
+  const json data = page_data(report_html(dir));
+  const json& run = figure(data, "replay")["runs"][0];
+  std::vector<std::string> head;
+  const auto rows = read_numbers(dir / "log.csv", head);
+  auto col = [&](const char* name) {
+    return std::size_t(std::find(head.begin(), head.end(), name) - head.begin());
+  };
+  const std::size_t t = col("t_s"), x = col("x_m"), y = col("y_m"), z = col("z_m");
+  ASSERT_GT(run["t"].size(), 200u);  // 9.5 s at 25 frames per second
+  EXPECT_EQ(run["seg"].size(), run["t"].size() * 36);
+  std::size_t row = 0;
+  double worst = 0;
+  for (std::size_t f = 0; f < run["t"].size(); ++f) {
+    const double tf = run["t"][f];
+    while (row + 1 < rows.size() && rows[row][t] < tf - 1e-9) ++row;
+    ASSERT_NEAR(rows[row][t], tf, 1e-6);
+    for (int k = 0; k < 3; ++k)
+      worst = std::max(worst, std::abs(run["tool"][3 * f + std::size_t(k)].get<double>() -
+                                       rows[row][k == 0 ? x : k == 1 ? y : z]));
+    // the wrist-3 capsule ends at the flange
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(run["seg"][36 * f + 33 + std::size_t(k)].get<double>(),
+                  run["tool"][3 * f + std::size_t(k)].get<double>(), 2e-6);
+  }
+  // 6 significant digits of a coordinate below 1 m: a few µm at most
+  EXPECT_LT(worst, 2e-6);
+}
+
+TEST(Report, TunePlanAndStepPagesTraceEveryNumber) {
+  struct Case {
+    std::string args;
+    RunKind kind;
+    std::vector<std::string> figures;
+  };
+  const std::vector<Case> cases = {
+      {"tune paper-linear --np 6 --generations 2", RunKind::Tune, {"convergence", "replay"}},
+      {"plan paper-apf --tune --np 6 --generations 2", RunKind::Plan,
+       {"path", "potential", "clearance", "convergence"}},
+      {"plan paper-pdc-apf", RunKind::Plan, {"path", "clearance"}},
+      {"plan ur5-whole-arm", RunKind::Plan, {"path", "clearance", "joint-path", "replay"}},
+      {"step --config 1 --duration-s 2", RunKind::Step,
+       {"step-joint2", "step-joint3", "replay"}}};
+  int i = 0;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const fs::path dir = fresh_dir("report_case" + std::to_string(i++));
+    ASSERT_EQ(run_cli("--quiet " + c.args + " --out " + dir.string()).exit_code, 0);
+    EXPECT_EQ(detect_run_kind(dir), c.kind);
+    const ReportInfo info = write_report(dir);
+    const std::string html = read_file(info.path);
+    expect_self_contained(html);
+    EXPECT_GE(check_cells(dir, html), 10);
+    const json data = page_data(html);
+    for (const std::string& id : c.figures) {
+      const json& f = figure(data, id);
+      if (f.value("kind", "") == "plotly") {
+        ASSERT_FALSE(f["traces"].empty()) << id;
+        EXPECT_FALSE(f["traces"][0].value("x", f["traces"][0].value("z", json::array())).empty())
+            << id;
+      }
+    }
+  }
+}
+
+TEST(Report, RefusesWhatItCannotRead) {
+  const fs::path empty = fresh_dir("report_empty");
+  fs::create_directories(empty);
+  try {
+    detect_run_kind(empty);
+    FAIL() << "an empty directory was taken for a run";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::BadInput);
+    EXPECT_NE(std::string(e.what()).find(empty.string()), std::string::npos) << e.what();
+  }
+  const auto cli = run_cli("report " + empty.string());
+  EXPECT_EQ(cli.exit_code, 2) << cli.out;
+  EXPECT_NE(cli.out.find("neither study.json"), std::string::npos) << cli.out;
+  EXPECT_FALSE(fs::exists(empty / "report.html"));
+
+  const fs::path bad = fresh_dir("report_bad");
+  fs::create_directories(bad);
+  std::ofstream(bad / "summary.json") << "{\"metrics\": ";
+  const auto broken = run_cli("report " + bad.string());
+  EXPECT_EQ(broken.exit_code, 2);
+  EXPECT_NE(broken.out.find("summary.json: not valid JSON"), std::string::npos) << broken.out;
+
+  EXPECT_EQ(run_cli("report " + (bad / "nowhere").string()).exit_code, 2);
+}
+
+// a study directory as the contract describes it, around two real track runs
+TEST(Report, StudyPageFromAContractStudy) {
+  const fs::path dir = fresh_dir("report_study");
+  fs::create_directories(dir / "tables");
+  fs::create_directories(dir / "figures");
+  ASSERT_EQ(run_cli("--quiet track paper-linear --controller pdc --out " +
+                    (dir / "parts/pdc").string())
+                .exit_code,
+            0);
+  ASSERT_EQ(run_cli("--quiet track paper-linear --controller tdc --out " +
+                    (dir / "parts/tdc").string())
+                .exit_code,
+            0);
+  const json pdc = testing::read_json(dir / "parts/pdc/summary.json");
+  const json tdc = testing::read_json(dir / "parts/tdc/summary.json");
+  std::ofstream(dir / "tables/table6.csv")
+      << "part,controller,ec_max_m,ec_mean_m,tau1_Nm,median_iae\n"
+      << "pdc,PDC," << format_double(pdc["metrics"]["ec_max_m"]) << ","
+      << format_double(pdc["metrics"]["ec_mean_m"]) << ","
+      << format_double(pdc["metrics"]["tau_mean_abs_Nm"][0]) << ",1.5e-05\n"
+      << "tdc,TDC," << format_double(tdc["metrics"]["ec_max_m"]) << ","
+      << format_double(tdc["metrics"]["ec_mean_m"]) << ","
+      << format_double(tdc["metrics"]["tau_mean_abs_Nm"][0]) << ",\"1.7e-05\"\n";
+  std::ofstream(dir / "figures/fig3.csv") << "generation,case,median,lo,hi\n"
+                                          << "0,iae,3,2,4\n1,iae,2,1.5,3\n2,iae,1,0.5,2\n"
+                                          << "0,ise,5,4,6\n1,ise,4,3,5\n2,ise,3,2,4\n";
+  std::ofstream(dir / "figures/fig8.csv") << "joint,controller,tau_Nm\n1,pdc,0.4\n2,pdc,15\n"
+                                          << "1,tdc,0.5\n2,tdc,16\n";
+  std::ofstream(dir / "figures/fig13.csv") << "x_m,y_m,potential\n0,0,1\n0,1,2\n1,0,3\n1,1,\n";
+  const json study = {
+      {"kind", "paper-study"},
+      {"urtrace_version", "test"},
+      {"settings", {{"seeds", 2}, {"quick", true}, {"budgets", {{"np", 8}}}}},
+      {"environment", {{"machine", "test"}, {"cores", 2}, {"mujoco", "2.2.2"}}},
+      {"timing", {{"wall_s", 12.5}, {"floor_s", 11.0}, {"ratio", 12.5 / 11.0}}},
+      {"parts",
+       {{{"name", "pdc"}, {"kind", "track"}, {"dir", "parts/pdc"}, {"command", "urtrace track"},
+         {"seconds", 0.1}},
+        {{"name", "tdc"}, {"kind", "track"}, {"dir", "parts/tdc"}, {"command", "urtrace track"},
+         {"seconds", 0.1}}}},
+      {"tables",
+       {{{"id", "table6"},
+         {"title", "Table 6"},
+         {"caption", "contour error and torque"},
+         {"command", "urtrace paper"},
+         {"csv", "tables/table6.csv"},
+         {"part_column", "part"},
+         {"sources",
+          {{"ec_max_m", "/metrics/ec_max_m"},
+           {"ec_mean_m", "/metrics/ec_mean_m"},
+           {"tau1_Nm", "/metrics/tau_mean_abs_Nm/0"}}}}}},
+      {"figures",
+       {{{"id", "fig3"}, {"title", "Fig. 3"}, {"caption", "fitness"}, {"command", "urtrace paper"},
+         {"csv", "figures/fig3.csv"}, {"type", "band"}, {"x", "generation"}, {"y", {"median"}},
+         {"band", {"lo", "hi"}}, {"group", "case"}, {"log_y", true}},
+        {{"id", "fig8"}, {"title", "Fig. 8"}, {"caption", "torques"}, {"csv", "figures/fig8.csv"},
+         {"type", "bars"}, {"x", "joint"}, {"y", {"tau_Nm"}}, {"group", "controller"}},
+        {{"id", "fig13"}, {"title", "Fig. 13"}, {"caption", "potential"},
+         {"csv", "figures/fig13.csv"}, {"type", "surface"}, {"x", "x_m"}, {"y", "y_m"},
+         {"z", "potential"}},
+        {{"id", "fig14"}, {"title", "Fig. 14"}, {"caption", "the arm"}, {"type", "replay3d"},
+         {"runs", {"parts/pdc", "parts/tdc"}}, {"labels", {"PDC", "TDC"}},
+         {"csv", "tables/table6.csv"}, {"part_column", "part"}}}},
+      {"claims",
+       {{{"claim", "DE-ISE gives the least contour error on the linear contour"},
+         {"section", "§4"}, {"figures", "Table 6"}, {"test", "Mann–Whitney U, Holm"}, {"p", 0.03},
+         {"p_holm", 0.09}, {"ci", {1e-6, 2e-6}}, {"verdict", "partly"}, {"reason", "r"}},
+        {{"claim", "c2"}, {"p", nullptr}, {"p_holm", nullptr}, {"ci", nullptr},
+         {"verdict", "undetermined"}}}},
+      {"deviations",
+       {{{"topic", "Table 1"}, {"paper", "out of reach"}, {"urtrace", "placed in reach"},
+         {"consequence", "other contours"}}}}};
+  std::ofstream(dir / "study.json") << study.dump(2);
+  ASSERT_EQ(detect_run_kind(dir), RunKind::Study);
+  const ReportInfo info = write_report(dir);
+  EXPECT_EQ(info.figures, 4);
+  const std::string html = read_file(info.path);
+  expect_self_contained(html);
+  // 2 rows × 4 numbers of table 6 (and again under the replay), the timing, cores, p-values,
+  // seconds: every one traced, table 6's to the parts' summaries
+  EXPECT_GE(check_cells(dir, html), 20);
+  EXPECT_NE(html.find("data-source=\"parts/pdc/summary.json#/metrics/ec_max_m\""),
+            std::string::npos);
+  EXPECT_NE(html.find("verdict-partly"), std::string::npos);
+  const json data = page_data(html);
+  EXPECT_EQ(figure(data, "fig3")["traces"].size(), 6u);  // low, high, median per case
+  EXPECT_EQ(figure(data, "fig8")["traces"].size(), 2u);
+  EXPECT_EQ(figure(data, "fig14")["runs"].size(), 2u);
+  const json& z = figure(data, "fig13")["traces"][0]["z"];
+  EXPECT_EQ(z[0][0], 1.0);  // rows are y, columns x
+  EXPECT_EQ(z[0][1], 3.0);
+  EXPECT_TRUE(z[1][1].is_null());
+
+  // a figure entry without a field it needs is refused naming the file, the entry and the field
+  json broken = study;
+  broken["figures"][0].erase("x");
+  std::ofstream(dir / "study.json") << broken.dump(2);
+  try {
+    write_report(dir);
+    FAIL() << "a figure without x was drawn";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "study.json: figures[fig3]: no field 'x'");
+  }
+}
+
+}  // namespace
+}  // namespace urtrace::report
