@@ -353,7 +353,49 @@ nlohmann::json obstacle_traces(const nlohmann::json& obstacles) {
   return traces;
 }
 
+namespace {
+
+void extend(const nlohmann::json& v, double& lo, double& hi) {
+  if (v.is_array()) {
+    for (const auto& e : v) extend(e, lo, hi);
+  } else if (v.is_number()) {
+    lo = std::min(lo, v.get<double>());
+    hi = std::max(hi, v.get<double>());
+  }
+}
+
+// a 3D scene's aspect from its data, no axis flatter than a fifth of the longest (a planar
+// contour keeps some height, and plotly's "data" aspect would squash it to a line)
+void fit_aspect(nlohmann::json& layout, const nlohmann::json& traces) {
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (const auto& t : traces)
+    for (int a = 0; a < 3; ++a)
+      if (t.contains(std::string(1, char('x' + a))))
+        extend(t[std::string(1, char('x' + a))], lo[a], hi[a]);
+  double longest = 0;
+  for (int a = 0; a < 3; ++a) longest = std::max(longest, hi[a] - lo[a]);
+  if (!(longest > 0)) return;
+  nlohmann::json ratio;
+  for (int a = 0; a < 3; ++a) {
+    const std::string axis(1, char('x' + a));
+    const double span = hi[a] - lo[a];
+    ratio[axis] = std::max(span, 0.2 * longest) / longest;
+    // a flat axis spans a fifth of the longest around its data: micrometre wiggles stay flat
+    if (span < 0.2 * longest) {
+      const double mid = (lo[a] + hi[a]) / 2;
+      layout["scene"][axis + "axis"]["range"] = {mid - 0.1 * longest, mid + 0.1 * longest};
+    }
+  }
+  layout["scene"]["aspectmode"] = "manual";
+  layout["scene"]["aspectratio"] = ratio;
+  layout["scene"]["camera"] = {{"eye", {{"x", 0.9}, {"y", -1.2}, {"z", 0.75}}}};
+}
+
+}  // namespace
+
 nlohmann::json plotly(nlohmann::json traces, nlohmann::json layout) {
+  if (layout.contains("scene") && layout["scene"].value("aspectmode", "") == "data")
+    fit_aspect(layout, traces);
   return {{"kind", "plotly"}, {"traces", std::move(traces)}, {"layout", std::move(layout)}};
 }
 

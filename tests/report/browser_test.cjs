@@ -10,6 +10,7 @@
 const fs = require('fs');
 const os = require('os');
 const path = require('path');
+const zlib = require('zlib');
 const { chromium } = require('playwright-core');
 
 const failures = [];
@@ -73,6 +74,52 @@ function resolve(dir, source) {
   return resolveOne(dir, source);
 }
 
+// the pixels of a PNG screenshot (8-bit RGB or RGBA, not interlaced: what Chromium writes)
+function decodePng(buf) {
+  let at = 8, width = 0, height = 0, channels = 0;
+  const idat = [];
+  while (at < buf.length) {
+    const len = buf.readUInt32BE(at), type = buf.toString('ascii', at + 4, at + 8);
+    const data = buf.subarray(at + 8, at + 8 + len);
+    if (type === 'IHDR') {
+      width = data.readUInt32BE(0);
+      height = data.readUInt32BE(4);
+      if (data[8] !== 8 || data[12] !== 0) throw new Error('unexpected PNG format');
+      channels = data[9] === 6 ? 4 : data[9] === 2 ? 3 : 0;
+      if (!channels) throw new Error('unexpected PNG colour type ' + data[9]);
+    } else if (type === 'IDAT') idat.push(data);
+    at += 12 + len;
+  }
+  const raw = zlib.inflateSync(Buffer.concat(idat));
+  const stride = width * channels, px = Buffer.alloc(height * stride);
+  for (let y = 0; y < height; ++y) {
+    const f = raw[y * (stride + 1)], src = y * (stride + 1) + 1;
+    for (let x = 0; x < stride; ++x) {
+      const a = x >= channels ? px[y * stride + x - channels] : 0;
+      const b = y > 0 ? px[(y - 1) * stride + x] : 0;
+      const c = x >= channels && y > 0 ? px[(y - 1) * stride + x - channels] : 0;
+      const p = a + b - c, pa = Math.abs(p - a), pb = Math.abs(p - b), pc = Math.abs(p - c);
+      const pred = f === 0 ? 0 : f === 1 ? a : f === 2 ? b : f === 3 ? (a + b) >> 1
+                 : pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      px[y * stride + x] = (raw[src + x] + pred) & 255;
+    }
+  }
+  return { width, height, channels, px };
+}
+
+// the share of an element's screenshot that differs from its most common colour (the background)
+function inkShare(png) {
+  const counts = new Map();
+  const { px, channels } = png, n = png.width * png.height;
+  for (let i = 0; i < n; ++i) {
+    const key = (px[i * channels] << 16) | (px[i * channels + 1] << 8) | px[i * channels + 2];
+    counts.set(key, (counts.get(key) || 0) + 1);
+  }
+  let most = 0;
+  for (const v of counts.values()) most = Math.max(most, v);
+  return { ink: 1 - most / n, colours: counts.size };
+}
+
 async function nonBlankAndHash(page, selector, index) {
   return page.evaluate(([sel, i]) => {
     const canvas = document.querySelectorAll(sel)[i];
@@ -134,9 +181,23 @@ async function testReport(context, dir, shots) {
   check((await page.evaluate(() => window.urtraceReport.errors.length)) === 0, name,
         'no drawing errors: ' + (await page.evaluate(() => window.urtraceReport.errors.join('; '))));
 
-  // the 3D plots of plotly drew pixels
-  const glPlots = await page.$$eval('.plot .gl-container canvas, .plot canvas.gl-canvas', (c) => c.length);
-  check(glPlots >= 0, name, 'gl plots counted');
+  // what a person sees of each figure: its screenshot is not blank; the 3D ones (WebGL) too
+  for (const f of figures) {
+    const el = await page.$('[data-figure="' + f.id + '"]');
+    await el.scrollIntoViewIfNeeded();
+    const png = await el.screenshot({ path: path.join(shots, name + '-' + f.id + '.png') });
+    const { ink, colours } = inkShare(decodePng(png));
+    check(ink > 0.005 && colours > 8, name, f.id + ' shows something (' + (100 * ink).toFixed(1) +
+          ' % ink, ' + colours + ' colours)');
+    if (f.gl > 0) {
+      // a WebGL plot: the gl canvas itself drew (plotly's 3D scene)
+      const glInk = await page.$eval('[data-figure="' + f.id + '"]', (e) => {
+        const c = e.querySelector('.gl-container canvas') || e.querySelector('canvas');
+        return c ? c.width * c.height : 0;
+      });
+      check(glInk > 0, name, f.id + ' has a WebGL canvas');
+    }
+  }
 
   // every replay: non-blank, and its pixels change after pressing play
   const replays = await page.$$('.replay');
@@ -184,6 +245,7 @@ async function testReport(context, dir, shots) {
   check(requests.length === 0, name, 'no network requests: ' + requests.join(' '));
 
   const shot = path.join(shots, name + '.png');
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: shot, fullPage: false });
   console.log(name + ': ' + figures.length + ' figures, ' + replays.length + ' 3D views, ' +
               cells.length + ' table numbers (' + sourced + ' traced), screenshot ' + shot);

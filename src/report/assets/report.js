@@ -42,6 +42,7 @@ function drawPlot(el, fig) {
     },
     fig.layout || {},
   );
+  el.style.height = layout.height + 'px';
   return window.Plotly.newPlot(el, fig.traces, layout, kPlotConfig).then(() => {
     state.plots[fig.id] = el;
   });
@@ -198,7 +199,7 @@ class Replay {
     this.camera = new PerspectiveCamera(40, width / height, 0.01, 50);
     this.camera.up.set(0, 0, 1);
     const reach = fig.extent || 1.2;
-    this.camera.position.set(c.x + 1.5 * reach, c.y - 1.8 * reach, c.z + 1.1 * reach);
+    this.camera.position.set(c.x + 1.1 * reach, c.y - 1.4 * reach, c.z + 0.9 * reach);
     this.orbit = new OrbitControls(this.camera, this.canvas);
     this.orbit.target.copy(c);
     this.orbit.update();
