@@ -124,12 +124,20 @@ Table csv_table(const fs::path& dir, const json& entry, const std::string& where
       }
       std::string source = t.csv + "#row=" + std::to_string(r + 1) + "&column=" + csv.header[c];
       const std::string& name = csv.header[c];
-      if (pc >= 0 && sources.contains(name) && sources[name].is_string()) {
-        const auto it = parts.find(csv.cells[r][std::size_t(pc)]);
+      // a row of a part (an empty part cell: a row of the paper's own values) names the
+      // part's summary.json, or with the prefix "part.json:" its part.json
+      const std::string part = pc >= 0 ? csv.cells[r][std::size_t(pc)] : std::string();
+      if (!part.empty() && sources.contains(name) && sources[name].is_string()) {
+        const auto it = parts.find(part);
         if (it == parts.end())
           throw_bad_input(t.csv + ":" + std::to_string(r + 2) + ": column '" + part_column +
-                          "': '" + csv.cells[r][std::size_t(pc)] + "' is not a part of " + kStudy);
-        source = it->second + "/summary.json#" + sources[name].get<std::string>();
+                          "': '" + part + "' is not a part of " + kStudy);
+        std::string pointer = sources[name].get<std::string>(), file = "summary.json";
+        if (pointer.rfind("part.json:", 0) == 0) {
+          file = "part.json";
+          pointer = pointer.substr(10);
+        }
+        source = it->second + "/" + file + "#" + pointer;
       }
       row.push_back(number_cell(v, units[c].scale, 5, source));
     }
@@ -378,7 +386,8 @@ Table claims_table(const json& claims) {
       "Every claim of the paper's §3–5 with urtrace's evidence, the test, its p-value "
       "(raw and Holm-corrected), the bootstrap confidence interval and the verdict.";
   t.csv = kStudy;
-  t.head = {"claim", "section", "figures", "test", "p", "p (Holm)", "CI", "verdict", "reason"};
+  t.head = {"claim", "section",  "figures", "urtrace's figures", "test",  "n",
+            "p",     "p (Holm)", "CI",      "verdict",           "reason"};
   for (std::size_t i = 0; i < claims.size(); ++i) {
     const json& c = claims[i];
     const std::string p = "/claims/" + std::to_string(i);
@@ -397,9 +406,9 @@ Table claims_table(const json& claims) {
     };
     t.rows.push_back({text_cell(opt_string(c, "claim")), text_cell(opt_string(c, "section")),
                       text_cell(text_of(c.value("figures", json("")))),
-                      text_cell(opt_string(c, "test")), p_cell("p"), p_cell("p_holm"),
-                      text_cell(ci_text), text_cell(verdict, css),
-                      text_cell(opt_string(c, "reason"))});
+                      text_cell(opt_string(c, "urtrace")), text_cell(opt_string(c, "test")),
+                      p_cell("n"), p_cell("p"), p_cell("p_holm"), text_cell(ci_text),
+                      text_cell(verdict, css), text_cell(opt_string(c, "reason"))});
   }
   return t;
 }
@@ -431,11 +440,14 @@ Page study_page(const fs::path& dir, const json& study) {
         "mj_step time ÷ cores, measured in the same run.";
     t.csv = kStudy;
     t.head = {"quantity", "value"};
-    for (const auto& [key, value] : timing.items())
+    for (const auto& [key, value] : timing.items()) {
       if (value.is_number())
         t.rows.push_back(
             {text_cell(key), number_cell(value.get<double>(), 1, 5,
                                          std::string(kStudy) + "#/timing/" + pointer_token(key))});
+      else
+        t.rows.push_back({text_cell(key), text_cell(text_of(value))});
+    }
     overview.items.push_back(t);
     Table e;
     e.id = "environment";
@@ -473,9 +485,16 @@ Page study_page(const fs::path& dir, const json& study) {
   const auto parts = part_dirs(study);
   Section tables{"tables", "Tables", {}};
   const json table_list = study.value("tables", json::array());
-  for (std::size_t i = 0; i < table_list.size(); ++i)
-    tables.items.push_back(csv_table(
-        dir, table_list[i], "tables[" + table_list[i].value("id", std::to_string(i)) + "]", parts));
+  // the claims, deviations and parts come from study.json itself (below), with their CSVs' links
+  std::map<std::string, std::string> own_csv;
+  for (std::size_t i = 0; i < table_list.size(); ++i) {
+    const std::string id = table_list[i].value("id", std::to_string(i));
+    if (id == "claims" || id == "deviations" || id == "parts") {
+      own_csv[id] = opt_string(table_list[i], "csv");
+      continue;
+    }
+    tables.items.push_back(csv_table(dir, table_list[i], "tables[" + id + "]", parts));
+  }
   page.sections.push_back(tables);
 
   Section figures{"figures", "Figures", {}};
@@ -504,6 +523,7 @@ Page study_page(const fs::path& dir, const json& study) {
 
   Section claims{"claims", "Claims", {}};
   claims.items.push_back(claims_table(study.value("claims", json::array())));
+  if (!own_csv["claims"].empty()) std::get<Table>(claims.items.back()).csv = own_csv["claims"];
   page.sections.push_back(claims);
 
   Section deviations{"deviations", "Deviations from the paper", {}};
@@ -518,6 +538,7 @@ Page study_page(const fs::path& dir, const json& study) {
       t.rows.push_back({text_cell(opt_string(d, "topic")), text_cell(opt_string(d, "paper")),
                         text_cell(opt_string(d, "urtrace")),
                         text_cell(opt_string(d, "consequence"))});
+    if (!own_csv["deviations"].empty()) t.csv = own_csv["deviations"];
     deviations.items.push_back(t);
   }
   page.sections.push_back(deviations);
@@ -543,6 +564,7 @@ Page study_page(const fs::path& dir, const json& study) {
                         text_cell(opt_string(p, "dir")), text_cell(opt_string(p, "command")),
                         seconds});
     }
+    if (!own_csv["parts"].empty()) t.csv = own_csv["parts"];
     runs.items.push_back(t);
   }
   page.sections.push_back(runs);
