@@ -19,6 +19,7 @@ add_library(urtrace
   sim/rollout.cpp
   metrics/contour_metrics.cpp
   metrics/step_response.cpp
+  metrics/statistics.cpp
   study/scenario.cpp
   study/scenario_registry.cpp
   study/gains_file.cpp
