@@ -59,5 +59,6 @@ void add_kinematics_commands(CLI::App& app);
 void add_track_commands(CLI::App& app);
 void add_tune_commands(CLI::App& app);
 void add_plan_commands(CLI::App& app);
+void add_paper_commands(CLI::App& app);
 
 }  // namespace urtrace::cli

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   urtrace::cli::add_track_commands(app);
   urtrace::cli::add_tune_commands(app);
   urtrace::cli::add_plan_commands(app);
+  urtrace::cli::add_paper_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -38,6 +38,8 @@ add_library(urtrace
   tune/run.cpp
   tune/driver.cpp
   study/tuning.cpp
+  study/paper.cpp
+  study/paper_tables.cpp
   io/format.cpp
   ${URTRACE_SCENARIOS_CPP})
 add_library(urtrace::urtrace ALIAS urtrace)

@@ -1,6 +1,7 @@
 #include "urtrace/sim/rollout.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 
@@ -95,6 +96,12 @@ int rollout_steps(const Reference& reference, const RolloutSettings& settings) {
                                       format_number(reference.duration_s()) + " s)");
   return static_cast<int>(steps);
 }
+
+namespace {
+std::atomic<long long> steps_done{0};
+}  // namespace
+
+long long rollout_steps_done() { return steps_done.load(std::memory_order_relaxed); }
 
 RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, const Reference& ref,
                       const Contour* contour, Controller& controller,
@@ -199,6 +206,7 @@ RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, cons
     }
   }
 
+  steps_done.fetch_add(k, std::memory_order_relaxed);
   result.end_time_s = k * dt;
   result.metrics = metrics.finish(result.status == RolloutStatus::Completed, k, steps, dt);
   return result;

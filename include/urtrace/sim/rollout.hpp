@@ -44,6 +44,10 @@ struct RolloutResult {
   std::string detail;     ///< what failed, where
 };
 
+/// mj_step calls every rollout() of this process has made so far (all threads): the study's
+/// timing floor counts them.
+long long rollout_steps_done();
+
 /// Number of control steps of a rollout over `reference` with `settings`.
 int rollout_steps(const Reference& reference, const RolloutSettings& settings);
 

@@ -1,0 +1,92 @@
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "commands.hpp"
+#include "urtrace/error.hpp"
+#include "urtrace/study/paper.hpp"
+
+namespace urtrace::cli {
+namespace {
+
+struct PaperOptions {
+  std::string out;
+  int seeds = 5, cores = 0;
+  bool quick = false, resume = false;
+  CLI::Option* seeds_opt = nullptr;
+};
+
+// the report writer of the `report` branch, when it is linked in; until then the hook prints
+// how to render the study
+void write_report_if_available(const std::string& dir) {
+  std::printf("report: run `urtrace report %s` to render it\n", dir.c_str());
+}
+
+}  // namespace
+
+void add_paper_commands(CLI::App& app) {
+  auto o = std::make_shared<PaperOptions>();
+  CLI::App* p = app.add_subcommand(
+      "paper", "Run the paper's whole study: every table and figure, the claims tested over seeds");
+  p->add_option("--out", o->out, "directory for parts/, tables/, figures/ and study.json")
+      ->required();
+  o->seeds_opt = p->add_option("--seeds", o->seeds,
+                               "independent seeds per compared cell (default 5; --quick: 2)");
+  p->add_flag("--quick", o->quick, "small budgets (NP 8, 4 generations), for tests and a first look");
+  p->add_flag("--resume", o->resume, "skip the parts an earlier run into --out finished");
+  p->add_option("--cores", o->cores, "parts run side by side (default: every core)");
+  p->callback([o] {
+    PaperRequest r;
+    r.out = o->out;
+    r.quick = o->quick;
+    r.seeds = o->seeds_opt->count() ? o->seeds : (o->quick ? 2 : 5);
+    r.resume = o->resume;
+    r.cores = o->cores;
+    std::mutex print;
+    auto last = std::chrono::steady_clock::now() - std::chrono::seconds(10);
+    r.on_progress = [&](const std::string& part, double fraction, double left) {
+      if (quiet) return;
+      const std::lock_guard<std::mutex> g(print);
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::milliseconds(500) && fraction < 1) return;
+      last = now;
+      std::fprintf(stderr, "paper: %5.1f %%  ~%s s left  %s\n", 100 * fraction,
+                   std::isfinite(left) ? std::to_string(long(std::lround(left))).c_str() : "?",
+                   part.c_str());
+    };
+    const PaperResult out = [&] {
+      const SigintFlag sigint;
+      r.stop = sigint.flag();
+      return naming_flags([&] {
+        try {
+          return run_paper_study(r);
+        } catch (const Error& e) {
+          if (e.field() == "seeds") throw e.renamed("--seeds");
+          if (e.field() == "cores") throw e.renamed("--cores");
+          throw;
+        }
+      });
+    }();
+    if (out.interrupted)
+      throw Error(ErrorKind::Interrupted,
+                  "interrupted after " + std::to_string(out.parts_run + out.parts_skipped) +
+                      " of " + std::to_string(out.parts_total) +
+                      " parts; continue with: urtrace paper --out " + o->out + " --resume" +
+                      (o->quick ? " --quick" : "") +
+                      (o->seeds_opt->count() ? " --seeds " + std::to_string(o->seeds) : ""));
+    const auto& t = out.study["timing"];
+    std::printf("paper study: %d parts run, %d skipped; wall %.1f s, floor %.1f s (ratio %.2f) -> "
+                "%s/study.json\n",
+                out.parts_run, out.parts_skipped, t["wall_s"].get<double>(),
+                t["floor_s"].get<double>(), t["ratio"].get<double>(), o->out.c_str());
+    for (const auto& c : out.study["claims"])
+      std::printf("  %-4s %-13s %s\n", c["id"].get<std::string>().c_str(),
+                  c["verdict"].get<std::string>().c_str(), c["claim"].get<std::string>().c_str());
+    write_report_if_available(o->out);
+  });
+}
+
+}  // namespace urtrace::cli

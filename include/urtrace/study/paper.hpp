@@ -1,0 +1,76 @@
+#pragma once
+// `urtrace paper`: the paper's study in one run. Every part (a gain tuning, a track, a plan, a
+// step response) runs through the file-free library calls (tune_gains, track, plan,
+// run_step_responses) and writes its ordinary run directory under DIR/parts/; the tables, the
+// figures' data, the claims tested over the seeds and the deviations from the paper are written
+// from those run directories into DIR/tables/, DIR/figures/ and DIR/study.json (the contract
+// with `urtrace report`, docs/architecture.md).
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace urtrace {
+
+/// The tuners compared at equal budget on paper-linear under IAE (the paper's DE first): the one
+/// place that lists them.
+const std::vector<std::string>& paper_compared_tuners();
+
+/// Budgets of one study: the paper's (NP 30, 50 generations) or --quick's.
+struct PaperBudget {
+  int np = 30, generations = 50;          ///< every gain tuning (paper Table 3)
+  int apf_np = 30, apf_generations = 50;  ///< every APF tuning (paper §4)
+  int random_scenes = 10;                 ///< planar scenes of the smoothness claim
+  double step_duration_s = 3.0;           ///< step responses (Figs. 9-10)
+};
+
+struct PaperRequest {
+  std::filesystem::path out;
+  int seeds = 5;       ///< independent seeds per compared cell (1, 2, ...)
+  bool quick = false;  ///< small budgets (NP 8, 4 generations, 4 scenes)
+  bool resume = false;  ///< skip the finished parts of an earlier run into `out`
+  int cores = 0;        ///< parts run side by side; 0: every core
+  /// Called after every generation of a running tuning and after every part (from any worker
+  /// thread, one call at a time).
+  std::function<void(const std::string& part, double fraction, double seconds_left)> on_progress;
+  const std::atomic<bool>* stop = nullptr;  ///< no new part once true; tunings checkpoint
+  PaperBudget budget() const;
+  void validate() const;  ///< Error(BadInput) naming `seeds` or `cores` and the value
+};
+
+struct PaperResult {
+  bool interrupted = false;
+  int parts_run = 0, parts_skipped = 0, parts_total = 0;
+  nlohmann::json study;  ///< study.json (null if interrupted)
+};
+
+/// Runs the study: refuses (Error(BadInput)) an `out` that holds a study's parts unless resuming;
+/// runs every unfinished part, longest first, `cores` at a time (each tuning on one thread); on
+/// stop, ends after the running parts have written what they have (a tuning its checkpoint) and
+/// returns interrupted; else writes the tables, figures and study.json. Prints nothing.
+PaperResult run_paper_study(const PaperRequest& request);
+
+/// Verdict of a claim from its tests: each test a one-sided p-value (Holm-corrected) for the
+/// claimed direction and one for the opposite direction.
+struct ClaimEvidence {
+  std::string what;       ///< which comparison (for the reason)
+  double p_holm = 1;      ///< the claimed direction, Holm-corrected over the study's tests
+  double p_reverse = 1;   ///< the opposite direction, Holm-corrected
+  int n = 0;              ///< observations (seeds, scenes)
+};
+/// "holds" if every comparison is significant at `alpha` in the claimed direction, "does not
+/// hold" if any is significant the other way and none the claimed way, "partly" if some but not
+/// all are significant the claimed way, else "undetermined"; `reason` says which and why.
+std::string claim_verdict(const std::vector<ClaimEvidence>& evidence, double alpha,
+                          std::string* reason);
+
+/// The smallest number of observations at which a one-sided exact rank test can reach `alpha`
+/// after Holm's correction over `tests` tests (the first test of the step-down): Wilcoxon
+/// signed-rank (paired) when `paired`, else Mann-Whitney with two equal samples.
+int observations_needed(double alpha, int tests, bool paired);
+
+}  // namespace urtrace
