@@ -40,7 +40,7 @@ test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS)
+	  ctest --output-on-failure -j$(JOBS) -LE study
 
 # one build at a time, even under make -j
 test:
@@ -48,7 +48,7 @@ test:
 	$(MAKE) test-sanitize
 
 demo: build
-	$(BUILD)/apps/urtrace demo --out demo-out
+	$(BUILD)/apps/urtrace paper --seeds 3 --resume --out demo-out
 
 bench: build
 	$(BUILD)/bench/urtrace_bench --benchmark_filter='-PaperBudget|WholeArmRandomScenes' \

@@ -17,7 +17,8 @@ urtrace_test(test_path path/contour_test.cpp)
 urtrace_test(test_control control/controllers_test.cpp)
 urtrace_test(test_metrics metrics/step_response_test.cpp metrics/statistics_test.cpp)
 urtrace_test(test_sim sim/reference_test.cpp sim/rollout_test.cpp sim/mujoco_guard_test.cpp)
-urtrace_test(test_study study/scenario_test.cpp study/settings_test.cpp study/step_test.cpp study/tuning_test.cpp)
+urtrace_test(test_study study/scenario_test.cpp study/settings_test.cpp study/step_test.cpp study/tuning_test.cpp
+             study/paper_test.cpp)
 urtrace_test(test_plan plan/obstacles_test.cpp plan/potential_field_test.cpp plan/random_scenes_test.cpp
              plan/planner_conformance_test.cpp)
 urtrace_test(test_io io/format_test.cpp)
@@ -42,3 +43,12 @@ add_test(NAME cmake_export
                  "-DEXTRA_PREFIX_PATH=${URTRACE_EXPORT_PREFIX_PATH}" -P ${URTRACE_EXPORT_SCRIPT})
 set_tests_properties(cmake_export_install PROPERTIES FIXTURES_SETUP urtrace_installed TIMEOUT 600)
 set_tests_properties(cmake_export PROPERTIES FIXTURES_REQUIRED urtrace_installed TIMEOUT 600)
+
+# `urtrace paper --quick` end to end: release only (ctest label `study`, left out of the sanitizer
+# phase by `ctest -LE study`, where tests/study/paper_test.cpp runs the same code at tiny budgets)
+add_executable(test_cli_paper apps/cli_paper_test.cpp)
+target_link_libraries(test_cli_paper PRIVATE urtrace GTest::gtest_main urtrace_warnings)
+target_include_directories(test_cli_paper PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_cli_paper PRIVATE URTRACE_CLI="$<TARGET_FILE:urtrace_cli>")
+gtest_discover_tests(test_cli_paper DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS study)
+add_dependencies(test_cli_paper urtrace_cli)

@@ -41,6 +41,7 @@ const std::vector<std::string>& paper_compared_tuners() {
 }
 
 PaperBudget PaperRequest::budget() const {
+  if (budget_override) return *budget_override;
   PaperBudget b;
   if (quick) {
     b.np = 8, b.generations = 4;
@@ -621,6 +622,23 @@ PaperResult run_paper_study(const PaperRequest& request) {
     throw_bad_setting("out", "out: " + root.string() +
                                  " holds a study's parts already: continue it with --resume or "
                                  "choose another directory");
+  // the budgets a directory's parts were run with: a resume must use the same
+  const json budget_json = {{"np", budget.np},
+                            {"generations", budget.generations},
+                            {"apf_np", budget.apf_np},
+                            {"apf_generations", budget.apf_generations},
+                            {"random_scenes", budget.random_scenes},
+                            {"step_duration_s", budget.step_duration_s}};
+  const fs::path settings_file = root / "study-settings.json";
+  if (request.resume && fs::exists(settings_file)) {
+    const json old = json::parse(read_file(settings_file));
+    if (old["budgets"] != budget_json)
+      throw_bad_setting("resume", "resume: " + root.string() + " was run with the budgets " +
+                                      old["budgets"].dump() + ", not " + budget_json.dump() +
+                                      " (--quick or not must match)");
+  }
+  ensure_directory(root);
+  write_file_atomic(settings_file, json{{"budgets", budget_json}}.dump(2) + "\n");
   std::vector<Part> parts = paper::study_parts(request.seeds, budget);
   const int cores = request.cores > 0
                         ? request.cores

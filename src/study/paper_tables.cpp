@@ -31,12 +31,16 @@ std::string claim_verdict(const std::vector<ClaimEvidence>& evidence, double alp
   int claimed = 0, reverse = 0;
   std::string detail;
   for (const ClaimEvidence& e : evidence) {
-    const bool yes = e.p_holm <= alpha, no = e.p_reverse <= alpha;
+    const bool yes = e.deterministic ? e.satisfied : e.p_holm <= alpha;
+    const bool no = e.deterministic ? !e.satisfied : e.p_reverse <= alpha;
     claimed += yes, reverse += no;
     if (!detail.empty()) detail += "; ";
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "%s: p_holm %.3g%s (n %d)", e.what.c_str(), e.p_holm,
-                  yes ? " significant" : (no ? ", the opposite significant" : ""), e.n);
+    char buf[256];
+    if (e.deterministic)
+      std::snprintf(buf, sizeof buf, "%s: %s", e.what.c_str(), e.satisfied ? "yes" : "no");
+    else
+      std::snprintf(buf, sizeof buf, "%s: p_holm %.3g%s (n %d)", e.what.c_str(), e.p_holm,
+                    yes ? ", significant" : (no ? ", the opposite significant" : ""), e.n);
     detail += buf;
   }
   const int n = int(evidence.size());
@@ -1083,7 +1087,7 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
       ClaimEvidence e;
       e.what = t.what, e.n = t.n;
       if (t.deterministic) {
-        e.p_holm = t.p, e.p_reverse = t.p_reverse;
+        e.deterministic = true, e.satisfied = t.satisfied;
       } else {
         e.p_holm = adj[k], e.p_reverse = adj_reverse[k];
         p = std::isnan(p) ? raw[k] : std::max(p, raw[k]);

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,7 @@ struct PaperRequest {
   /// thread, one call at a time).
   std::function<void(const std::string& part, double fraction, double seconds_left)> on_progress;
   const std::atomic<bool>* stop = nullptr;  ///< no new part once true; tunings checkpoint
+  std::optional<PaperBudget> budget_override;  ///< smaller budgets still (tests)
   PaperBudget budget() const;
   void validate() const;  ///< Error(BadInput) naming `seeds` or `cores` and the value
 };
@@ -54,17 +56,21 @@ struct PaperResult {
 /// returns interrupted; else writes the tables, figures and study.json. Prints nothing.
 PaperResult run_paper_study(const PaperRequest& request);
 
-/// Verdict of a claim from its tests: each test a one-sided p-value (Holm-corrected) for the
-/// claimed direction and one for the opposite direction.
+/// One piece of evidence about a claim: a rank test with a one-sided p-value (Holm-corrected)
+/// for the claimed direction and one for the opposite direction, or a deterministic condition
+/// (a measured figure against a stated limit) that is met or not.
 struct ClaimEvidence {
-  std::string what;       ///< which comparison (for the reason)
-  double p_holm = 1;      ///< the claimed direction, Holm-corrected over the study's tests
-  double p_reverse = 1;   ///< the opposite direction, Holm-corrected
-  int n = 0;              ///< observations (seeds, scenes)
+  std::string what;            ///< which comparison or condition (for the reason)
+  double p_holm = 1;           ///< the claimed direction, Holm-corrected over the study's tests
+  double p_reverse = 1;        ///< the opposite direction, Holm-corrected
+  int n = 0;                   ///< observations (seeds, scenes)
+  bool deterministic = false;  ///< a condition, not a test
+  bool satisfied = false;      ///< the condition is met
 };
-/// "holds" if every comparison is significant at `alpha` in the claimed direction, "does not
-/// hold" if any is significant the other way and none the claimed way, "partly" if some but not
-/// all are significant the claimed way, else "undetermined"; `reason` says which and why.
+/// "holds" if every piece supports the claim (a test significant at `alpha` in the claimed
+/// direction, a condition met), "does not hold" if none does and some contradicts it (a test
+/// significant the other way, a condition not met), "partly" if some but not all support it,
+/// else "undetermined"; `reason` lists each piece.
 std::string claim_verdict(const std::vector<ClaimEvidence>& evidence, double alpha,
                           std::string* reason);
 

@@ -1,0 +1,81 @@
+// `urtrace paper --quick` end to end through the CLI: the study directory, the tables against
+// the parts' summaries, progress on stderr, a resume that runs only what is missing and gives the
+// same tables, and the refusals. Release only (ctest label `study`): the quick study runs a few
+// hundred rollouts, minutes under the sanitizers; tests/study/paper_test.cpp covers the same code
+// at tiny budgets there.
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "../study/paper_checks.hpp"
+#include "../support.hpp"
+
+namespace urtrace {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_cli;
+
+TEST(CliPaper, QuickStudyEndToEndAndResume) {
+  const fs::path dir = testing::fresh_dir("paper_quick");
+  const auto r = run_cli("paper --quick --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("paper: "), std::string::npos) << r.out;  // progress lines
+  EXPECT_NE(r.out.find("% "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("s left"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("paper study: "), std::string::npos) << r.out;
+  const nlohmann::json study = testing::read_json(dir / "study.json");
+  EXPECT_EQ(study["settings"]["seeds"], 2);
+  EXPECT_EQ(study["settings"]["quick"], true);
+  EXPECT_EQ(study["settings"]["budgets"]["evaluations_per_tuning"], 40);
+  for (const char* id : {"table4", "table5", "table6", "table7", "claims", "deviations"}) {
+    bool found = false;
+    for (const auto& t : study["tables"]) found = found || t["id"] == id;
+    EXPECT_TRUE(found) << id;
+  }
+  for (const char* id : {"fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11",
+                         "fig12", "fig13", "fig14", "fig15"}) {
+    bool found = false;
+    for (const auto& f : study["figures"]) found = found || f["id"] == id;
+    EXPECT_TRUE(found) << id;
+  }
+  EXPECT_GT(testing::check_tables_against_parts(dir), 200);
+  // each tuning part is an ordinary tune run directory
+  const fs::path tuned = dir / "parts" / "tune-linear-ise-de-pdc-s1";
+  for (const char* f : {"summary.json", "history.csv", "gains.toml", "log.csv"})
+    EXPECT_TRUE(fs::exists(tuned / f)) << f;
+
+  // refused without --resume, naming the flag
+  const auto again = run_cli("paper --quick --out " + dir.string());
+  EXPECT_EQ(again.exit_code, 2) << again.out;
+  EXPECT_NE(again.out.find("--out"), std::string::npos) << again.out;
+  EXPECT_NE(again.out.find("--resume"), std::string::npos) << again.out;
+
+  // resume of a copy missing two parts (untimed ones: a tuning's tables carry its wall time) and
+  // its tables
+  const fs::path copy = testing::fresh_dir("paper_quick_resumed");
+  fs::copy(dir, copy, fs::copy_options::recursive);
+  fs::remove(copy / "study.json");
+  fs::remove_all(copy / "tables");
+  fs::remove(copy / "parts" / "step-c2" / "part.json");
+  fs::remove(copy / "parts" / "pdc-ignore" / "part.json");
+  const auto resumed = run_cli("paper --quick --resume --quiet --out " + copy.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.out;
+  EXPECT_NE(resumed.out.find("2 parts run, " +
+                             std::to_string(study["parts"].size() - 2) + " skipped"),
+            std::string::npos)
+      << resumed.out;
+  testing::expect_same_tables(dir, copy);
+}
+
+TEST(CliPaper, BadFlagsExitTwoNamingThem) {
+  const auto r = run_cli("paper --seeds 0 --out " + testing::fresh_dir("paper_bad").string());
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("--seeds"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("got 0"), std::string::npos) << r.out;
+  EXPECT_EQ(run_cli("paper").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace urtrace

@@ -1,0 +1,114 @@
+#pragma once
+// Checks of a finished study directory shared by the library and CLI tests of `urtrace paper`:
+// every table cell that names its source equals that part's summary.json (or part.json), every
+// file study.json names exists, the claims have one of the four verdicts.
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace urtrace::testing {
+
+inline std::vector<std::vector<std::string>> read_csv_cells(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> row;
+    std::string cell;
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const char c = line[i];
+      if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cell += '"', ++i;
+      } else if (c == '"') {
+        quoted = !quoted;
+      } else if (c == ',' && !quoted) {
+        row.push_back(cell), cell.clear();
+      } else {
+        cell += c;
+      }
+    }
+    row.push_back(cell);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+inline std::string file_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Every sourced cell of every table equals its part's value; returns the number of cells checked.
+inline int check_tables_against_parts(const std::filesystem::path& dir) {
+  const nlohmann::json study = nlohmann::json::parse(std::ifstream(dir / "study.json"));
+  int checked = 0;
+  for (const auto& t : study["tables"]) {
+    const auto rows = read_csv_cells(dir / t["csv"].get<std::string>());
+    EXPECT_FALSE(rows.empty()) << t["id"];
+    if (!t.contains("sources")) continue;
+    const auto& header = rows.front();
+    const auto column = [&](const std::string& name) {
+      const auto it = std::find(header.begin(), header.end(), name);
+      EXPECT_NE(it, header.end()) << t["id"] << " has no column " << name;
+      return std::size_t(it - header.begin());
+    };
+    const std::size_t part_col = column(t["part_column"].get<std::string>());
+    for (std::size_t r = 1; r < rows.size(); ++r) {
+      const std::string part = rows[r][part_col];
+      if (part.empty()) continue;  // a row of the paper's own figures
+      for (const auto& [name, pointer_json] : t["sources"].items()) {
+        std::string pointer = pointer_json.get<std::string>();
+        std::filesystem::path file = dir / "parts" / part / "summary.json";
+        if (pointer.rfind("part.json:", 0) == 0)
+          file = dir / "parts" / part / "part.json", pointer = pointer.substr(10);
+        const nlohmann::json source = nlohmann::json::parse(std::ifstream(file));
+        const nlohmann::json& v = source.at(nlohmann::json::json_pointer(pointer));
+        const std::string& cell = rows[r][column(name)];
+        if (v.is_string())
+          EXPECT_EQ(cell, v.get<std::string>()) << t["id"] << " row " << r << " " << name;
+        else
+          EXPECT_EQ(std::stod(cell), v.get<double>()) << t["id"] << " row " << r << " " << name;
+        ++checked;
+      }
+    }
+  }
+  for (const auto& f : study["figures"])
+    EXPECT_TRUE(std::filesystem::exists(dir / f["csv"].get<std::string>())) << f["id"];
+  for (const auto& p : study["parts"])
+    EXPECT_TRUE(std::filesystem::exists(dir / p["dir"].get<std::string>() / "part.json"))
+        << p["name"];
+  for (const auto& c : study["claims"]) {
+    const std::string v = c["verdict"];
+    EXPECT_TRUE(v == "holds" || v == "does not hold" || v == "partly" || v == "undetermined")
+        << c["id"] << ": " << v;
+  }
+  return checked;
+}
+
+/// The tables of two study directories, equal file by file (parts.csv without its seconds).
+inline void expect_same_tables(const std::filesystem::path& a, const std::filesystem::path& b) {
+  for (const auto& e : std::filesystem::directory_iterator(a / "tables")) {
+    const std::string name = e.path().filename().string();
+    if (name == "parts.csv") {
+      auto ra = read_csv_cells(e.path()), rb = read_csv_cells(b / "tables" / name);
+      ASSERT_EQ(ra.size(), rb.size());
+      for (std::size_t r = 0; r < ra.size(); ++r) {
+        ASSERT_EQ(ra[r].size(), rb[r].size());
+        ra[r][3] = rb[r][3] = "";  // seconds
+        EXPECT_EQ(ra[r], rb[r]);
+      }
+      continue;
+    }
+    EXPECT_EQ(file_text(e.path()), file_text(b / "tables" / name)) << name;
+  }
+}
+
+}  // namespace urtrace::testing

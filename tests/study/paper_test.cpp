@@ -1,0 +1,172 @@
+// `urtrace paper` as a library call at tiny budgets (so it also runs under the sanitizers): the
+// tables equal the parts they come from, a resume skips the finished parts and gives the same
+// tables; the claims' verdict logic on constructed evidence.
+
+#include "urtrace/study/paper.hpp"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "../support.hpp"
+#include "paper_checks.hpp"
+#include "urtrace/error.hpp"
+#include "urtrace/metrics/statistics.hpp"
+#include "urtrace/tune/algorithm.hpp"
+
+namespace urtrace {
+namespace {
+
+namespace fs = std::filesystem;
+
+PaperRequest tiny(const fs::path& out) {
+  PaperRequest r;
+  r.out = out;
+  r.seeds = 1;
+  PaperBudget b;
+  b.np = 4, b.generations = 1, b.apf_np = 4, b.apf_generations = 1;
+  b.random_scenes = 2, b.step_duration_s = 0.5;
+  r.budget_override = b;
+  return r;
+}
+
+TEST(PaperStudy, TablesEqualTheirPartsAndResumeSkipsFinishedParts) {
+  const fs::path dir = testing::fresh_dir("paper_tiny");
+  const PaperResult first = run_paper_study(tiny(dir));
+  ASSERT_FALSE(first.interrupted);
+  EXPECT_EQ(first.parts_run, first.parts_total);
+  EXPECT_EQ(first.parts_skipped, 0);
+  EXPECT_GT(testing::check_tables_against_parts(dir), 100);
+  EXPECT_EQ(first.study["claims"].size(), 9u);
+  EXPECT_GT(first.study["timing"]["floor_s"].get<double>(), 0);
+  EXPECT_GT(first.study["timing"]["rollout_steps"].get<long long>(), 0);
+
+  // a second run into the same directory is refused unless resuming
+  try {
+    run_paper_study(tiny(dir));
+    FAIL() << "a second fresh run was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.field(), "out");
+    EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+  }
+
+  // a copy with two parts unfinished and no tables: resume runs exactly those two
+  const fs::path copy = testing::fresh_dir("paper_tiny_resumed");
+  fs::copy(dir, copy, fs::copy_options::recursive);
+  fs::remove(copy / "study.json");
+  fs::remove_all(copy / "tables");
+  fs::remove_all(copy / "figures");
+  fs::remove(copy / "parts" / "track-linear-hand" / "part.json");
+  fs::remove(copy / "parts" / "apf-scene1-de" / "part.json");
+  fs::remove(copy / "parts" / "apf-scene1-de" / "checkpoint.json");
+  PaperRequest again = tiny(copy);
+  again.resume = true;
+  const PaperResult second = run_paper_study(again);
+  EXPECT_EQ(second.parts_run, 2);
+  EXPECT_EQ(second.parts_skipped, first.parts_total - 2);
+  testing::expect_same_tables(dir, copy);
+  EXPECT_EQ(testing::file_text(dir / "figures" / "fig3.csv"),
+            testing::file_text(copy / "figures" / "fig3.csv"));
+}
+
+TEST(PaperStudy, StopBeforeStartRunsNothingAndWritesNoStudy) {
+  const fs::path dir = testing::fresh_dir("paper_stopped");
+  PaperRequest r = tiny(dir);
+  std::atomic<bool> stop{true};
+  r.stop = &stop;
+  const PaperResult out = run_paper_study(r);
+  EXPECT_TRUE(out.interrupted);
+  EXPECT_EQ(out.parts_run, 0);
+  EXPECT_FALSE(fs::exists(dir / "study.json"));
+}
+
+TEST(PaperStudy, RefusesBadSettings) {
+  PaperRequest r = tiny(testing::fresh_dir("paper_bad"));
+  r.seeds = 0;
+  try {
+    run_paper_study(r);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.field(), "seeds");
+    EXPECT_NE(std::string(e.what()).find("got 0"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PaperStudy, ComparedTunersStartWithThePapersDe) {
+  ASSERT_FALSE(paper_compared_tuners().empty());
+  EXPECT_EQ(paper_compared_tuners().front(), "de");
+  for (const std::string& a : paper_compared_tuners())
+    EXPECT_NO_THROW(tune::parse_algorithm(a)) << a;
+}
+
+ClaimEvidence test_evidence(const std::string& what, double p, double p_reverse, int n = 5) {
+  ClaimEvidence e;
+  e.what = what, e.p_holm = p, e.p_reverse = p_reverse, e.n = n;
+  return e;
+}
+
+ClaimEvidence condition(const std::string& what, bool met) {
+  ClaimEvidence e;
+  e.what = what, e.deterministic = true, e.satisfied = met;
+  return e;
+}
+
+TEST(ClaimVerdict, FourOutcomesOnConstructedEvidence) {
+  std::string reason;
+  EXPECT_EQ(claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.04, 1)}, 0.05, &reason),
+            "holds");
+  EXPECT_NE(reason.find("a: p_holm 0.01, significant"), std::string::npos) << reason;
+  EXPECT_EQ(claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.2, 0.7)}, 0.05, nullptr),
+            "partly");
+  EXPECT_EQ(claim_verdict({test_evidence("a", 0.9, 0.01), test_evidence("b", 0.3, 0.5)}, 0.05,
+                          &reason),
+            "does not hold");
+  EXPECT_NE(reason.find("the opposite significant"), std::string::npos) << reason;
+  EXPECT_EQ(claim_verdict({test_evidence("a", 0.3, 0.6), test_evidence("b", 0.07, 0.9)}, 0.05, nullptr),
+            "undetermined");
+  // conditions: met counts for, unmet against
+  EXPECT_EQ(claim_verdict({condition("no overshoot", true)}, 0.05, nullptr), "holds");
+  EXPECT_EQ(claim_verdict({condition("no overshoot", false), condition("tuned", false)}, 0.05,
+                          &reason),
+            "does not hold");
+  EXPECT_EQ(reason, "no overshoot: no; tuned: no");
+  EXPECT_EQ(claim_verdict({condition("clear", true), test_evidence("closer", 0.5, 0.5)}, 0.05,
+                          nullptr),
+            "partly");
+  EXPECT_EQ(claim_verdict({}, 0.05, nullptr), "undetermined");
+}
+
+TEST(ClaimVerdict, FromRankTestsOnConstructedSamplesWithHolm) {
+  // six seeds of a clearly better method against two others: significant after Holm over 3
+  const std::vector<double> better{1.0, 1.1, 1.2, 1.3, 1.4, 1.5}, worse{2.0, 2.1, 2.2, 2.3, 2.4, 2.5},
+      mixed{0.9, 1.25, 1.35, 2.6, 0.8, 1.45};
+  const std::vector<double> p = holm({mann_whitney_u(better, worse, Alternative::Less).p,
+                                      mann_whitney_u(better, mixed, Alternative::Less).p, 0.5});
+  const std::vector<double> r = holm({mann_whitney_u(better, worse, Alternative::Greater).p,
+                                      mann_whitney_u(better, mixed, Alternative::Greater).p, 0.5});
+  EXPECT_NEAR(p[0], 3.0 / 924, 1e-12);  // exact: 1 / C(12, 6), times 3 tests
+  EXPECT_EQ(claim_verdict({test_evidence("vs worse", p[0], r[0], 6)}, 0.05, nullptr), "holds");
+  EXPECT_EQ(claim_verdict({test_evidence("vs worse", p[0], r[0], 6),
+                           test_evidence("vs mixed", p[1], r[1], 6)},
+                          0.05, nullptr),
+            "partly");
+  // the same better method with only two seeds cannot be told apart: undetermined
+  const double p2 = holm({mann_whitney_u({1.0, 1.1}, {2.0, 2.1}, Alternative::Less).p, 0.5})[0];
+  EXPECT_EQ(claim_verdict({test_evidence("two seeds", p2, 1, 2)}, 0.05, nullptr), "undetermined");
+}
+
+TEST(ClaimVerdict, ObservationsNeededMatchTheExactMinima) {
+  // Wilcoxon, one test: 2^-5 = 0.031 <= 0.05 < 2^-4
+  EXPECT_EQ(observations_needed(0.05, 1, true), 5);
+  // Mann-Whitney, one test: 1 / C(6, 3) = 0.05
+  EXPECT_EQ(observations_needed(0.05, 1, false), 3);
+  // over 16 tests: 2^-9 <= 0.003125 < 2^-8; 1 / C(12, 6) = 0.00108 <= 0.003125 < 1 / C(10, 5)
+  EXPECT_EQ(observations_needed(0.05, 16, true), 9);
+  EXPECT_EQ(observations_needed(0.05, 16, false), 6);
+  // and the minima really are what the tests give
+  EXPECT_NEAR(wilcoxon_signed_rank({-1, -2, -3, -4, -5}, Alternative::Less).p, 1.0 / 32, 1e-15);
+  EXPECT_NEAR(mann_whitney_u({1, 2, 3}, {4, 5, 6}, Alternative::Less).p, 1.0 / 20, 1e-15);
+}
+
+}  // namespace
+}  // namespace urtrace
