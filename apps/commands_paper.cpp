@@ -78,10 +78,11 @@ void add_paper_commands(CLI::App& app) {
                       (o->quick ? " --quick" : "") +
                       (o->seeds_opt->count() ? " --seeds " + std::to_string(o->seeds) : ""));
     const auto& t = out.study["timing"];
-    std::printf("paper study: %d parts run, %d skipped; wall %.1f s, floor %.1f s (ratio %.2f) -> "
-                "%s/study.json\n",
+    std::printf("paper study: %d parts run, %d skipped; wall %.1f s, floor %.1f s (ratio %.2f, "
+                "cpu %.0f %% of %d cores) -> %s/study.json\n",
                 out.parts_run, out.parts_skipped, t["wall_s"].get<double>(),
-                t["floor_s"].get<double>(), t["ratio"].get<double>(), o->out.c_str());
+                t["floor_s"].get<double>(), t["ratio"].get<double>(),
+                100 * t["cpu_utilisation"].get<double>(), t["cores"].get<int>(), o->out.c_str());
     for (const auto& c : out.study["claims"])
       std::printf("  %-4s %-13s %s\n", c["id"].get<std::string>().c_str(),
                   c["verdict"].get<std::string>().c_str(), c["claim"].get<std::string>().c_str());

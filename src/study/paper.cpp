@@ -15,6 +15,8 @@
 #include <set>
 #include <thread>
 
+#include <sys/resource.h>
+
 #include "paper_internal.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
@@ -588,9 +590,17 @@ namespace {
 using paper::Part;
 using paper::PartRun;
 
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double bare_step_seconds() {
-  // the rollout's own torques replayed through a bare mj_step loop (as bench_rollout does)
-  const Scenario s = load_scenario("paper-circular");
+  // the rollout's own torques replayed through a bare mj_step loop (as bench_rollout does), the
+  // median of three replays of the 2.5 s line
+  const Scenario s = load_scenario("paper-linear");
   const PreparedTrack prepared = prepare_track(s, ControllerKind::Pdc);
   const TrackRun run = run_track(prepared, s, scenario_gains(s, ControllerKind::Pdc), true);
   const mjModel& m = *prepared.model;
@@ -657,6 +667,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
   }
   const double bare_step_s = bare_step_seconds();
   const long long steps_before = rollout_steps_done();
+  const double cpu_before = cpu_seconds();
   const auto t0 = Clock::now();
 
   // longest first among the ready parts; `cores` workers
@@ -768,6 +779,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
   timing.wall_s = wall_s;
   timing.rollout_steps = rollout_steps_done() - steps_before;
   timing.bare_step_s = bare_step_s;
+  timing.cpu_s = cpu_seconds() - cpu_before;
   timing.cores = cores;
   timing.parts_run = result.parts_run;
   timing.parts_skipped = result.parts_skipped;

@@ -16,6 +16,7 @@ struct StudyTiming {
   double wall_s = 0;
   long long rollout_steps = 0;  ///< mj_step calls of the rollouts this run made
   double bare_step_s = 0;       ///< one bare mj_step, measured at the start of the run
+  double cpu_s = 0;  ///< this process's user + system time over the same span (all threads)
   int cores = 1;
   int parts_run = 0, parts_skipped = 0;
 };

@@ -1171,12 +1171,16 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
         {"ratio", floor_s > 0 ? timing.wall_s / floor_s : 0.0},
         {"rollout_steps", timing.rollout_steps},
         {"bare_step_s", timing.bare_step_s},
+        {"cpu_s", timing.cpu_s},
+        {"cpu_utilisation", timing.wall_s > 0 ? timing.cpu_s / (timing.wall_s * timing.cores) : 0.0},
         {"cores", timing.cores},
         {"parts_run", timing.parts_run},
         {"parts_skipped", timing.parts_skipped},
         {"floor_definition",
          "rollout_steps (mj_step calls of this run's rollouts) x bare_step_s (one bare mj_step "
-         "replaying a rollout's torques, measured at the start) / cores"}}},
+         "replaying a rollout's torques, measured at the start) / cores; cpu_utilisation = "
+         "cpu_s / (wall_s x cores), below 1 where the parts waited or other processes held the "
+         "cores"}}},
       {"parts", parts},
       {"tables", st.tables},
       {"figures", st.figures},
