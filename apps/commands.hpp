@@ -60,5 +60,6 @@ void add_track_commands(CLI::App& app);
 void add_tune_commands(CLI::App& app);
 void add_plan_commands(CLI::App& app);
 void add_report_commands(CLI::App& app);
+void add_paper_commands(CLI::App& app);
 
 }  // namespace urtrace::cli

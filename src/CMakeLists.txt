@@ -55,6 +55,7 @@ add_library(urtrace
   sim/rollout.cpp
   metrics/contour_metrics.cpp
   metrics/step_response.cpp
+  metrics/statistics.cpp
   study/scenario.cpp
   study/scenario_registry.cpp
   study/gains_file.cpp
@@ -73,6 +74,8 @@ add_library(urtrace
   tune/run.cpp
   tune/driver.cpp
   study/tuning.cpp
+  study/paper.cpp
+  study/paper_tables.cpp
   io/format.cpp
   report/csv.cpp
   report/page.cpp

@@ -15,9 +15,10 @@ endfunction()
 urtrace_test(test_robot robot/kinematics_test.cpp robot/mjcf_test.cpp robot/robot_model_test.cpp)
 urtrace_test(test_path path/contour_test.cpp)
 urtrace_test(test_control control/controllers_test.cpp)
-urtrace_test(test_metrics metrics/step_response_test.cpp)
+urtrace_test(test_metrics metrics/step_response_test.cpp metrics/statistics_test.cpp)
 urtrace_test(test_sim sim/reference_test.cpp sim/rollout_test.cpp sim/mujoco_guard_test.cpp)
-urtrace_test(test_study study/scenario_test.cpp study/settings_test.cpp study/step_test.cpp study/tuning_test.cpp)
+urtrace_test(test_study study/scenario_test.cpp study/settings_test.cpp study/step_test.cpp study/tuning_test.cpp
+             study/paper_test.cpp)
 urtrace_test(test_plan plan/obstacles_test.cpp plan/potential_field_test.cpp plan/random_scenes_test.cpp
              plan/planner_conformance_test.cpp)
 urtrace_test(test_io io/format_test.cpp)
@@ -45,6 +46,15 @@ add_test(NAME cmake_export
 set_tests_properties(cmake_export_install PROPERTIES FIXTURES_SETUP urtrace_installed TIMEOUT 600)
 set_tests_properties(cmake_export PROPERTIES FIXTURES_REQUIRED urtrace_installed TIMEOUT 600)
 
+# `urtrace paper --quick` end to end: release only (ctest label `study`, left out of the sanitizer
+# phase by `ctest -LE study`, where tests/study/paper_test.cpp runs the same code at tiny budgets)
+add_executable(test_cli_paper apps/cli_paper_test.cpp)
+target_link_libraries(test_cli_paper PRIVATE urtrace GTest::gtest_main urtrace_warnings)
+target_include_directories(test_cli_paper PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_cli_paper PRIVATE URTRACE_CLI="$<TARGET_FILE:urtrace_cli>")
+gtest_discover_tests(test_cli_paper DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS study)
+add_dependencies(test_cli_paper urtrace_cli)
+
 # the report in a real browser: Debian's chromium driven by playwright-core (both installed by
 # `make deps`); LABEL browser, left out of the sanitizer phase (it tests the page, not C++)
 find_program(URTRACE_NODE node REQUIRED)
@@ -52,5 +62,5 @@ add_test(NAME report_browser
          COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:urtrace_cli> -DNODE=${URTRACE_NODE}
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/report_browser
                  -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cjs
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cmake)
+                 -DSTUDY=ON -P ${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cmake)
 set_tests_properties(report_browser PROPERTIES LABELS browser TIMEOUT 600)
