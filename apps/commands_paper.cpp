@@ -23,8 +23,8 @@ struct PaperOptions {
 // the study's report.html, written once study.json is
 void write_study_report(const std::string& dir) {
   const report::ReportInfo info = report::write_report(dir);
-  std::printf("report: %d tables, %d figures, %.1f MB in %.2f s -> %s\n", info.tables,
-              info.figures, double(info.bytes) / 1e6, info.seconds, info.path.string().c_str());
+  std::printf("report: %d tables, %d figures, %.1f MB in %.2f s -> %s\n", info.tables, info.figures,
+              double(info.bytes) / 1e6, info.seconds, info.path.string().c_str());
 }
 
 }  // namespace
@@ -37,7 +37,8 @@ void add_paper_commands(CLI::App& app) {
       ->required();
   o->seeds_opt = p->add_option("--seeds", o->seeds,
                                "independent seeds per compared cell (default 5; --quick: 2)");
-  p->add_flag("--quick", o->quick, "small budgets (NP 8, 4 generations), for tests and a first look");
+  p->add_flag("--quick", o->quick,
+              "small budgets (NP 8, 4 generations), for tests and a first look");
   p->add_flag("--resume", o->resume, "skip the parts an earlier run into --out finished");
   p->add_option("--cores", o->cores, "parts run side by side (default: every core)");
   p->callback([o] {
@@ -80,11 +81,12 @@ void add_paper_commands(CLI::App& app) {
                       (o->quick ? " --quick" : "") +
                       (o->seeds_opt->count() ? " --seeds " + std::to_string(o->seeds) : ""));
     const auto& t = out.study["timing"];
-    std::printf("paper study: %d parts run, %d skipped; wall %.1f s, floor %.1f s (ratio %.2f, "
-                "cpu %.0f %% of %d cores) -> %s/study.json\n",
-                out.parts_run, out.parts_skipped, t["wall_s"].get<double>(),
-                t["floor_s"].get<double>(), t["ratio"].get<double>(),
-                100 * t["cpu_utilisation"].get<double>(), t["cores"].get<int>(), o->out.c_str());
+    std::printf(
+        "paper study: %d parts run, %d skipped; wall %.1f s, floor %.1f s (ratio %.2f, "
+        "cpu %.0f %% of %d cores) -> %s/study.json\n",
+        out.parts_run, out.parts_skipped, t["wall_s"].get<double>(), t["floor_s"].get<double>(),
+        t["ratio"].get<double>(), 100 * t["cpu_utilisation"].get<double>(), t["cores"].get<int>(),
+        o->out.c_str());
     for (const auto& c : out.study["claims"])
       std::printf("  %-4s %-13s %s\n", c["id"].get<std::string>().c_str(),
                   c["verdict"].get<std::string>().c_str(), c["claim"].get<std::string>().c_str());
