@@ -125,6 +125,7 @@ Table read_csv(const fs::path& path, int every = 1) {
     std::vector<std::string> row;
     std::stringstream r(line);
     for (std::string cell; std::getline(r, cell, ',');) row.push_back(cell);
+    if (line.back() == ',') row.push_back("");  // getline drops a trailing empty cell
     t.rows.push_back(row);
   }
   return t;
