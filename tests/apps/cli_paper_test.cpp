@@ -67,6 +67,27 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
             std::string::npos)
       << resumed.out;
   testing::expect_same_tables(dir, copy);
+
+  // Ctrl-C part-way: exit 130 naming the resume command; the resumed study's untimed tables and
+  // figures equal the uninterrupted one's (interrupted tunings continue from their checkpoints)
+  const fs::path cut = testing::fresh_dir("paper_quick_interrupted");
+  const std::string cmd = std::string(URTRACE_CLI) + " paper --quick --quiet --out " + cut.string();
+  const std::string stopped =
+      testing::shell_output(cmd + " & pid=$!; sleep 3; kill -INT $pid; wait $pid; echo exit=$?");
+  EXPECT_NE(stopped.find("exit=130"), std::string::npos) << stopped;
+  EXPECT_NE(stopped.find("--resume"), std::string::npos) << stopped;
+  EXPECT_FALSE(fs::exists(cut / "study.json"));
+  const auto finished = run_cli("paper --quick --resume --quiet --out " + cut.string());
+  ASSERT_EQ(finished.exit_code, 0) << finished.out;
+  for (const char* t : {"table4", "table5", "table6", "table6_median", "table7", "apf_scenes",
+                        "fig14_15_cases", "steps"})
+    EXPECT_EQ(testing::file_text(dir / "tables" / (std::string(t) + ".csv")),
+              testing::file_text(cut / "tables" / (std::string(t) + ".csv")))
+        << t;
+  for (const char* f : {"fig3", "fig4", "fig5", "fig11", "fig14"})
+    EXPECT_EQ(testing::file_text(dir / "figures" / (std::string(f) + ".csv")),
+              testing::file_text(cut / "figures" / (std::string(f) + ".csv")))
+        << f;
 }
 
 TEST(CliPaper, BadFlagsExitTwoNamingThem) {

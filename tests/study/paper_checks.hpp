@@ -3,6 +3,7 @@
 // every table cell that names its source equals that part's summary.json (or part.json), every
 // file study.json names exists, the claims have one of the four verdicts.
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -13,6 +14,18 @@
 #include <nlohmann/json.hpp>
 
 namespace urtrace::testing {
+
+/// Output of a shell command line (stdout and stderr together).
+inline std::string shell_output(const std::string& command) {
+  std::string out;
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (!p) return out;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  ::pclose(p);
+  return out;
+}
 
 inline std::vector<std::vector<std::string>> read_csv_cells(const std::filesystem::path& path) {
   std::ifstream in(path);
