@@ -38,7 +38,7 @@ inline const std::map<std::string, std::string>& setting_flags() {
       {"f", "--f"},           {"algorithm", "--algorithm"},     {"fitness", "--fitness"},
       {"params", "--params"}, {"bounds", "--bounds"},           {"threads", "--threads"},
       {"resume", "--resume"}, {"checkpoint", "--out"},          {"tune", "--tune"},
-      {"mode", "--mode"},     {"controller", "--controller"}};
+      {"mode", "--mode"},     {"controller", "--controller"},   {"out", "--out"}};
   return flags;
 }
 
