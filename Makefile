@@ -10,11 +10,12 @@ CMAKE_ARGS ?=
 # Debian 12 packages the build and the tests need (see README "Dependencies").
 PACKAGES := cmake make g++ libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev \
             nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev \
-            libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev \
+            libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev chromium \
             python3-yaml python3-genpy python3-trajectory-msgs python3-rosbag
-# Node.js and npm for the export's MCAP client test (tools/export-check), from Debian unless a
-# node is on PATH already (a NodeSource install bundles its own npm)
-NODE_PACKAGES := $(shell command -v node >/dev/null 2>&1 || echo nodejs npm)
+# Node.js and npm (the report's JavaScript in package.json, the export's MCAP client test in
+# tools/export-check): Debian's nodejs and npm, unless a node with its own npm is installed already
+# (NodeSource's nodejs provides npm and conflicts with Debian's)
+NODE_PACKAGES := $(shell command -v npm >/dev/null 2>&1 || echo nodejs npm)
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
@@ -27,6 +28,10 @@ deps:
 	  echo "installing: $$missing"; \
 	  $(SUDO) apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y --no-install-recommends $$missing; \
+	fi
+	@# plotly, three, esbuild and playwright-core, exactly as package-lock.json pins them
+	@if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then \
+	  npm ci --no-audit --no-fund; \
 	fi
 	@[ -d tools/export-check/node_modules/@mcap/core ] || \
 	  npm ci --prefix tools/export-check --no-audit --no-fund
@@ -46,7 +51,7 @@ test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS) -LE clients
+	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study'
 
 # one build at a time, even under make -j
 test:
@@ -54,7 +59,7 @@ test:
 	$(MAKE) test-sanitize
 
 demo: build
-	$(BUILD)/apps/urtrace demo --out demo-out
+	$(BUILD)/apps/urtrace paper --seeds 3 --resume --out demo-out
 
 bench: build
 	$(BUILD)/bench/urtrace_bench --benchmark_filter='-WholeArmRandomScenes' \

@@ -79,5 +79,7 @@ void add_track_commands(CLI::App& app);
 void add_tune_commands(CLI::App& app);
 void add_plan_commands(CLI::App& app);
 void add_export_commands(CLI::App& app);
+void add_report_commands(CLI::App& app);
+void add_paper_commands(CLI::App& app);
 
 }  // namespace urtrace::cli
