@@ -16,7 +16,9 @@
 #include <thread>
 
 #include <sys/resource.h>
+#include <time.h>
 
+#include "../tune/random.hpp"
 #include "paper_internal.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
@@ -28,7 +30,6 @@
 #include "urtrace/study/step.hpp"
 #include "urtrace/study/track.hpp"
 #include "urtrace/study/tuning.hpp"
-#include "../tune/random.hpp"
 
 namespace urtrace {
 
@@ -171,8 +172,8 @@ Part tune_part(const std::string& name, const std::string& scenario, const std::
   const std::string source = text.empty() ? scenario : "parts/" + name + "/scenario.toml";
   p.command = "urtrace tune " + source + " --fitness " + to_string(fitness) + " --algorithm " +
               algorithm + " --np " + std::to_string(b.np) + " --generations " +
-              std::to_string(b.generations) + " --seed " + std::to_string(seed) +
-              " --controller " + to_string(controller) + " --threads 1 --out parts/" + name;
+              std::to_string(b.generations) + " --seed " + std::to_string(seed) + " --controller " +
+              to_string(controller) + " --threads 1 --out parts/" + name;
   p.run = [=](const fs::path& dir, const fs::path&, PartRun& pr) -> json {
     const Scenario s = scenario_in(dir, scenario, text);
     GainTuningRequest r;
@@ -237,8 +238,7 @@ std::vector<Vec3> flange_points(const RolloutLog& log) {
 constexpr double kApfArcEnd = 135 * kDeg;
 
 Vec3 circle_point(const Scenario& s, double angle) {
-  return s.contour.center_m +
-         s.contour.radius_m * Vec3(std::cos(angle), std::sin(angle), 0.0);
+  return s.contour.center_m + s.contour.radius_m * Vec3(std::cos(angle), std::sin(angle), 0.0);
 }
 
 /// A track of a scenario (or of a file another part wrote) with optional gains from another
@@ -270,8 +270,7 @@ Part track_part(const std::string& name, const std::string& scenario, const std:
     if (!obstacles_of.empty()) {
       const Scenario o = load_scenario(obstacles_of);
       const Contour circle = o.contour.build();
-      extra["clearance"] =
-          whole_arm_clearance(robot_model(o.robot), out.run.log, o.plan.obstacles);
+      extra["clearance"] = whole_arm_clearance(robot_model(o.robot), out.run.log, o.plan.obstacles);
       extra["deviation"] =
           deviation_from(circle, o.contour.center_m, kApfArcEnd, flange_points(out.run.log));
       extra["margin_m"] = o.plan.descent.margin_m;
@@ -283,8 +282,8 @@ Part track_part(const std::string& name, const std::string& scenario, const std:
 
 /// A plan, optionally tuned; `text` (if given) is written to the part's scenario.toml.
 Part plan_part(const std::string& name, const std::string& scenario, const std::string& text,
-               bool tune, const std::string& algorithm, int seed, const PaperBudget& b,
-               double cost, const std::string& obstacles_of) {
+               bool tune, const std::string& algorithm, int seed, const PaperBudget& b, double cost,
+               const std::string& obstacles_of) {
   Part p;
   p.name = name, p.kind = "plan";
   p.cost = cost;
@@ -317,8 +316,8 @@ Part plan_part(const std::string& name, const std::string& scenario, const std::
                   {"collision_free", out.result.min_clearance_m >= s.plan.descent.margin_m}};
     if (!obstacles_of.empty()) {
       const Scenario o = load_scenario(obstacles_of);
-      extra["deviation"] = deviation_from(o.contour.build(), o.contour.center_m, kApfArcEnd,
-                                          out.result.points);
+      extra["deviation"] =
+          deviation_from(o.contour.build(), o.contour.center_m, kApfArcEnd, out.result.points);
       extra["clearance"] = {{"min_clearance_m", out.result.min_clearance_m}};
       extra["margin_m"] = o.plan.descent.margin_m;
     }
@@ -393,8 +392,7 @@ ZnJoint ultimate_gain(const Scenario& s, const RobotModel& robot, const mjModel&
     ++z.trials;
     Gains g = hand;
     g.kp[j] = kp, g.kd[j] = 0, g.ki[j] = 0;
-    auto controller =
-        make_controller(ControllerKind::Tdc, robot, ref, g, s.controller_options);
+    auto controller = make_controller(ControllerKind::Tdc, robot, ref, g, s.controller_options);
     const RolloutResult r = rollout(model, *data, robot, ref, nullptr, *controller, settings, &log);
     if (r.status != RolloutStatus::Completed) continue;
     const int n = log.rows, skip = n / 10;
@@ -428,8 +426,9 @@ Part zn_part(const std::string& name, const std::string& scenario) {
   Part p;
   p.name = name, p.kind = "zn";
   p.cost = 6 * 25 * 1000;
-  p.command = "(no single command: the study's closed-loop Ziegler-Nichols search, "
-              "src/study/paper.cpp ultimate_gain)";
+  p.command =
+      "(no single command: the study's closed-loop Ziegler-Nichols search, "
+      "src/study/paper.cpp ultimate_gain)";
   p.run = [=](const fs::path& dir, const fs::path&, PartRun&) -> json {
     const Scenario s = load_scenario(scenario);
     const PreparedTrack prepared = prepare_track(s, ControllerKind::Pdc);
@@ -521,26 +520,25 @@ std::vector<Part> study_parts(int seeds, const PaperBudget& b) {
         parts.push_back(tune_part("tune-linear-iae-" + a + "-pdc" + sx, "paper-linear", "",
                                   Fitness::Iae, a, ControllerKind::Pdc, seed, b, kLinearSteps));
     // the paper's law without gravity feed-forward
-    parts.push_back(tune_part(
-        "tune-linear-iae-de-pdc-nogff" + sx, "paper-linear",
-        replace_once(builtin_scenario_text("paper-linear"), "gravity_feedforward = true",
-                     "gravity_feedforward = false"),
-        Fitness::Iae, "de", ControllerKind::Pdc, seed, b, kLinearSteps));
+    parts.push_back(
+        tune_part("tune-linear-iae-de-pdc-nogff" + sx, "paper-linear",
+                  replace_once(builtin_scenario_text("paper-linear"), "gravity_feedforward = true",
+                               "gravity_feedforward = false"),
+                  Fitness::Iae, "de", ControllerKind::Pdc, seed, b, kLinearSteps));
     // step responses once DE-tuned (the claim of no overshoot)
     for (const auto& [contour, steps] : contours)
       for (int config : {1, 2})
-        parts.push_back(step_part("step-c" + std::to_string(config) + "-" + contour + "-tuned" +
-                                      sx,
-                                  "paper-linear", config,
-                                  "tune-" + contour + "-iae-de-pdc" + sx, b));
+        parts.push_back(step_part("step-c" + std::to_string(config) + "-" + contour + "-tuned" + sx,
+                                  "paper-linear", config, "tune-" + contour + "-iae-de-pdc" + sx,
+                                  b));
     // Table 7, Figs. 11-13: the APF tuned by DE
     parts.push_back(plan_part("apf-tune" + sx, "paper-apf", "", true, "de", seed, b,
                               double(b.apf_np) * (b.apf_generations + 1) * 40, ""));
     // Figs. 14-15: the contour-following field tuned by DE, then tracked under PDC
     parts.push_back(plan_part("pdc-apf-plan" + sx, "paper-pdc-apf", "", true, "de", seed, b,
                               double(b.apf_np) * (b.apf_generations + 1) * 150, ""));
-    parts.push_back(track_part("pdc-apf" + sx, "", "pdc-apf-plan" + sx, "",
-                               ControllerKind::Pdc, "paper-pdc-apf", kCircularSteps * 1.04));
+    parts.push_back(track_part("pdc-apf" + sx, "", "pdc-apf-plan" + sx, "", ControllerKind::Pdc,
+                               "paper-pdc-apf", kCircularSteps * 1.04));
   }
   // hand-gain step responses (Figs. 9-10)
   for (int config : {1, 2})
@@ -563,12 +561,11 @@ std::vector<Part> study_parts(int seeds, const PaperBudget& b) {
     const Vec3 a = circle_point(s, 0), g = circle_point(s, kApfArcEnd);
     const std::string text = replace_once(
         builtin_scenario_text("paper-pdc-apf"), "mode = \"contour\"",
-        "mode = \"whole-arm\"\nstart_m = [" + format_double(a.x()) + ", " +
-            format_double(a.y()) + ", " + format_double(a.z()) + "]\ngoal_m = [" +
-            format_double(g.x()) + ", " + format_double(g.y()) + ", " + format_double(g.z()) +
-            "]");
-    parts.push_back(plan_part("apf", "paper-pdc-apf", text, false, "de", 1, b, 2000,
-                              "paper-pdc-apf"));
+        "mode = \"whole-arm\"\nstart_m = [" + format_double(a.x()) + ", " + format_double(a.y()) +
+            ", " + format_double(a.z()) + "]\ngoal_m = [" + format_double(g.x()) + ", " +
+            format_double(g.y()) + ", " + format_double(g.z()) + "]");
+    parts.push_back(
+        plan_part("apf", "paper-pdc-apf", text, false, "de", 1, b, 2000, "paper-pdc-apf"));
   }
   // the smoothness claim over random planar scenes: Table 7's intensities against DE-tuned ones
   const std::vector<std::string> scenes = random_apf_scenes(b.random_scenes);
@@ -597,28 +594,35 @@ double cpu_seconds() {
          1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 double bare_step_seconds() {
   // the rollout's own torques replayed through a bare mj_step loop (as bench_rollout does), the
-  // median of three replays of the 2.5 s line
+  // median of five replays of the 2.5 s line, in this thread's CPU time (a core another process
+  // holds for a while does not inflate it)
   const Scenario s = load_scenario("paper-linear");
   const PreparedTrack prepared = prepare_track(s, ControllerKind::Pdc);
   const TrackRun run = run_track(prepared, s, scenario_gains(s, ControllerKind::Pdc), true);
   const mjModel& m = *prepared.model;
   const MjDataPtr data = make_data(m);
   std::vector<double> times;
-  for (int rep = 0; rep < 3; ++rep) {
+  for (int rep = 0; rep < 5; ++rep) {
     mj_resetData(&m, data.get());
     for (int j = 0; j < 6; ++j) data->qpos[j] = prepared.reference.q.front()[j];
     mj_forward(&m, data.get());
-    const auto t0 = Clock::now();
+    const double t0 = thread_cpu_seconds();
     for (int r = 0; r < run.log.rows; ++r) {
       for (int j = 0; j < 6; ++j) data->ctrl[j] = run.log.row(r)[25 + j];
       mj_step(&m, data.get());
     }
-    times.push_back(std::chrono::duration<double>(Clock::now() - t0).count() / run.log.rows);
+    times.push_back((thread_cpu_seconds() - t0) / run.log.rows);
   }
   std::sort(times.begin(), times.end());
-  return times[1];
+  return times[2];
 }
 
 }  // namespace
@@ -650,9 +654,8 @@ PaperResult run_paper_study(const PaperRequest& request) {
   ensure_directory(root);
   write_file_atomic(settings_file, json{{"budgets", budget_json}}.dump(2) + "\n");
   std::vector<Part> parts = paper::study_parts(request.seeds, budget);
-  const int cores = request.cores > 0
-                        ? request.cores
-                        : std::max(1, int(std::thread::hardware_concurrency()));
+  const int cores =
+      request.cores > 0 ? request.cores : std::max(1, int(std::thread::hardware_concurrency()));
 
   // finished parts (their part.json) are skipped
   std::map<std::string, json> records;

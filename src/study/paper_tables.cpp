@@ -89,7 +89,9 @@ struct Table {
   }
 };
 
-std::string num(double v) { return std::isfinite(v) ? format_double(v) : ""; }
+std::string num(double v) {
+  return std::isfinite(v) ? format_double(v) : "";
+}
 
 std::string csv_text(const Table& t) {
   std::string out;
@@ -125,12 +127,15 @@ Table read_csv(const fs::path& path, int every = 1) {
     std::vector<std::string> row;
     std::stringstream r(line);
     for (std::string cell; std::getline(r, cell, ',');) row.push_back(cell);
+    if (line.back() == ',') row.emplace_back();  // an empty last cell (a non-finite value)
     t.rows.push_back(row);
   }
   return t;
 }
 
-double to_double(const std::string& s) { return s.empty() ? NAN : std::stod(s); }
+double to_double(const std::string& s) {
+  return s.empty() ? NAN : std::stod(s);
+}
 
 struct Study {
   fs::path root;
@@ -196,8 +201,7 @@ std::string upper(std::string s) {
 // median, min and max of the best-so-far of several histories, row by row
 Table history_band(Study& st, const std::vector<std::string>& parts, const std::string& group,
                    const std::string& group_value, const std::string& column, Table band = {}) {
-  if (band.header.empty())
-    band.header = {group, "generation", "evaluations", "median", "lo", "hi"};
+  if (band.header.empty()) band.header = {group, "generation", "evaluations", "median", "lo", "hi"};
   std::vector<Table> h;
   std::size_t rows = SIZE_MAX;
   for (const std::string& p : parts) {
@@ -205,8 +209,7 @@ Table history_band(Study& st, const std::vector<std::string>& parts, const std::
     rows = std::min(rows, h.back().rows.size());
   }
   if (h.empty()) return band;
-  const int c = h[0].column(column), g = h[0].column("generation"),
-            e = h[0].column("evaluations");
+  const int c = h[0].column(column), g = h[0].column("generation"), e = h[0].column("evaluations");
   for (std::size_t r = 0; r < rows; ++r) {
     std::vector<double> v;
     for (const Table& t : h) v.push_back(to_double(t.rows[r][c]));
@@ -276,7 +279,9 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
-std::string um(double m) { return fmt("%.3g", m * 1e6) + " um"; }
+std::string um(double m) {
+  return fmt("%.3g", m * 1e6) + " um";
+}
 
 // ---- environment -----------------------------------------------------------------------------
 
@@ -434,8 +439,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
       }
     const bool linear = contour == "linear";
     st.table(linear ? "table4" : "table5",
-             std::string("Table ") + (linear ? "4" : "5") + ": DE-tuned PDC-PID gains, " +
-                 contour + " contour",
+             std::string("Table ") + (linear ? "4" : "5") + ": DE-tuned PDC-PID gains, " + contour +
+                 " contour",
              "kp, kd, ki of every joint (the paper prints three diagonal entries) tuned by the "
              "paper's DE under ISE, IAE and MSDAE, one row per seed; best_fitness in m^2 s, m s, m",
              st.command(tune_name(contour, "iae", "de", "pdc", 1)), t,
@@ -512,7 +517,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
           path.rows.push_back({upper(f), r[x], r[x + 1], r[x + 2]});
         }
         if (f == "ise")
-          for (const auto& r : log.rows) path.rows.push_back({"desired", r[xd], r[xd + 1], r[xd + 2]});
+          for (const auto& r : log.rows)
+            path.rows.push_back({"desired", r[xd], r[xd + 1], r[xd + 2]});
       }
       const bool linear = contour == "linear";
       st.figure(linear ? "fig6" : "fig7",
@@ -535,7 +541,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
 
   // ---- Figs. 9-10 and the overshoot claim: step responses ----
   Table steps;
-  steps.header = {"part", "config", "gains", "controller", "joint", "overshoot_pct",
+  steps.header = {"part",           "config",          "gains",
+                  "controller",     "joint",           "overshoot_pct",
                   "peak_error_rad", "settling_time_s", "residual_speed_rad_s"};
   double hand_overshoot = 0, tuned_overshoot[2] = {0, 0};
   const auto step_rows = [&](const std::string& part, int config, const std::string& gains,
@@ -544,14 +551,12 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     double worst = 0;
     for (const std::string& c : controllers)
       for (const json& j : s[c]["joints"]) {
-        steps.rows.push_back({part, std::to_string(config), gains, c,
-                              std::to_string(j["joint"].get<int>()),
-                              num(j["overshoot_pct"].get<double>()),
-                              num(j["peak_error_rad"].get<double>()),
-                              j["settling_time_s"].is_null()
-                                  ? std::string()
-                                  : num(j["settling_time_s"].get<double>()),
-                              num(j["residual_speed_rad_s"].get<double>())});
+        steps.rows.push_back(
+            {part, std::to_string(config), gains, c, std::to_string(j["joint"].get<int>()),
+             num(j["overshoot_pct"].get<double>()), num(j["peak_error_rad"].get<double>()),
+             j["settling_time_s"].is_null() ? std::string()
+                                            : num(j["settling_time_s"].get<double>()),
+             num(j["residual_speed_rad_s"].get<double>())});
         if (c == "pdc") worst = std::max(worst, j["overshoot_pct"].get<double>());
       }
     return worst;
@@ -564,9 +569,9 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
       for (int config : {1, 2}) {
         const std::string part =
             seed_part("step-c" + std::to_string(config) + "-" + contours[k] + "-tuned", seed);
-        tuned_overshoot[k] = std::max(
-            tuned_overshoot[k],
-            step_rows(part, config, "DE-tuned on " + contours[k] + " (IAE)", {"pdc"}));
+        tuned_overshoot[k] =
+            std::max(tuned_overshoot[k],
+                     step_rows(part, config, "DE-tuned on " + contours[k] + " (IAE)", {"pdc"}));
       }
   st.table("steps", "Step responses: overshoot, peak error, settling",
            "configurations 1 and 2 of the paper (ramps the robot can follow) from the upright "
@@ -577,9 +582,9 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     fig.header = {"case", "t_s", "q_ref_rad", "q_rad"};
     for (int config : {1, 2})
       for (const char* c : {"pdc", "tdc"}) {
-        const Table log = read_csv(
-            root / "parts" / ("step-c" + std::to_string(config)) / ("step_" + std::string(c) + ".csv"),
-            5);
+        const Table log = read_csv(root / "parts" / ("step-c" + std::to_string(config)) /
+                                       ("step_" + std::string(c) + ".csv"),
+                                   5);
         const int t = log.column("t_s"), qd = log.column("qd" + std::to_string(joint) + "_rad"),
                   q = log.column("q" + std::to_string(joint) + "_rad");
         for (const auto& r : log.rows)
@@ -597,11 +602,13 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   // ---- Table 7, Figs. 11-13: the APF tuned by DE ----
   {
     Table t7;
-    t7.header = {"case", "seed", "k_r", "k_a", "k_o", "kr_over_ka", "ko_over_ka", "fitness",
-                 "path_length_m", "min_clearance_m", "status", "part"};
+    t7.header = {"case",       "seed",       "k_r",     "k_a",           "k_o",
+                 "kr_over_ka", "ko_over_ka", "fitness", "path_length_m", "min_clearance_m",
+                 "status",     "part"};
     t7.rows.push_back({"paper", "", "1829", "4230", "2389", num(1829.0 / 4230), num(2389.0 / 4230),
                        "", "", "", "", ""});
-    const auto row = [&](const std::string& name, const std::string& part, const std::string& seed) {
+    const auto row = [&](const std::string& name, const std::string& part,
+                         const std::string& seed) {
       const json& s = st.summary(part);
       const json& f = s["field"];
       const double kr = f["k_r"], ka = f["k_a"], ko = f["k_o"];
@@ -666,9 +673,16 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   double apf_arc_mean = NAN, ignore_clearance = NAN;
   {
     Table cases;
-    cases.header = {"case", "seed", "min_clearance_m", "deviation_max_m", "deviation_mean_m",
-                    "arc_deviation_max_m", "arc_deviation_mean_m", "part"};
-    const auto row = [&](const std::string& name, const std::string& part, const std::string& seed) {
+    cases.header = {"case",
+                    "seed",
+                    "min_clearance_m",
+                    "deviation_max_m",
+                    "deviation_mean_m",
+                    "arc_deviation_max_m",
+                    "arc_deviation_mean_m",
+                    "part"};
+    const auto row = [&](const std::string& name, const std::string& part,
+                         const std::string& seed) {
       const json& e = st.record(part)["extra"];
       const json& d = e["deviation"];
       cases.rows.push_back({name, seed, num(e["clearance"]["min_clearance_m"].get<double>()),
@@ -682,7 +696,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
         row("PDC-PID ignoring the obstacle", "pdc-ignore", "")["clearance"]["min_clearance_m"];
     apf_arc_mean = row("APF alone (whole arm)", "apf", "")["deviation"]["arc_deviation_mean_m"];
     for (int seed = 1; seed <= S; ++seed) {
-      const json e = row("PDC-APF (DE-tuned field)", seed_part("pdc-apf", seed), std::to_string(seed));
+      const json e =
+          row("PDC-APF (DE-tuned field)", seed_part("pdc-apf", seed), std::to_string(seed));
       pdcapf_arc_mean.push_back(e["deviation"]["arc_deviation_mean_m"]);
       pdcapf_clearance.push_back(e["clearance"]["min_clearance_m"]);
     }
@@ -701,8 +716,7 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     Table fig14;
     fig14.header = {"case", "x_m", "y_m", "z_m"};
     for (const auto& [name, part] : std::vector<std::pair<std::string, std::string>>{
-             {"PDC-PID ignoring the obstacle", "pdc-ignore"},
-             {"PDC-APF (seed 1)", "pdc-apf-s1"}}) {
+             {"PDC-PID ignoring the obstacle", "pdc-ignore"}, {"PDC-APF (seed 1)", "pdc-apf-s1"}}) {
       const Table log = read_csv(root / "parts" / part / "log.csv", 10);
       const int c = log.column("x_m");
       for (const auto& r : log.rows) fig14.rows.push_back({name, r[c], r[c + 1], r[c + 2]});
@@ -732,8 +746,9 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   }
   // ---- comparisons over the seeds ----
   Table comparisons;
-  comparisons.header = {"comparison", "metric", "a", "b", "n_a", "n_b", "median_a", "ci_a_lo",
-                        "ci_a_hi", "median_b", "ci_b_lo", "ci_b_hi", "test", "p_two_sided"};
+  comparisons.header = {"comparison", "metric",   "a",       "b",          "n_a",
+                        "n_b",        "median_a", "ci_a_lo", "ci_a_hi",    "median_b",
+                        "ci_b_lo",    "ci_b_hi",  "test",    "p_two_sided"};
   const auto compare = [&](const std::string& what, const std::string& metric,
                            const std::string& name_a, const std::vector<double>& xa,
                            const std::string& name_b, const std::vector<double>& xb) {
@@ -772,13 +787,13 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   std::map<std::string, std::map<std::string, std::vector<double>>> by_controller;
   {
     Table t;
-    t.header = {"contour", "controller", "seed", "best_iae", "ec_mean_m", "ec_max_m",
-                "elapsed_s", "part"};
+    t.header = {"contour",   "controller", "seed",      "best_iae",
+                "ec_mean_m", "ec_max_m",   "elapsed_s", "part"};
     for (const std::string& contour : contours)
       for (const char* c : {"pdc", "tdc"})
         for (int seed = 1; seed <= S; ++seed)
-          by_controller[contour][c].push_back(tune_row(
-              t, {contour, c, std::to_string(seed)}, tune_name(contour, "iae", "de", c, seed)));
+          by_controller[contour][c].push_back(tune_row(t, {contour, c, std::to_string(seed)},
+                                                       tune_name(contour, "iae", "de", c, seed)));
     for (const std::string& contour : contours)
       compare("PDC vs TDC, " + contour, "best IAE [m s]", "PDC", by_controller[contour]["pdc"],
               "TDC", by_controller[contour]["tdc"]);
@@ -822,8 +837,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   // the paper's law without gravity feed-forward
   {
     Table t;
-    t.header = {"gravity_feedforward", "seed", "best_iae", "ec_mean_m", "ec_max_m", "elapsed_s",
-                "part"};
+    t.header = {"gravity_feedforward", "seed", "best_iae", "ec_mean_m", "ec_max_m",
+                "elapsed_s",           "part"};
     std::vector<double> with, without;
     for (int seed = 1; seed <= S; ++seed) {
       with.push_back(tune_row(t, {"true", std::to_string(seed)},
@@ -847,8 +862,7 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
                          const std::string& seed, const std::string& part) {
       const json& m = st.summary(part)["metrics"];
       t.rows.push_back({contour, method, seed, num(m["iae"].get<double>()),
-                        num(m["ec_mean_m"].get<double>()), num(m["ec_max_m"].get<double>()),
-                        part});
+                        num(m["ec_mean_m"].get<double>()), num(m["ec_max_m"].get<double>()), part});
       return m["iae"].get<double>();
     };
     for (const std::string& contour : contours) {
@@ -858,8 +872,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
       hand_iae[contour] = row(contour, "hand (trial and error)", "", "track-" + contour + "-hand");
       compare("DE vs Ziegler-Nichols, " + contour, "IAE [m s]", "DE", cells[contour]["iae"].iae,
               "Ziegler-Nichols", {zn_iae[contour]});
-      compare("DE vs hand gains, " + contour, "IAE [m s]", "DE", cells[contour]["iae"].iae,
-              "hand", {hand_iae[contour]});
+      compare("DE vs hand gains, " + contour, "IAE [m s]", "DE", cells[contour]["iae"].iae, "hand",
+              {hand_iae[contour]});
     }
     st.table("compare_traditional", "DE against traditional tuning",
              "PDC-PID's IAE with DE's gains (per seed), closed-loop Ziegler-Nichols per joint "
@@ -875,8 +889,14 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   bool de_scenes_ok = true;
   {
     Table t;
-    t.header = {"scene", "intensities", "reached", "collision_free", "path_length_m",
-                "turning_rad", "bending_energy_rad2_per_m", "part"};
+    t.header = {"scene",
+                "intensities",
+                "reached",
+                "collision_free",
+                "path_length_m",
+                "turning_rad",
+                "bending_energy_rad2_per_m",
+                "part"};
     for (int k = 1; k <= b.random_scenes; ++k) {
       double e[2] = {0, 0};
       int i = 0;
@@ -889,7 +909,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
         if (std::string(which) == "de" && !ok) de_scenes_ok = false;
         t.rows.push_back({std::to_string(k), which, x["reached"].get<bool>() ? "true" : "false",
                           x["collision_free"].get<bool>() ? "true" : "false",
-                          num(s["path_length_m"].get<double>()), num(s["turning_rad"].get<double>()),
+                          num(s["path_length_m"].get<double>()),
+                          num(s["turning_rad"].get<double>()),
                           num(x["bending_energy_rad2_per_m"].get<double>()), part});
       }
       energy_diff.push_back(e[1] - e[0]);
@@ -919,7 +940,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     c.claim = "DE-" + upper(f) + " gives the least contour error on the " +
               (contour == "linear" ? std::string("linear") : std::string("non-linear (circular)")) +
               " contour";
-    c.test = "Mann-Whitney U of ec_mean, one-sided, against each other fitness, Holm";
+    c.test =
+        "Mann-Whitney U of ec_mean, one-sided, against each other fitness, Holm over the claim";
     std::string figs;
     for (const std::string& g : fitnesses) {
       figs += (figs.empty() ? "" : ", ") + upper(g) + " " + um(median(cells[contour][g].ec_mean));
@@ -938,12 +960,12 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     c.id = "c3", c.section = "§4", c.figures = "steps, fig9, fig10";
     c.claim = "PDC-PID shows no overshoot in its step response, and none once DE-tuned";
     c.test = "largest overshoot of any joint over configurations 1-2 (and seeds) <= 0.1 %";
-    c.tests.push_back(condition("hand-gain PDC " + fmt("%.3g", hand_overshoot) + " %",
-                                hand_overshoot <= 0.1));
+    c.tests.push_back(
+        condition("hand-gain PDC " + fmt("%.3g", hand_overshoot) + " %", hand_overshoot <= 0.1));
     for (int k = 0; k < 2; ++k)
-      c.tests.push_back(condition("DE-tuned (" + contours[k] + ") PDC " +
-                                      fmt("%.3g", tuned_overshoot[k]) + " %",
-                                  tuned_overshoot[k] <= 0.1));
+      c.tests.push_back(
+          condition("DE-tuned (" + contours[k] + ") PDC " + fmt("%.3g", tuned_overshoot[k]) + " %",
+                    tuned_overshoot[k] <= 0.1));
     c.urtrace = "largest PDC overshoot: hand " + fmt("%.3g", hand_overshoot) +
                 " %, DE-tuned linear " + fmt("%.3g", tuned_overshoot[0]) + " %, circular " +
                 fmt("%.3g", tuned_overshoot[1]) + " % (TDC in the steps table)";
@@ -953,8 +975,9 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     PendingClaim c;
     c.id = "c4", c.section = "§4", c.figures = "table6, fig8";
     c.claim = "the smallest contour error comes with the smallest torque";
-    c.test = "per contour, Mann-Whitney U of the summed mean |tau| of the fitness with the "
-             "smallest median e_c against each other fitness, one-sided, Holm";
+    c.test =
+        "per contour, Mann-Whitney U of the summed mean |tau| of the fitness with the "
+        "smallest median e_c against each other fitness, one-sided, Holm over the claim";
     for (const std::string& contour : contours) {
       std::string best = fitnesses[0];
       for (const std::string& f : fitnesses)
@@ -977,7 +1000,7 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     PendingClaim c;
     c.id = "c5", c.section = "§1, §5", c.figures = "compare_traditional";
     c.claim = "DE beats traditional tuning (especially on the non-linear contour)";
-    c.test = "Wilcoxon signed-rank of DE's IAE minus the method's, one-sided, Holm";
+    c.test = "Wilcoxon signed-rank of DE's IAE minus the method's, one-sided, Holm over the claim";
     for (const std::string& contour : contours) {
       for (const auto& [name, value] : std::vector<std::pair<std::string, double>>{
                {"Ziegler-Nichols", zn_iae[contour]}, {"hand gains", hand_iae[contour]}}) {
@@ -997,7 +1020,7 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     PendingClaim c;
     c.id = "c6", c.section = "§1 (ref. [8])", c.figures = "compare_tuners, fig_tuners";
     c.claim = "DE > PSO > GA";
-    c.test = "Mann-Whitney U of the best IAE, one-sided, Holm";
+    c.test = "Mann-Whitney U of the best IAE, one-sided, Holm over the claim";
     c.tests.push_back(mwu_less("DE < PSO", by_tuner["de"], by_tuner["pagmo-pso"]));
     c.tests.push_back(mwu_less("PSO < GA", by_tuner["pagmo-pso"], by_tuner["pagmo-sga"]));
     for (const std::string& a : paper_compared_tuners())
@@ -1010,16 +1033,19 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     PendingClaim c;
     c.id = "c7", c.section = "§2.2, §5", c.figures = "apf_scenes, fig12";
     c.claim = "the DE-tuned APF gives the smoothest collision-free path";
-    c.test = "Wilcoxon signed-rank over random scenes of the bending energy (DE minus Table 7; "
-             "a path that collides or stops short counts as infinitely rough), one-sided, Holm; "
-             "and every DE path collision-free";
+    c.test =
+        "Wilcoxon signed-rank over random scenes of the bending energy (DE minus Table 7; "
+        "a path that collides or stops short counts as infinitely rough), one-sided; "
+        "and every DE path collision-free";
     c.tests.push_back(wilcoxon_less("DE smoother than Table 7", energy_diff));
-    c.tests.push_back(condition("every DE-tuned path reaches its goal collision-free", de_scenes_ok));
+    c.tests.push_back(
+        condition("every DE-tuned path reaches its goal collision-free", de_scenes_ok));
     std::vector<double> finite;
     for (double v : energy_diff)
       if (std::isfinite(v)) finite.push_back(v);
     c.urtrace = "bending energy DE - Table 7 over " + std::to_string(energy_diff.size()) +
-                " scenes: median " + (finite.empty() ? std::string("n/a") : fmt("%.3g", median(energy_diff))) +
+                " scenes: median " +
+                (finite.empty() ? std::string("n/a") : fmt("%.3g", median(energy_diff))) +
                 " rad^2/m";
     if (!finite.empty() && finite.size() == energy_diff.size()) c.ci = ci_json(energy_diff);
     claims.push_back(c);
@@ -1032,57 +1058,63 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
     std::vector<double> apf, gains;
     for (int seed = 1; seed <= S; ++seed) {
       apf.push_back(st.summary(seed_part("apf-tune", seed))["tuning"]["elapsed_s"].get<double>());
-      gains.push_back(st.summary(tune_name("linear", "iae", "de", "pdc", seed))["tuning"]["elapsed_s"]
-                          .get<double>());
+      gains.push_back(
+          st.summary(tune_name("linear", "iae", "de", "pdc", seed))["tuning"]["elapsed_s"]
+              .get<double>());
     }
     const double ma = median(apf), mg = median(gains);
     c.tests.push_back(condition("APF tuning " + fmt("%.3g", ma) + " s < 1 s", ma < 1));
-    c.tests.push_back(condition("< 5 % of a linear gain tuning (" + fmt("%.3g", mg) + " s)",
-                                ma < 0.05 * mg));
+    c.tests.push_back(
+        condition("< 5 % of a linear gain tuning (" + fmt("%.3g", mg) + " s)", ma < 0.05 * mg));
     c.urtrace = "median APF tuning " + fmt("%.3g", ma) + " s (" +
-                std::to_string(b.apf_np * (b.apf_generations + 1)) + " plans), linear gain tuning " +
-                fmt("%.3g", mg) + " s";
+                std::to_string(b.apf_np * (b.apf_generations + 1)) +
+                " plans), linear gain tuning " + fmt("%.3g", mg) + " s";
     c.ci = ci_json(apf);
     claims.push_back(c);
   }
   {
     PendingClaim c;
     c.id = "c9", c.section = "§4 (Figs. 14-15)", c.figures = "fig14_15_cases, fig14, fig15";
-    c.claim = "PDC-APF follows the contour more closely than the APF alone while avoiding the "
-              "obstacle";
-    c.test = "Wilcoxon signed-rank over seeds of PDC-APF's mean deviation over the arc minus the "
-             "APF's, one-sided, Holm; and the arm clear of the sphere in every seed";
+    c.claim =
+        "PDC-APF follows the contour more closely than the APF alone while avoiding the "
+        "obstacle";
+    c.test =
+        "Wilcoxon signed-rank over seeds of PDC-APF's mean deviation over the arc minus the "
+        "APF's, one-sided; and the whole arm clear of the sphere in every seed";
     std::vector<double> d;
     for (double v : pdcapf_arc_mean) d.push_back(v - apf_arc_mean);
     c.tests.push_back(wilcoxon_less("PDC-APF closer than the APF alone", d));
     const double cmin = *std::min_element(pdcapf_clearance.begin(), pdcapf_clearance.end());
-    c.tests.push_back(condition("PDC-APF's arm clear of the sphere (min " + fmt("%.3g", cmin * 1e3) +
-                                    " mm)",
-                                cmin > 0));
-    c.urtrace = "mean deviation over 0-135 deg: PDC-APF median " + fmt("%.3g", median(pdcapf_arc_mean) * 1e3) +
-                " mm, APF alone " + fmt("%.3g", apf_arc_mean * 1e3) +
-                " mm; whole-arm clearance PDC-APF min " + fmt("%.3g", cmin * 1e3) +
-                " mm, PDC ignoring the sphere " + fmt("%.3g", ignore_clearance * 1e3) + " mm";
+    const long clear = std::count_if(pdcapf_clearance.begin(), pdcapf_clearance.end(),
+                                     [](double v) { return v > 0; });
+    c.tests.push_back(condition("PDC-APF's whole arm clear of the sphere in " +
+                                    std::to_string(clear) + " of " +
+                                    std::to_string(pdcapf_clearance.size()) + " seeds (min " +
+                                    fmt("%.3g", cmin * 1e3) + " mm)",
+                                clear == long(pdcapf_clearance.size())));
+    c.urtrace = "mean deviation over 0-135 deg: PDC-APF median " +
+                fmt("%.3g", median(pdcapf_arc_mean) * 1e3) + " mm, APF alone " +
+                fmt("%.3g", apf_arc_mean * 1e3) + " mm; whole-arm clearance PDC-APF min " +
+                fmt("%.3g", cmin * 1e3) + " mm, PDC ignoring the sphere " +
+                fmt("%.3g", ignore_clearance * 1e3) + " mm";
     c.ci = ci_json(pdcapf_arc_mean);
     claims.push_back(c);
   }
-  // Holm over every statistical test of the table, each direction its own family
-  std::vector<double> raw, raw_reverse;
-  for (const PendingClaim& c : claims)
-    for (const PendingTest& t : c.tests)
-      if (!t.deterministic) raw.push_back(t.p), raw_reverse.push_back(t.p_reverse);
-  const std::vector<double> adj = holm(raw), adj_reverse = holm(raw_reverse);
-  const int family = int(raw.size());
+  // Holm over each claim's own tests (the claim is the family), each direction its own family
   json claims_json = json::array();
   Table claims_table;
-  claims_table.header = {"id", "claim", "section", "urtrace", "test", "n", "p", "p_holm",
-                         "ci_lo", "ci_hi", "verdict", "reason"};
-  std::size_t k = 0;
+  claims_table.header = {"id", "claim",  "section", "urtrace", "test",    "n",
+                         "p",  "p_holm", "ci_lo",   "ci_hi",   "verdict", "reason"};
   for (const PendingClaim& c : claims) {
+    std::vector<double> raw, raw_reverse;
+    for (const PendingTest& t : c.tests)
+      if (!t.deterministic) raw.push_back(t.p), raw_reverse.push_back(t.p_reverse);
+    const std::vector<double> adj = holm(raw), adj_reverse = holm(raw_reverse);
+    const int family = int(raw.size());
     std::vector<ClaimEvidence> evidence;
     double p = NAN, p_holm = NAN;
     int n = 0;
-    bool paired = false;
+    std::size_t k = 0;
     for (const PendingTest& t : c.tests) {
       ClaimEvidence e;
       e.what = t.what, e.n = t.n;
@@ -1093,21 +1125,19 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
         p = std::isnan(p) ? raw[k] : std::max(p, raw[k]);
         p_holm = std::isnan(p_holm) ? adj[k] : std::max(p_holm, adj[k]);
         n = std::max(n, t.n);
-        paired = paired || t.what.find("<") == std::string::npos;
         ++k;
       }
       evidence.push_back(e);
     }
     std::string reason;
     const std::string verdict = claim_verdict(evidence, alpha, &reason);
-    if (verdict == "undetermined" && n > 0) {
-      const bool wilcoxon = c.test.rfind("Wilcoxon", 0) == 0;
-      reason += "; at " + std::to_string(n) + " observations no one-sided test can reach p_holm " +
-                "<= 0.05 over " + std::to_string(family) + " tests unless n >= " +
-                std::to_string(observations_needed(alpha, family, wilcoxon)) +
-                (wilcoxon ? " (paired)" : " per group");
-    }
-    (void)paired;
+    const bool wilcoxon = c.test.rfind("Wilcoxon", 0) == 0;
+    if (family > 0 && n < observations_needed(alpha, family, wilcoxon))
+      reason +=
+          "; at " + std::to_string(n) + " observations no one-sided test can reach p_holm " +
+          "<= 0.05 over the claim's " + std::to_string(family) + " test" + (family > 1 ? "s" : "") +
+          ": that needs n >= " + std::to_string(observations_needed(alpha, family, wilcoxon)) +
+          (wilcoxon ? "" : " per group");
     const json ci = c.ci;
     claims_json.push_back({{"id", c.id},
                            {"claim", c.claim},
@@ -1122,11 +1152,11 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
                            {"verdict", verdict},
                            {"reason", reason}});
     claims_table.rows.push_back({c.id, c.claim, c.section, c.urtrace, c.test, std::to_string(n),
-                                 num(p), num(p_holm),
-                                 ci.is_null() ? "" : num(ci[0].get<double>()),
+                                 num(p), num(p_holm), ci.is_null() ? "" : num(ci[0].get<double>()),
                                  ci.is_null() ? "" : num(ci[1].get<double>()), verdict, reason});
   }
-  st.table("claims", "The paper's claims tested", "verdict at alpha 0.05 after Holm's correction",
+  st.table("claims", "The paper's claims tested",
+           "verdict at alpha 0.05 after Holm's correction over each claim's own tests",
            "urtrace paper --out DIR", claims_table);
 
   // ---- deviations, parts, study.json ----
@@ -1140,10 +1170,12 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   Table pt;
   pt.header = {"name", "kind", "dir", "seconds", "command"};
   for (const json& p : parts)
-    pt.rows.push_back({p["name"], p["kind"], p["dir"], num(p["seconds"].get<double>()),
-                       p["command"]});
-  st.table("parts", "Every part of the study", "its run directory, its time and the command that "
-           "reproduces it", "urtrace paper --out DIR", pt);
+    pt.rows.push_back(
+        {p["name"], p["kind"], p["dir"], num(p["seconds"].get<double>()), p["command"]});
+  st.table("parts", "Every part of the study",
+           "its run directory, its time and the command that "
+           "reproduces it",
+           "urtrace paper --out DIR", pt);
 
   const double floor_s = double(timing.rollout_steps) * timing.bare_step_s / timing.cores;
   json study = {
@@ -1172,15 +1204,20 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
         {"rollout_steps", timing.rollout_steps},
         {"bare_step_s", timing.bare_step_s},
         {"cpu_s", timing.cpu_s},
-        {"cpu_utilisation", timing.wall_s > 0 ? timing.cpu_s / (timing.wall_s * timing.cores) : 0.0},
+        {"cpu_utilisation",
+         timing.wall_s > 0 ? timing.cpu_s / (timing.wall_s * timing.cores) : 0.0},
+        {"cpu_ratio", timing.rollout_steps > 0
+                          ? timing.cpu_s / (double(timing.rollout_steps) * timing.bare_step_s)
+                          : 0.0},
         {"cores", timing.cores},
         {"parts_run", timing.parts_run},
         {"parts_skipped", timing.parts_skipped},
         {"floor_definition",
          "rollout_steps (mj_step calls of this run's rollouts) x bare_step_s (one bare mj_step "
-         "replaying a rollout's torques, measured at the start) / cores; cpu_utilisation = "
-         "cpu_s / (wall_s x cores), below 1 where the parts waited or other processes held the "
-         "cores"}}},
+         "replaying a rollout's torques, in thread CPU time, measured at the start) / cores; "
+         "cpu_utilisation = cpu_s / (wall_s x cores), below 1 where the parts waited or other "
+         "processes held the cores; cpu_ratio = cpu_s / (rollout_steps x bare_step_s), the "
+         "study's CPU per simulated step against a bare mj_step"}}},
       {"parts", parts},
       {"tables", st.tables},
       {"figures", st.figures},
@@ -1188,7 +1225,6 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
       {"deviations", devs}};
   write_file_atomic(root / "study.json", study.dump(2) + "\n");
   return study;
-
 }
 
 }  // namespace paper

@@ -62,9 +62,9 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
   fs::remove(copy / "parts" / "pdc-ignore" / "part.json");
   const auto resumed = run_cli("paper --quick --resume --quiet --out " + copy.string());
   ASSERT_EQ(resumed.exit_code, 0) << resumed.out;
-  EXPECT_NE(resumed.out.find("2 parts run, " +
-                             std::to_string(study["parts"].size() - 2) + " skipped"),
-            std::string::npos)
+  EXPECT_NE(
+      resumed.out.find("2 parts run, " + std::to_string(study["parts"].size() - 2) + " skipped"),
+      std::string::npos)
       << resumed.out;
   testing::expect_same_tables(dir, copy);
 

@@ -113,33 +113,36 @@ ClaimEvidence condition(const std::string& what, bool met) {
 
 TEST(ClaimVerdict, FourOutcomesOnConstructedEvidence) {
   std::string reason;
-  EXPECT_EQ(claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.04, 1)}, 0.05, &reason),
-            "holds");
+  EXPECT_EQ(
+      claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.04, 1)}, 0.05, &reason),
+      "holds");
   EXPECT_NE(reason.find("a: p_holm 0.01, significant"), std::string::npos) << reason;
-  EXPECT_EQ(claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.2, 0.7)}, 0.05, nullptr),
-            "partly");
-  EXPECT_EQ(claim_verdict({test_evidence("a", 0.9, 0.01), test_evidence("b", 0.3, 0.5)}, 0.05,
-                          &reason),
-            "does not hold");
+  EXPECT_EQ(
+      claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.2, 0.7)}, 0.05, nullptr),
+      "partly");
+  EXPECT_EQ(
+      claim_verdict({test_evidence("a", 0.9, 0.01), test_evidence("b", 0.3, 0.5)}, 0.05, &reason),
+      "does not hold");
   EXPECT_NE(reason.find("the opposite significant"), std::string::npos) << reason;
-  EXPECT_EQ(claim_verdict({test_evidence("a", 0.3, 0.6), test_evidence("b", 0.07, 0.9)}, 0.05, nullptr),
-            "undetermined");
+  EXPECT_EQ(
+      claim_verdict({test_evidence("a", 0.3, 0.6), test_evidence("b", 0.07, 0.9)}, 0.05, nullptr),
+      "undetermined");
   // conditions: met counts for, unmet against
   EXPECT_EQ(claim_verdict({condition("no overshoot", true)}, 0.05, nullptr), "holds");
-  EXPECT_EQ(claim_verdict({condition("no overshoot", false), condition("tuned", false)}, 0.05,
-                          &reason),
-            "does not hold");
+  EXPECT_EQ(
+      claim_verdict({condition("no overshoot", false), condition("tuned", false)}, 0.05, &reason),
+      "does not hold");
   EXPECT_EQ(reason, "no overshoot: no; tuned: no");
-  EXPECT_EQ(claim_verdict({condition("clear", true), test_evidence("closer", 0.5, 0.5)}, 0.05,
-                          nullptr),
-            "partly");
+  EXPECT_EQ(
+      claim_verdict({condition("clear", true), test_evidence("closer", 0.5, 0.5)}, 0.05, nullptr),
+      "partly");
   EXPECT_EQ(claim_verdict({}, 0.05, nullptr), "undetermined");
 }
 
 TEST(ClaimVerdict, FromRankTestsOnConstructedSamplesWithHolm) {
   // six seeds of a clearly better method against two others: significant after Holm over 3
-  const std::vector<double> better{1.0, 1.1, 1.2, 1.3, 1.4, 1.5}, worse{2.0, 2.1, 2.2, 2.3, 2.4, 2.5},
-      mixed{0.9, 1.25, 1.35, 2.6, 0.8, 1.45};
+  const std::vector<double> better{1.0, 1.1, 1.2, 1.3, 1.4, 1.5},
+      worse{2.0, 2.1, 2.2, 2.3, 2.4, 2.5}, mixed{0.9, 1.25, 1.35, 2.6, 0.8, 1.45};
   const std::vector<double> p = holm({mann_whitney_u(better, worse, Alternative::Less).p,
                                       mann_whitney_u(better, mixed, Alternative::Less).p, 0.5});
   const std::vector<double> r = holm({mann_whitney_u(better, worse, Alternative::Greater).p,

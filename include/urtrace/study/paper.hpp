@@ -31,14 +31,14 @@ struct PaperBudget {
 
 struct PaperRequest {
   std::filesystem::path out;
-  int seeds = 5;       ///< independent seeds per compared cell (1, 2, ...)
-  bool quick = false;  ///< small budgets (NP 8, 4 generations, 4 scenes)
+  int seeds = 5;        ///< independent seeds per compared cell (1, 2, ...)
+  bool quick = false;   ///< small budgets (NP 8, 4 generations, 4 scenes)
   bool resume = false;  ///< skip the finished parts of an earlier run into `out`
   int cores = 0;        ///< parts run side by side; 0: every core
   /// Called after every generation of a running tuning and after every part (from any worker
   /// thread, one call at a time).
   std::function<void(const std::string& part, double fraction, double seconds_left)> on_progress;
-  const std::atomic<bool>* stop = nullptr;  ///< no new part once true; tunings checkpoint
+  const std::atomic<bool>* stop = nullptr;     ///< no new part once true; tunings checkpoint
   std::optional<PaperBudget> budget_override;  ///< smaller budgets still (tests)
   PaperBudget budget() const;
   void validate() const;  ///< Error(BadInput) naming `seeds` or `cores` and the value
