@@ -69,6 +69,7 @@ void add_paper_commands(CLI::App& app) {
         } catch (const Error& e) {
           if (e.field() == "seeds") throw e.renamed("--seeds");
           if (e.field() == "cores") throw e.renamed("--cores");
+          if (e.field() == "out") throw e.renamed("--out");
           throw;
         }
       });
