@@ -62,9 +62,9 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
   fs::remove(copy / "parts" / "pdc-ignore" / "part.json");
   const auto resumed = run_cli("paper --quick --resume --quiet --out " + copy.string());
   ASSERT_EQ(resumed.exit_code, 0) << resumed.out;
-  EXPECT_NE(resumed.out.find("2 parts run, " +
-                             std::to_string(study["parts"].size() - 2) + " skipped"),
-            std::string::npos)
+  EXPECT_NE(
+      resumed.out.find("2 parts run, " + std::to_string(study["parts"].size() - 2) + " skipped"),
+      std::string::npos)
       << resumed.out;
   testing::expect_same_tables(dir, copy);
 
@@ -73,7 +73,7 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
   const fs::path cut = testing::fresh_dir("paper_quick_interrupted");
   const std::string cmd = std::string(URTRACE_CLI) + " paper --quick --quiet --out " + cut.string();
   const std::string stopped =
-      testing::shell_output(cmd + " & pid=$!; sleep 3; kill -INT $pid; wait $pid; echo exit=$?");
+      testing::shell_output(cmd + " 2>&1 & pid=$!; sleep 3; kill -INT $pid; wait $pid; echo exit=$?");
   EXPECT_NE(stopped.find("exit=130"), std::string::npos) << stopped;
   EXPECT_NE(stopped.find("--resume"), std::string::npos) << stopped;
   EXPECT_FALSE(fs::exists(cut / "study.json"));
