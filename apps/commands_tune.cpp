@@ -38,8 +38,8 @@ void add_tune_commands(CLI::App& app) {
                 "lshade (recommended: the default where the scenario names none), de (the "
                 "paper's), de-best, shade, pagmo-sade, pagmo-pso, pagmo-sga, pagmo-cmaes");
   o->np_opt = t->add_option("--np", o->np,
-                             "population size (default: the scenario's, else 18 for lshade, 30 "
-                             "for the others: the paper's)");
+                            "population size (default: the scenario's, else 18 for lshade, 30 "
+                            "for the others: the paper's)");
   o->generations_opt = t->add_option(
       "--generations", o->generations,
       "generations after the first (default: the scenario's, else 84 for lshade, 50 for the "

@@ -101,7 +101,9 @@ namespace {
 std::atomic<long long> steps_done{0};
 }  // namespace
 
-long long rollout_steps_done() { return steps_done.load(std::memory_order_relaxed); }
+long long rollout_steps_done() {
+  return steps_done.load(std::memory_order_relaxed);
+}
 
 RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, const Reference& ref,
                       const Contour* contour, Controller& controller,

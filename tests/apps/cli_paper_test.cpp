@@ -72,8 +72,8 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
   // figures equal the uninterrupted one's (interrupted tunings continue from their checkpoints)
   const fs::path cut = testing::fresh_dir("paper_quick_interrupted");
   const std::string cmd = std::string(URTRACE_CLI) + " paper --quick --quiet --out " + cut.string();
-  const std::string stopped =
-      testing::shell_output(cmd + " 2>&1 & pid=$!; sleep 3; kill -INT $pid; wait $pid; echo exit=$?");
+  const std::string stopped = testing::shell_output(
+      cmd + " 2>&1 & pid=$!; sleep 3; kill -INT $pid; wait $pid; echo exit=$?");
   EXPECT_NE(stopped.find("exit=130"), std::string::npos) << stopped;
   EXPECT_NE(stopped.find("--resume"), std::string::npos) << stopped;
   EXPECT_FALSE(fs::exists(cut / "study.json"));

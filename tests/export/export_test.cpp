@@ -124,8 +124,8 @@ TEST(Check, PeaksOfAQuinticMoveAreItsAnalyticOnes) {
   for (int rate : {125, 500}) {
     ExportSettings settings;
     settings.robot_rate_hz = rate;
-    const ExportResult r = export_trajectory(source_of(quintic_move(kHome, delta, T)),
-                                             ExportFormat::Csv, settings);
+    const ExportResult r =
+        export_trajectory(source_of(quintic_move(kHome, delta, T)), ExportFormat::Csv, settings);
     EXPECT_NEAR(r.figures.speed_peak[0], 15 * D / (8 * T), 1e-9);
     EXPECT_NEAR(r.figures.accel_peak[0], 10 * D / (std::sqrt(3.0) * T * T), 2e-3);
     EXPECT_NEAR(r.figures.jerk_peak[0], 60 * D / (T * T * T), 0.01 * 60 * D / (T * T * T));

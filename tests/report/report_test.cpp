@@ -220,7 +220,9 @@ TEST(Report, ReplayFlangeFromTheRobotTableLiesOnMujocosSite) {
     ASSERT_NEAR(rows[row][t], tf, 1e-6);
     for (int k = 0; k < 3; ++k)
       worst = std::max(worst, std::abs(run["tool"][3 * f + std::size_t(k)].get<double>() -
-                                       rows[row][k == 0 ? x : k == 1 ? y : z]));
+                                       rows[row][k == 0   ? x
+                                                 : k == 1 ? y
+                                                          : z]));
     // the wrist-3 capsule ends at the flange
     for (int k = 0; k < 3; ++k)
       EXPECT_NEAR(run["seg"][36 * f + 33 + std::size_t(k)].get<double>(),
@@ -238,12 +240,12 @@ TEST(Report, TunePlanAndStepPagesTraceEveryNumber) {
   };
   const std::vector<Case> cases = {
       {"tune paper-linear --np 6 --generations 2", RunKind::Tune, {"convergence", "replay"}},
-      {"plan paper-apf --tune --np 6 --generations 2", RunKind::Plan,
+      {"plan paper-apf --tune --np 6 --generations 2",
+       RunKind::Plan,
        {"path", "potential", "clearance", "convergence"}},
       {"plan paper-pdc-apf", RunKind::Plan, {"path", "clearance"}},
       {"plan ur5-whole-arm", RunKind::Plan, {"path", "clearance", "joint-path", "replay"}},
-      {"step --config 1 --duration-s 2", RunKind::Step,
-       {"step-joint2", "step-joint3", "replay"}}};
+      {"step --config 1 --duration-s 2", RunKind::Step, {"step-joint2", "step-joint3", "replay"}}};
   int i = 0;
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);
@@ -296,14 +298,14 @@ TEST(Report, StudyPageFromAContractStudy) {
   const fs::path dir = fresh_dir("report_study");
   fs::create_directories(dir / "tables");
   fs::create_directories(dir / "figures");
-  ASSERT_EQ(run_cli("--quiet track paper-linear --controller pdc --out " +
-                    (dir / "parts/pdc").string())
-                .exit_code,
-            0);
-  ASSERT_EQ(run_cli("--quiet track paper-linear --controller tdc --out " +
-                    (dir / "parts/tdc").string())
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      run_cli("--quiet track paper-linear --controller pdc --out " + (dir / "parts/pdc").string())
+          .exit_code,
+      0);
+  ASSERT_EQ(
+      run_cli("--quiet track paper-linear --controller tdc --out " + (dir / "parts/tdc").string())
+          .exit_code,
+      0);
   const json pdc = testing::read_json(dir / "parts/pdc/summary.json");
   const json tdc = testing::read_json(dir / "parts/tdc/summary.json");
   std::ofstream(dir / "tables/table6.csv")
@@ -320,49 +322,89 @@ TEST(Report, StudyPageFromAContractStudy) {
   std::ofstream(dir / "figures/fig8.csv") << "joint,controller,tau_Nm\n1,pdc,0.4\n2,pdc,15\n"
                                           << "1,tdc,0.5\n2,tdc,16\n";
   std::ofstream(dir / "figures/fig13.csv") << "x_m,y_m,potential\n0,0,1\n0,1,2\n1,0,3\n1,1,\n";
-  const json study = {
-      {"kind", "paper-study"},
-      {"urtrace_version", "test"},
-      {"settings", {{"seeds", 2}, {"quick", true}, {"budgets", {{"np", 8}}}}},
-      {"environment", {{"machine", "test"}, {"cores", 2}, {"mujoco", "2.2.2"}}},
-      {"timing", {{"wall_s", 12.5}, {"floor_s", 11.0}, {"ratio", 12.5 / 11.0}}},
-      {"parts",
-       {{{"name", "pdc"}, {"kind", "track"}, {"dir", "parts/pdc"}, {"command", "urtrace track"},
-         {"seconds", 0.1}},
-        {{"name", "tdc"}, {"kind", "track"}, {"dir", "parts/tdc"}, {"command", "urtrace track"},
-         {"seconds", 0.1}}}},
-      {"tables",
-       {{{"id", "table6"},
-         {"title", "Table 6"},
-         {"caption", "contour error and torque"},
-         {"command", "urtrace paper"},
-         {"csv", "tables/table6.csv"},
-         {"part_column", "part"},
-         {"sources",
-          {{"ec_max_m", "/metrics/ec_max_m"},
-           {"ec_mean_m", "/metrics/ec_mean_m"},
-           {"tau1_Nm", "/metrics/tau_mean_abs_Nm/0"}}}}}},
-      {"figures",
-       {{{"id", "fig3"}, {"title", "Fig. 3"}, {"caption", "fitness"}, {"command", "urtrace paper"},
-         {"csv", "figures/fig3.csv"}, {"type", "band"}, {"x", "generation"}, {"y", {"median"}},
-         {"band", {"lo", "hi"}}, {"group", "case"}, {"log_y", true}},
-        {{"id", "fig8"}, {"title", "Fig. 8"}, {"caption", "torques"}, {"csv", "figures/fig8.csv"},
-         {"type", "bars"}, {"x", "joint"}, {"y", {"tau_Nm"}}, {"group", "controller"}},
-        {{"id", "fig13"}, {"title", "Fig. 13"}, {"caption", "potential"},
-         {"csv", "figures/fig13.csv"}, {"type", "surface"}, {"x", "x_m"}, {"y", "y_m"},
-         {"z", "potential"}},
-        {{"id", "fig14"}, {"title", "Fig. 14"}, {"caption", "the arm"}, {"type", "replay3d"},
-         {"runs", {"parts/pdc", "parts/tdc"}}, {"labels", {"PDC", "TDC"}},
-         {"csv", "tables/table6.csv"}, {"part_column", "part"}}}},
-      {"claims",
-       {{{"claim", "DE-ISE gives the least contour error on the linear contour"},
-         {"section", "§4"}, {"figures", "Table 6"}, {"test", "Mann–Whitney U, Holm"}, {"p", 0.03},
-         {"p_holm", 0.09}, {"ci", {1e-6, 2e-6}}, {"verdict", "partly"}, {"reason", "r"}},
-        {{"claim", "c2"}, {"p", nullptr}, {"p_holm", nullptr}, {"ci", nullptr},
-         {"verdict", "undetermined"}}}},
-      {"deviations",
-       {{{"topic", "Table 1"}, {"paper", "out of reach"}, {"urtrace", "placed in reach"},
-         {"consequence", "other contours"}}}}};
+  const json study = {{"kind", "paper-study"},
+                      {"urtrace_version", "test"},
+                      {"settings", {{"seeds", 2}, {"quick", true}, {"budgets", {{"np", 8}}}}},
+                      {"environment", {{"machine", "test"}, {"cores", 2}, {"mujoco", "2.2.2"}}},
+                      {"timing", {{"wall_s", 12.5}, {"floor_s", 11.0}, {"ratio", 12.5 / 11.0}}},
+                      {"parts",
+                       {{{"name", "pdc"},
+                         {"kind", "track"},
+                         {"dir", "parts/pdc"},
+                         {"command", "urtrace track"},
+                         {"seconds", 0.1}},
+                        {{"name", "tdc"},
+                         {"kind", "track"},
+                         {"dir", "parts/tdc"},
+                         {"command", "urtrace track"},
+                         {"seconds", 0.1}}}},
+                      {"tables",
+                       {{{"id", "table6"},
+                         {"title", "Table 6"},
+                         {"caption", "contour error and torque"},
+                         {"command", "urtrace paper"},
+                         {"csv", "tables/table6.csv"},
+                         {"part_column", "part"},
+                         {"sources",
+                          {{"ec_max_m", "/metrics/ec_max_m"},
+                           {"ec_mean_m", "/metrics/ec_mean_m"},
+                           {"tau1_Nm", "/metrics/tau_mean_abs_Nm/0"}}}}}},
+                      {"figures",
+                       {{{"id", "fig3"},
+                         {"title", "Fig. 3"},
+                         {"caption", "fitness"},
+                         {"command", "urtrace paper"},
+                         {"csv", "figures/fig3.csv"},
+                         {"type", "band"},
+                         {"x", "generation"},
+                         {"y", {"median"}},
+                         {"band", {"lo", "hi"}},
+                         {"group", "case"},
+                         {"log_y", true}},
+                        {{"id", "fig8"},
+                         {"title", "Fig. 8"},
+                         {"caption", "torques"},
+                         {"csv", "figures/fig8.csv"},
+                         {"type", "bars"},
+                         {"x", "joint"},
+                         {"y", {"tau_Nm"}},
+                         {"group", "controller"}},
+                        {{"id", "fig13"},
+                         {"title", "Fig. 13"},
+                         {"caption", "potential"},
+                         {"csv", "figures/fig13.csv"},
+                         {"type", "surface"},
+                         {"x", "x_m"},
+                         {"y", "y_m"},
+                         {"z", "potential"}},
+                        {{"id", "fig14"},
+                         {"title", "Fig. 14"},
+                         {"caption", "the arm"},
+                         {"type", "replay3d"},
+                         {"runs", {"parts/pdc", "parts/tdc"}},
+                         {"labels", {"PDC", "TDC"}},
+                         {"csv", "tables/table6.csv"},
+                         {"part_column", "part"}}}},
+                      {"claims",
+                       {{{"claim", "DE-ISE gives the least contour error on the linear contour"},
+                         {"section", "§4"},
+                         {"figures", "Table 6"},
+                         {"test", "Mann–Whitney U, Holm"},
+                         {"p", 0.03},
+                         {"p_holm", 0.09},
+                         {"ci", {1e-6, 2e-6}},
+                         {"verdict", "partly"},
+                         {"reason", "r"}},
+                        {{"claim", "c2"},
+                         {"p", nullptr},
+                         {"p_holm", nullptr},
+                         {"ci", nullptr},
+                         {"verdict", "undetermined"}}}},
+                      {"deviations",
+                       {{{"topic", "Table 1"},
+                         {"paper", "out of reach"},
+                         {"urtrace", "placed in reach"},
+                         {"consequence", "other contours"}}}}};
   std::ofstream(dir / "study.json") << study.dump(2);
   ASSERT_EQ(detect_run_kind(dir), RunKind::Study);
   const ReportInfo info = write_report(dir);

@@ -92,8 +92,9 @@ struct SetPoints {
 
 /// Resamples `trajectory` onto the grid of `period_ns`: positions, velocities and accelerations
 /// at k·period from the quintic Hermite spline through the samples (their q, dq and
-/// central-difference accelerations; exactly the sample at a sample instant). The grid runs to the first multiple of the period at or
-/// after the end; the trajectory holds still after its last sample.
+/// central-difference accelerations; exactly the sample at a sample instant). The grid runs to the
+/// first multiple of the period at or after the end; the trajectory holds still after its last
+/// sample.
 SetPoints resample(const SampledTrajectory& trajectory, long long period_ns);
 
 /// The signal a robot follows between set-points k and k+1 at fraction u ∈ [0, 1]: the quintic

@@ -46,7 +46,7 @@ struct TuneDefaults {
   /// np and generations for the algorithm that runs: the scenario's where it names them, else
   /// tune::default_sizing(algorithm) (so NP 18 × 85 for the recommended L-SHADE, 30 × 51 for DE).
   tune::Sizing sizing(const std::string& algorithm) const;
-  double cr = 0.9, f = 0.5;       ///< paper Table 3
+  double cr = 0.9, f = 0.5;  ///< paper Table 3
   std::uint64_t seed = 1;
   GainBounds bounds;  ///< default: the paper's box [0, 10000] (Tables 4-5)
   /// Per-controller boxes ([tune.bounds_pdc], [tune.bounds_tdc]), over `bounds`.
