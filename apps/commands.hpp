@@ -61,15 +61,15 @@ inline const std::map<std::string, std::string>& setting_flags() {
   return flags;
 }
 
-/// Runs `work`; a bad-setting error about one of setting_flags()' fields is re-thrown naming the
-/// flag instead, so the user reads the option they typed.
+/// Runs `work`; a bad-setting error about one of `flags`' fields (default: setting_flags()) is
+/// re-thrown naming the flag instead, so the user reads the option they typed.
 template <class Work>
-auto naming_flags(Work work) {
+auto naming_flags(Work work, const std::map<std::string, std::string>& flags = setting_flags()) {
   try {
     return work();
   } catch (const Error& e) {
-    const auto it = setting_flags().find(e.field());
-    if (e.kind() != ErrorKind::BadInput || it == setting_flags().end()) throw;
+    const auto it = flags.find(e.field());
+    if (e.kind() != ErrorKind::BadInput || it == flags.end()) throw;
     throw e.renamed(it->second);
   }
 }

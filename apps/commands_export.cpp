@@ -46,17 +46,6 @@ const std::map<std::string, std::string>& export_flags() {
   return flags;
 }
 
-template <class Work>
-auto naming_export_flags(Work work) {
-  try {
-    return work();
-  } catch (const Error& e) {
-    const auto it = export_flags().find(e.field());
-    if (e.kind() != ErrorKind::BadInput || it == export_flags().end()) throw;
-    throw e.renamed(it->second);
-  }
-}
-
 std::string micro(double metres) {
   if (!(metres == metres)) return "n/a";
   char buf[32];
@@ -65,32 +54,34 @@ std::string micro(double metres) {
 }
 
 void run_export(const ExportOptions& o) {
-  naming_export_flags([&] {
-    ExportSettings s = o.settings;
-    if (!o.payload_com.empty()) {
-      const auto v = parse_number_list("--payload-com", o.payload_com, 3);
-      s.payload_com_m = Vec3(v[0], v[1], v[2]);
-    }
-    if (!o.topic.empty()) s.topic = o.topic;
-    s.validate();
-    const ExportFormat format = parse_export_format(o.format);
-    const TrajectoryChoice choice = parse_trajectory_choice(o.trajectory);
-    const ExportSource source = load_run(o.run, choice, s);
-    const ExportResult r = export_trajectory(source, format, s);
-    if (!o.check_only) write_export(o.out, r);
-    const ExportFigures& f = r.figures;
-    std::cout << source.run_kind << " '" << source.name << "' " << to_string(choice) << " -> "
-              << to_string(format) << ": " << f.set_points << " set-points at " << s.robot_rate_hz
-              << " Hz (" << format_number(f.duration_s) << " s), " << r.content.size()
-              << " bytes, checks passed; contour error at set-points max "
-              << micro(f.contour_error_set_points_max_m) << ", between them max "
-              << micro(f.contour_error_between_max_m) << " (straight joint lines "
-              << micro(f.contour_error_linear_max_m) << "); resampling "
-              << format_number(f.resampling_error_max_rad, 3) << " rad; "
-              << (o.check_only ? std::string("nothing written (--check-only)")
-                               : "-> " + o.out + " (+ .summary.json)")
-              << "\n";
-  });
+  naming_flags(
+      [&] {
+        ExportSettings s = o.settings;
+        if (!o.payload_com.empty()) {
+          const auto v = parse_number_list("--payload-com", o.payload_com, 3);
+          s.payload_com_m = Vec3(v[0], v[1], v[2]);
+        }
+        if (!o.topic.empty()) s.topic = o.topic;
+        s.validate();
+        const ExportFormat format = parse_export_format(o.format);
+        const TrajectoryChoice choice = parse_trajectory_choice(o.trajectory);
+        const ExportSource source = load_run(o.run, choice, s);
+        const ExportResult r = export_trajectory(source, format, s);
+        if (!o.check_only) write_export(o.out, r);
+        const ExportFigures& f = r.figures;
+        std::cout << source.run_kind << " '" << source.name << "' " << to_string(choice) << " -> "
+                  << to_string(format) << ": " << f.set_points << " set-points at "
+                  << s.robot_rate_hz << " Hz (" << format_number(f.duration_s) << " s), "
+                  << r.content.size() << " bytes, checks passed; contour error at set-points max "
+                  << micro(f.contour_error_set_points_max_m) << ", between them max "
+                  << micro(f.contour_error_between_max_m) << " (straight joint lines "
+                  << micro(f.contour_error_linear_max_m) << "); resampling "
+                  << format_number(f.resampling_error_max_rad, 3) << " rad; "
+                  << (o.check_only ? std::string("nothing written (--check-only)")
+                                   : "-> " + o.out + " (+ .summary.json)")
+                  << "\n";
+      },
+      export_flags());
 }
 
 }  // namespace
