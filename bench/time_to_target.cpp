@@ -41,6 +41,10 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
+bool req_is_pso(const std::string& tuner) {
+  return tuner.substr(0, tuner.find(':')) == "pagmo-pso";
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
@@ -52,6 +56,7 @@ struct Run {
   std::vector<tune::GenerationRecord> history;
   double final_f = 0, seconds = 0;
   long evaluations = 0;
+  int np = 30;
 };
 
 // evaluations and seconds at the end of the first generation whose best reached `target`.
@@ -126,7 +131,7 @@ int main(int argc, char** argv) {
         req.threads = threads;
         const tune::Tuning t = tune::run_tuning(problem, req);
         runs[algorithm].push_back(
-            {t.run.history, t.run.best_f, t.run.elapsed_s, t.run.evaluations});
+            {t.run.history, t.run.best_f, t.run.elapsed_s, t.run.evaluations, req.settings.np});
         std::fprintf(stderr, "%s %s seed %d: best %.4g, %ld evaluations, %.1f s\n", name.c_str(),
                      algorithm.c_str(), seed, t.run.best_f, t.run.evaluations, t.run.elapsed_s);
       }
@@ -152,7 +157,7 @@ int main(int argc, char** argv) {
         const Run& r = runs[algorithm][k];
         finals.push_back(r.final_f);
         whole.push_back(r.seconds);
-        const auto hit = reached(r, target, algorithm == "pagmo-pso", 30);
+        const auto hit = reached(r, target, req_is_pso(algorithm), r.np);
         csv += name + "," + algorithm + "," + std::to_string(k + 1) + "," +
                format_double(r.final_f) + "," + std::to_string(r.evaluations) + "," +
                format_double(r.seconds) + "," + format_double(target) + "," +
