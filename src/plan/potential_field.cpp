@@ -495,6 +495,26 @@ double arm_clearance(const RobotModel& robot, const Joints& q,
   return c;
 }
 
+ToolPathClearance tool_path_arm_clearance(const RobotModel& robot, const Mat3& R,
+                                          const std::vector<Vec3>& points, const Joints& seed,
+                                          const std::vector<Obstacle>& obstacles) {
+  ToolPathClearance out;
+  IkOptions o;
+  o.seed = seed;
+  o.equivalents_inside_limits = false;  // continuity, as the contour reference
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const IkResult ik = inverse_kinematics(robot, {points[i], R}, o);
+    if (ik.status == IkStatus::Unreachable) {
+      out.unreachable = int(i);
+      break;
+    }
+    o.seed = ik.solutions[0].q;
+    const double c = arm_clearance(robot, *o.seed, obstacles);
+    if (c < out.min_clearance_m) out.min_clearance_m = c, out.at = int(i);
+  }
+  return out;
+}
+
 PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
                           const JointDescentSettings& joint, const Joints& q_start,
                           const Joints& q_goal, const std::vector<Obstacle>& obstacles) {

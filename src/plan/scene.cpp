@@ -58,6 +58,10 @@ PlanScene make_scene(const PlanSpec& p, PlanMode mode, const SceneInputs& in) {
     sc.contour = in.contour;
     refuse_inside(p.obstacles, sc.contour->point_at(0), "the contour's start");
     refuse_inside(p.obstacles, sc.contour->point_at(sc.contour->length_m()), "the contour's end");
+    // the arm that will track the bent contour, seeded as its tracked reference is
+    sc.robot = &robot_model(in.robot);
+    sc.tool_rotation = in.tool_rotation;
+    sc.contour_seed = in.start_q.value_or(default_seed(sc.contour->point_at(0)));
     return sc;
   }
   if (!p.goal_m)
@@ -104,6 +108,9 @@ ScenePlan plan_scene(const PlanScene& sc, const FieldParameters& field) {
   ScenePlan out;
   if (sc.mode == PlanMode::Contour) {
     out.contour = follow_contour(field, p.descent, *sc.contour, p.obstacles, p.contour_samples);
+    if (sc.robot)
+      out.contour.arm = tool_path_arm_clearance(
+          *sc.robot, sc.tool_rotation, out.contour.plan.points, sc.contour_seed, p.obstacles);
     out.plan = out.contour.plan;
     out.fitness = contour_fitness(out.contour, p.descent.margin_m);
     return out;
@@ -147,9 +154,13 @@ double apf_fitness(const PlanResult& r, double straight_m, double margin_m) {
 
 double contour_fitness(const ContourFollowResult& r, double margin_m) {
   const double m = std::max(margin_m, 1e-9);
-  double f = r.deviation_mean_m / m + 100 * std::max(0.0, margin_m - r.plan.min_clearance_m) / m;
-  // a bent contour with a station that did not converge, or inside an obstacle, is no candidate
-  if (r.plan.status != PlanStatus::Reached) f += 100;
+  // the tool's clearance and, where the scene has an arm, the whole arm's along the bent contour
+  double c = r.plan.min_clearance_m;
+  if (r.arm) c = std::min(c, r.arm->min_clearance_m);
+  double f = r.deviation_mean_m / m + 100 * std::max(0.0, margin_m - c) / m;
+  // a bent contour with a station that did not converge, or inside an obstacle, or a point out
+  // of the arm's reach, is no candidate
+  if (r.plan.status != PlanStatus::Reached || (r.arm && r.arm->unreachable >= 0)) f += 100;
   return f;
 }
 

@@ -185,14 +185,21 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
   j["fitness"] = planned.fitness;
   j["fitness_definition"] =
       mode == PlanMode::Contour
-          ? "deviation_mean/margin + 100*max(0, margin - min_clearance)/margin + (not reached: "
-            "100)"
+          ? "deviation_mean/margin + 100*max(0, margin - min(min_clearance, "
+            "arm_min_clearance))/margin + (not reached, or a point out of reach: 100)"
           : "L/L0 + 0.1*turning/pi + 100*max(0, margin - min_clearance)/margin "
             "+ (not reached: 10 + 10*final_error/L0)";
   j["obstacles"] = obstacles_json(s.plan.obstacles);
   j["start_m"] = json_array(mode == PlanMode::Contour ? scene.contour->point_at(0) : scene.start);
   if (mode != PlanMode::Contour) j["goal_m"] = json_array(scene.goal);
   if (mode == PlanMode::Contour) {
+    if (planned.contour.arm) {
+      const ToolPathClearance& a = *planned.contour.arm;
+      j["arm_min_clearance_m"] =
+          std::isfinite(a.min_clearance_m) ? nlohmann::json(a.min_clearance_m) : nlohmann::json();
+      j["arm_min_clearance_point"] = a.at;
+      j["arm_unreachable_point"] = a.unreachable;
+    }
     j["deviation_max_m"] = planned.contour.deviation_max_m;
     j["deviation_mean_m"] = planned.contour.deviation_mean_m;
     j["equilibrium_residual_max_m"] = planned.contour.equilibrium_residual_max_m;

@@ -122,6 +122,33 @@ TEST(CliPlan, TheTrackedArmKeepsTheMarginAlongTheBentContour) {
   EXPECT_GE(worst, s.plan.descent.margin_m);
 }
 
+TEST(CliPlan, TheTunedContourFieldKeepsTheWholeArmClearNotOnlyTheTool) {
+  // DE minimises the deviation, which pulls the bent contour as close to the sphere as the
+  // margin allows: held to the tool alone, the flange's own capsule (radius 40 mm) then enters
+  // the sphere (at this budget the tool kept 20.0 mm and the arm -20.0 mm). The fitness holds the
+  // whole arm along the bent contour to the margin; checked here on the tracked run's logged
+  // configurations
+  const fs::path out = fresh_dir("plan_contour_tuned"), t = fresh_dir("plan_contour_tuned_track");
+  const auto p =
+      run_cli("plan paper-pdc-apf --tune --np 20 --generations 40 --seed 3 --out " + out.string());
+  ASSERT_EQ(p.exit_code, 0) << p.out;
+  const auto plan = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  const Scenario s = load_scenario("paper-pdc-apf");
+  const double margin = s.plan.descent.margin_m;
+  ASSERT_TRUE(plan["arm_min_clearance_m"].is_number());
+  EXPECT_GE(plan["arm_min_clearance_m"].get<double>(), margin - 1e-3);
+  EXPECT_EQ(plan["arm_unreachable_point"], -1);
+  ASSERT_EQ(run_cli("track " + (out / "contour.toml").string() + " --out " + t.string()).exit_code,
+            0);
+  double worst = INFINITY;
+  for (const Joints& qi : logged_q(t / "log.csv"))
+    worst = std::min(worst, arm_clearance(robot_model(s.robot), qi, s.plan.obstacles));
+  // the tracked arm leaves the planned path by millimetres at most where the lift is steepest
+  EXPECT_GE(worst, margin - 5e-3);
+  // and still tracks the bent contour closely: no lift beyond what the margin asks
+  EXPECT_LT(plan["deviation_mean_m"].get<double>(), 0.01);
+}
+
 const char* kScene = R"([plan]
 mode = "point"
 start_m = [0.45, -0.25, 0.3]

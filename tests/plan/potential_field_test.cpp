@@ -147,6 +147,48 @@ TEST(WholeArm, ClearanceAgreesWithMuJoCoCollisionDetection) {
   EXPECT_GT(touching, 300);
 }
 
+TEST(WholeArm, ToolPathClearanceIsTheArmsClearanceAtTheConfigurationsThatMadeThePath) {
+  // a smooth joint path that keeps the tool pointing down (q2 + q3 + q4 = -π/2, q5 = -π/2, the
+  // wrist 3 undoing the base's turn), its tool points by FK, and a sphere at the elbow of the
+  // middle configuration, far from the tool: IK along the points must recover the configurations,
+  // so the clearance is theirs, computed here without IK
+  const RobotModel& robot = robot_model("ur5");
+  constexpr double kHalfPi = std::numbers::pi / 2;
+  std::vector<Joints> q;
+  std::vector<Vec3> points;
+  for (int k = 0; k <= 200; ++k) {
+    const double s = k / 200.0, w = s * s * (3 - 2 * s);
+    Joints j;
+    j[0] = 0.3 + 0.9 * w;
+    j[1] = -1.9 + 0.4 * w, j[2] = 1.6 - 0.4 * w;
+    j[3] = -kHalfPi - j[1] - j[2], j[4] = -kHalfPi;
+    j[5] = 0.2 + 0.9 * w;
+    q.push_back(j);
+    points.push_back(forward_kinematics(robot, j).p);
+  }
+  const Mat3 R = forward_kinematics(robot, q[0]).R;
+  for (const Joints& j : q)
+    ASSERT_LT((forward_kinematics(robot, j).R - R).norm(), 1e-9)
+        << "the test's path turns the tool";
+  const std::vector<Obstacle> at_elbow{sphere(link_frames(robot, q[100])[2].p, 0.05)};
+  double want = INFINITY;
+  int want_at = -1;
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    const double c = arm_clearance(robot, q[k], at_elbow);
+    if (c < want) want = c, want_at = int(k);
+  }
+  ASSERT_LT(want, 0);  // the arm runs through the sphere
+  for (const Vec3& p : points) ASSERT_GT(point_clearance(at_elbow, p), 0.05);  // the tool does not
+  const ToolPathClearance got = tool_path_arm_clearance(robot, R, points, q[0], at_elbow);
+  EXPECT_NEAR(got.min_clearance_m, want, 1e-9);
+  EXPECT_EQ(got.at, want_at);
+  EXPECT_EQ(got.unreachable, -1);
+  // a point out of reach ends the walk there
+  points.push_back(Vec3(3, 0, 0.3));
+  EXPECT_EQ(tool_path_arm_clearance(robot, R, points, q[0], at_elbow).unreachable,
+            int(points.size()) - 1);
+}
+
 TEST(WholeArm, PlansPastObstaclesKeepingTheMargin) {
   const Scenario s = load_scenario("ur5-whole-arm");
   const PlanOutput out = plan(s, {});

@@ -4,6 +4,8 @@
 // the GNRON fix, gradient descent with local-minimum detection and escape, a whole-arm field in
 // joint space, and a contour-following field. Expected outcomes are PlanStatus values.
 
+#include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -106,6 +108,19 @@ double point_clearance(const std::vector<Obstacle>& obstacles, const Vec3& p);
 double arm_clearance(const RobotModel& robot, const Joints& q,
                      const std::vector<Obstacle>& obstacles);
 
+/// The whole arm's clearance along a tool path: IK at every point with the tool rotation `R`,
+/// each time the solution nearest the previous one from `seed` (as a tracked contour's reference
+/// chooses them), and arm_clearance() of each configuration. `unreachable` is the first point
+/// without a solution (-1 if none; the clearance then covers the points before it).
+struct ToolPathClearance {
+  double min_clearance_m = INFINITY;
+  int at = -1;           ///< the point of the smallest clearance
+  int unreachable = -1;  ///< the first point out of reach
+};
+ToolPathClearance tool_path_arm_clearance(const RobotModel& robot, const Mat3& R,
+                                          const std::vector<Vec3>& points, const Joints& seed,
+                                          const std::vector<Obstacle>& obstacles);
+
 /// Whole-arm planning in joint space from q_start to q_goal: attraction towards q_goal, repulsion
 /// (Khatib, range influence_m) from the obstacles acting on the closest point of every link's
 /// capsule, mapped to the joints through that point's positional Jacobian.
@@ -126,6 +141,9 @@ PlanResult plan_whole_arm(const RobotModel& robot, const FieldParameters& field,
 /// the solver's iterations over all stations. Throws Error(BadInput) if k_a is not positive.
 struct ContourFollowResult {
   PlanResult plan;
+  /// The whole arm along the bent contour (tool_path_arm_clearance), where the scene has a robot;
+  /// the contour fitness holds it to the margin as it holds the tool.
+  std::optional<ToolPathClearance> arm;
   double deviation_max_m = 0, deviation_mean_m = 0;  ///< distance of the path from the contour
   double equilibrium_residual_max_m = 0;             ///< worst |F|/k_a over the stations [m]
   double equilibrium_tolerance_m = 0;                ///< the tolerance it was solved to [m]

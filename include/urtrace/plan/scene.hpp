@@ -35,7 +35,9 @@ struct PlanScene {
   Vec3 start = Vec3::Zero(), goal = Vec3::Zero();
   Joints q_start = Joints::Zero(), q_goal = Joints::Zero();  ///< whole arm
   std::optional<Contour> contour;                            ///< contour mode
-  const RobotModel* robot = nullptr;                         ///< whole arm
+  const RobotModel* robot = nullptr;      ///< whole arm, and the arm along a bent contour
+  Mat3 tool_rotation = Mat3::Identity();  ///< contour mode: the tool along the bent contour
+  Joints contour_seed = Joints::Zero();   ///< contour mode: the IK seed of its first point
 };
 
 /// What the scene is built from besides the spec: the robot and tool orientation (whole arm),
@@ -63,7 +65,9 @@ ScenePlan plan_scene(const PlanScene& scene, const FieldParameters& field);
 /// point and whole-arm: L/L0 + 0.1·turning/π + 100·max(0, margin − c_min)/margin, plus 10 +
 /// 10·e/L0 if the goal is not reached (L path length, L0 straight distance, c_min the smallest
 /// clearance, e the final error); contour: deviation_mean/margin + 100·max(0, margin −
-/// c_min)/margin, plus 100 unless every station converged outside the obstacles.
+/// c_min)/margin, c_min the smaller of the tool's and the whole arm's clearance along the bent
+/// contour, plus 100 unless every station converged outside the obstacles and every point is in
+/// reach.
 double apf_fitness(const PlanResult& plan, double straight_m, double margin_m);
 double contour_fitness(const ContourFollowResult& result, double margin_m);
 
