@@ -141,9 +141,15 @@ std::string printable(std::string_view text) {
 }
 
 std::string format_double(double v) {
+  std::string s;
+  append_double(s, v);
+  return s;
+}
+
+void append_double(std::string& out, double v) {
   char buf[32];
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
+  out.append(buf, r.ptr);
 }
 
 std::string format_number(double v, int digits) {

@@ -99,10 +99,15 @@ int rollout_steps(const Reference& reference, const RolloutSettings& settings) {
 
 namespace {
 std::atomic<long long> steps_done{0};
+thread_local long long steps_done_here = 0;
 }  // namespace
 
 long long rollout_steps_done() {
   return steps_done.load(std::memory_order_relaxed);
+}
+
+long long rollout_steps_done_on_this_thread() {
+  return steps_done_here;
 }
 
 RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, const Reference& ref,
@@ -209,6 +214,7 @@ RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, cons
   }
 
   steps_done.fetch_add(k, std::memory_order_relaxed);
+  steps_done_here += k;
   result.end_time_s = k * dt;
   result.metrics = metrics.finish(result.status == RolloutStatus::Completed, k, steps, dt);
   return result;

@@ -600,29 +600,53 @@ double thread_cpu_seconds() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
-double bare_step_seconds() {
-  // the rollout's own torques replayed through a bare mj_step loop (as bench_rollout does), the
-  // median of five replays of the 2.5 s line, in this thread's CPU time (a core another process
-  // holds for a while does not inflate it)
-  const Scenario s = load_scenario("paper-linear");
-  const PreparedTrack prepared = prepare_track(s, ControllerKind::Pdc);
-  const TrackRun run = run_track(prepared, s, scenario_gains(s, ControllerKind::Pdc), true);
-  const mjModel& m = *prepared.model;
-  const MjDataPtr data = make_data(m);
-  std::vector<double> times;
-  for (int rep = 0; rep < 5; ++rep) {
-    mj_resetData(&m, data.get());
-    for (int j = 0; j < 6; ++j) data->qpos[j] = prepared.reference.q.front()[j];
-    mj_forward(&m, data.get());
-    const double t0 = thread_cpu_seconds();
+// The floor's bare mj_step: the torques of a rollout of the 2.5 s line replayed through a bare
+// mj_step loop (as bench_rollout does), in the thread's CPU time (a core another process holds
+// for a while does not inflate it). Probed at the start and again before every part, on the
+// worker's thread while the other workers run theirs, so the floor sees the machine as the parts
+// saw it (two rollouts at once each run slower than one alone); the floor takes the median.
+class BareStepProbe {
+ public:
+  BareStepProbe()
+      : scenario_(load_scenario("paper-linear")),
+        prepared_(prepare_track(scenario_, ControllerKind::Pdc)) {
+    const TrackRun run =
+        run_track(prepared_, scenario_, scenario_gains(scenario_, ControllerKind::Pdc), true);
     for (int r = 0; r < run.log.rows; ++r) {
-      for (int j = 0; j < 6; ++j) data->ctrl[j] = run.log.row(r)[25 + j];
+      Joints tau;
+      for (int j = 0; j < 6; ++j) tau[j] = run.log.row(r)[25 + j];
+      torques_.push_back(tau);
+    }
+  }
+
+  /// Seconds of one bare mj_step over `steps` replayed steps (at most the rollout's).
+  double measure(int steps) const {
+    const mjModel& m = *prepared_.model;
+    const MjDataPtr data = make_data(m);
+    mj_resetData(&m, data.get());
+    for (int j = 0; j < 6; ++j) data->qpos[j] = prepared_.reference.q.front()[j];
+    mj_forward(&m, data.get());
+    const int n = std::min<int>(steps, int(torques_.size()));
+    const double t0 = thread_cpu_seconds();
+    for (int r = 0; r < n; ++r) {
+      for (int j = 0; j < 6; ++j) data->ctrl[j] = torques_[std::size_t(r)][j];
       mj_step(&m, data.get());
     }
-    times.push_back((thread_cpu_seconds() - t0) / run.log.rows);
+    return (thread_cpu_seconds() - t0) / n;
   }
-  std::sort(times.begin(), times.end());
-  return times[2];
+
+  int steps() const { return int(torques_.size()); }
+
+ private:
+  Scenario scenario_;
+  PreparedTrack prepared_;
+  std::vector<Joints> torques_;
+};
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? NAN : n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
 }
 
 }  // namespace
@@ -668,7 +692,9 @@ PaperResult run_paper_study(const PaperRequest& request) {
       ++result.parts_skipped;
     }
   }
-  const double bare_step_s = bare_step_seconds();
+  const BareStepProbe probe;
+  std::vector<double> bare_probes;  // under the mutex once the workers run
+  for (int rep = 0; rep < 5; ++rep) bare_probes.push_back(probe.measure(probe.steps()));
   const long long steps_before = rollout_steps_done();
   const double cpu_before = cpu_seconds();
   const auto t0 = Clock::now();
@@ -724,6 +750,12 @@ PaperResult run_paper_study(const PaperRequest& request) {
       running[p.name] = 0;
       report(p.name);
       lock.unlock();
+      {
+        // 1 000 bare steps (2 ms) before each part: the floor's bare mj_step over the run
+        const double bare = probe.measure(1000);
+        const std::lock_guard<std::mutex> g(mutex);
+        bare_probes.push_back(bare);
+      }
       PartRun pr;
       pr.stop = request.stop;
       pr.progress = [&, name = p.name](double f) {
@@ -734,6 +766,10 @@ PaperResult run_paper_study(const PaperRequest& request) {
       json record;
       std::exception_ptr error;
       const auto start = Clock::now();
+      // a part runs on this thread alone (its tuning with one thread), so the thread's CPU time
+      // and rollout steps are the part's
+      const double cpu_start = thread_cpu_seconds();
+      const long long steps_start = rollout_steps_done_on_this_thread();
       try {
         const fs::path dir = parts_dir / p.name;
         ensure_directory(dir);
@@ -744,6 +780,8 @@ PaperResult run_paper_study(const PaperRequest& request) {
                     {"dir", "parts/" + p.name},
                     {"command", p.command},
                     {"seconds", std::chrono::duration<double>(Clock::now() - start).count()},
+                    {"cpu_s", thread_cpu_seconds() - cpu_start},
+                    {"rollout_steps", rollout_steps_done_on_this_thread() - steps_start},
                     {"depends_on", p.deps},
                     {"extra", extra}};
           write_file_atomic(dir / "part.json", record.dump(2) + "\n");
@@ -772,17 +810,49 @@ PaperResult run_paper_study(const PaperRequest& request) {
     for (int i = 0; i < cores; ++i) pool.emplace_back(worker);
     for (auto& t : pool) t.join();
   }
+  // this run's figures join those of the earlier runs into DIR (a resumed study is timed whole)
+  const bool complete = !failure && !interrupted && !stopped() && done.size() == parts.size();
+  const json this_run = {
+      {"wall_s", std::chrono::duration<double>(Clock::now() - t0).count()},
+      {"rollout_steps", rollout_steps_done() - steps_before},
+      {"bare_step_s", median_of(bare_probes)},
+      {"bare_step_probes", bare_probes.size()},
+      {"bare_step_min_s", *std::min_element(bare_probes.begin(), bare_probes.end())},
+      {"bare_step_max_s", *std::max_element(bare_probes.begin(), bare_probes.end())},
+      {"cpu_s", cpu_seconds() - cpu_before},
+      {"cores", cores},
+      {"parts_run", result.parts_run},
+      {"parts_skipped", result.parts_skipped},
+      {"complete", complete}};
+  const fs::path runs_file = root / "study-runs.json";
+  json runs = json::array();
+  if (request.resume && fs::exists(runs_file)) {
+    const json old = json::parse(read_file(runs_file));
+    if (old.is_object() && old.contains("runs") && old["runs"].is_array()) runs = old["runs"];
+  }
+  runs.push_back(this_run);
+  write_file_atomic(runs_file, json{{"runs", runs}}.dump(2) + "\n");
   if (failure) std::rethrow_exception(failure);
-  if (interrupted || stopped() || done.size() != parts.size()) {
+  if (!complete) {
     result.interrupted = true;
     return result;
   }
-  const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   paper::StudyTiming timing;
-  timing.wall_s = wall_s;
-  timing.rollout_steps = rollout_steps_done() - steps_before;
-  timing.bare_step_s = bare_step_s;
-  timing.cpu_s = cpu_seconds() - cpu_before;
+  for (const json& r : runs) {
+    const double steps = r.value("rollout_steps", 0.0), bare = r.value("bare_step_s", 0.0);
+    timing.wall_s += r.value("wall_s", 0.0);
+    timing.cpu_s += r.value("cpu_s", 0.0);
+    timing.rollout_steps += r.value("rollout_steps", 0LL);
+    timing.floor_s += steps * bare / std::max(1, r.value("cores", 1));
+    timing.bare_cpu_s += steps * bare;
+    timing.core_seconds += r.value("wall_s", 0.0) * std::max(1, r.value("cores", 1));
+  }
+  timing.runs = int(runs.size());
+  timing.this_run_wall_s = this_run["wall_s"].get<double>();
+  timing.bare_step_s = this_run["bare_step_s"].get<double>();
+  timing.bare_step_min_s = this_run["bare_step_min_s"].get<double>();
+  timing.bare_step_max_s = this_run["bare_step_max_s"].get<double>();
+  timing.bare_step_probes = int(bare_probes.size());
   timing.cores = cores;
   timing.parts_run = result.parts_run;
   timing.parts_skipped = result.parts_skipped;

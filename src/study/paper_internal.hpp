@@ -12,13 +12,21 @@
 
 namespace urtrace::paper {
 
+/// The study's time over every run into its directory (a resumed study sums its runs).
 struct StudyTiming {
   double wall_s = 0;
-  long long rollout_steps = 0;  ///< mj_step calls of the rollouts this run made
-  double bare_step_s = 0;       ///< one bare mj_step, measured at the start of the run
-  double cpu_s = 0;  ///< this process's user + system time over the same span (all threads)
+  double floor_s = 0;           ///< Σ over the runs of rollout_steps × bare_step_s ÷ cores
+  long long rollout_steps = 0;  ///< mj_step calls of the rollouts the runs made
+  double bare_step_s = 0;       ///< one bare mj_step, this run's median probe
+  double bare_step_min_s = 0, bare_step_max_s = 0;  ///< this run's fastest and slowest probe
+  int bare_step_probes = 0;
+  double bare_cpu_s = 0;    ///< Σ over the runs of rollout_steps × their bare_step_s
+  double cpu_s = 0;         ///< the runs' user + system time (all threads)
+  double core_seconds = 0;  ///< Σ over the runs of wall_s × cores
+  double this_run_wall_s = 0;
+  int runs = 1;
   int cores = 1;
-  int parts_run = 0, parts_skipped = 0;
+  int parts_run = 0, parts_skipped = 0;  ///< in this run
 };
 
 /// Writes DIR/tables, DIR/figures and, last, DIR/study.json from the parts' run directories and

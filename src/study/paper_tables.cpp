@@ -3,6 +3,7 @@
 // and study.json, the index `urtrace report` renders.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -349,7 +350,8 @@ json deviations() {
        d("Eq. 19 replaced", "the APF fitness of eq. 19",
          "point mode L/L0 + 0.1 turning/pi + 100 max(0, margin - c_min)/margin (+10 + 10 e/L0 "
          "if the goal is not reached); contour mode deviation_mean/margin + the clearance "
-         "penalty (+100 unless every station converged)",
+         "penalty of the tool and of the whole arm along the bent contour (IK at every point; "
+         "+100 unless every station converged and every point is in reach)",
          "tuned intensities (Table 7) are not comparable in value; smoothness is judged by the "
          "bending energy, which the fitness does not contain"),
        d("The GNRON factor", "U = k_r/rho_s + 1/2 k_a rho_g^2 + sum k_o/rho_i",
@@ -1168,16 +1170,35 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   st.table("deviations", "Where urtrace departs from the paper", "and what follows from it",
            "urtrace paper --out DIR", dt);
   Table pt;
-  pt.header = {"name", "kind", "dir", "seconds", "command"};
+  pt.header = {"name", "kind", "dir", "seconds", "cpu_s", "rollout_steps", "command"};
   for (const json& p : parts)
-    pt.rows.push_back(
-        {p["name"], p["kind"], p["dir"], num(p["seconds"].get<double>()), p["command"]});
+    pt.rows.push_back({p["name"], p["kind"], p["dir"], num(p["seconds"].get<double>()),
+                       num(p.value("cpu_s", 0.0)), num(p.value("rollout_steps", 0.0)),
+                       p["command"]});
   st.table("parts", "Every part of the study",
            "its run directory, its time and the command that "
            "reproduces it",
            "urtrace paper --out DIR", pt);
 
-  const double floor_s = double(timing.rollout_steps) * timing.bare_step_s / timing.cores;
+  // where the CPU went: each kind of part's CPU time against a bare mj_step per simulated step
+  Table kt;
+  kt.header = {"kind", "parts", "cpu_s", "rollout_steps", "cpu_ratio"};
+  {
+    std::map<std::string, std::array<double, 3>> by_kind;  // parts, cpu_s, steps
+    for (const json& p : parts) {
+      auto& k = by_kind[p["kind"].get<std::string>()];
+      k[0] += 1, k[1] += p.value("cpu_s", 0.0), k[2] += p.value("rollout_steps", 0.0);
+    }
+    for (const auto& [kind, k] : by_kind)
+      kt.rows.push_back({kind, num(k[0]), num(k[1]), num(k[2]),
+                         k[2] > 0 ? num(k[1] / (k[2] * timing.bare_step_s)) : ""});
+  }
+  st.table("timing-by-kind", "Where the study's CPU time went",
+           "each kind of part's CPU time (its thread's) and simulated steps; cpu_ratio is its CPU "
+           "per simulated step against a bare mj_step",
+           "urtrace paper --out DIR", kt);
+
+  const double floor_s = timing.floor_s;
   json study = {
       {"kind", "paper-study"},
       {"urtrace_version", URTRACE_VERSION},
@@ -1203,21 +1224,27 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
         {"ratio", floor_s > 0 ? timing.wall_s / floor_s : 0.0},
         {"rollout_steps", timing.rollout_steps},
         {"bare_step_s", timing.bare_step_s},
+        {"bare_step_min_s", timing.bare_step_min_s},
+        {"bare_step_max_s", timing.bare_step_max_s},
+        {"bare_step_probes", timing.bare_step_probes},
         {"cpu_s", timing.cpu_s},
-        {"cpu_utilisation",
-         timing.wall_s > 0 ? timing.cpu_s / (timing.wall_s * timing.cores) : 0.0},
-        {"cpu_ratio", timing.rollout_steps > 0
-                          ? timing.cpu_s / (double(timing.rollout_steps) * timing.bare_step_s)
-                          : 0.0},
+        {"cpu_utilisation", timing.core_seconds > 0 ? timing.cpu_s / timing.core_seconds : 0.0},
+        {"cpu_ratio", timing.bare_cpu_s > 0 ? timing.cpu_s / timing.bare_cpu_s : 0.0},
         {"cores", timing.cores},
+        {"runs", timing.runs},
+        {"this_run_wall_s", timing.this_run_wall_s},
         {"parts_run", timing.parts_run},
         {"parts_skipped", timing.parts_skipped},
         {"floor_definition",
-         "rollout_steps (mj_step calls of this run's rollouts) x bare_step_s (one bare mj_step "
-         "replaying a rollout's torques, in thread CPU time, measured at the start) / cores; "
-         "cpu_utilisation = cpu_s / (wall_s x cores), below 1 where the parts waited or other "
-         "processes held the cores; cpu_ratio = cpu_s / (rollout_steps x bare_step_s), the "
-         "study's CPU per simulated step against a bare mj_step"}}},
+         "summed over the runs into this directory (study-runs.json; a resumed study is timed "
+         "whole): rollout_steps (mj_step calls of the runs' rollouts) x bare_step_s (one bare "
+         "mj_step replaying a rollout's torques, in thread CPU time: the median of 5 probes of "
+         "2 500 steps at the start and one of 1 000 before every part, on the part's thread "
+         "while the others run) / cores; cpu_utilisation = cpu_s / (wall_s x cores), below 1 where "
+         "the "
+         "parts waited or other processes held the cores; cpu_ratio = cpu_s / (rollout_steps x "
+         "bare_step_s), the study's CPU per simulated step against a bare mj_step; parts_run and "
+         "parts_skipped are this run's"}}},
       {"parts", parts},
       {"tables", st.tables},
       {"figures", st.figures},

@@ -205,7 +205,7 @@ std::string log_csv(const RolloutLog& log) {
     const double* row = log.row(r);
     for (std::size_t c = 0; c < cols.size(); ++c) {
       if (c) out += ',';
-      out += format_double(row[c]);
+      append_double(out, row[c]);
     }
     out += '\n';
   }

@@ -88,6 +88,29 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
     EXPECT_EQ(testing::file_text(dir / "figures" / (std::string(f) + ".csv")),
               testing::file_text(cut / "figures" / (std::string(f) + ".csv")))
         << f;
+
+  // the resumed study is timed whole: both runs, summed, in study-runs.json and the timing
+  const nlohmann::json whole = study["timing"];
+  EXPECT_EQ(whole["runs"], 1);
+  EXPECT_EQ(whole["wall_s"], whole["this_run_wall_s"]);
+  const nlohmann::json timing = testing::read_json(cut / "study.json")["timing"];
+  const nlohmann::json runs = testing::read_json(cut / "study-runs.json")["runs"];
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0]["complete"], false);
+  EXPECT_EQ(runs[1]["complete"], true);
+  EXPECT_EQ(timing["runs"], 2);
+  const long long steps0 = runs[0]["rollout_steps"], steps1 = runs[1]["rollout_steps"];
+  EXPECT_GT(steps0, 0);
+  EXPECT_EQ(timing["rollout_steps"].get<long long>(), steps0 + steps1);
+  EXPECT_DOUBLE_EQ(timing["wall_s"].get<double>(),
+                   runs[0]["wall_s"].get<double>() + runs[1]["wall_s"].get<double>());
+  EXPECT_EQ(timing["this_run_wall_s"], runs[1]["wall_s"]);
+  // the same study in two runs simulates at least the uninterrupted run's steps (a generation
+  // cut short is run again, none is skipped), the second run alone fewer
+  EXPECT_GE(steps0 + steps1, whole["rollout_steps"].get<long long>());
+  EXPECT_LT(steps1, whole["rollout_steps"].get<long long>());
+  // and the copy resumed after the first run counts that run too
+  EXPECT_EQ(testing::read_json(copy / "study.json")["timing"]["runs"], 2);
 }
 
 TEST(CliPaper, BadFlagsExitTwoNamingThem) {

@@ -106,17 +106,22 @@ inline int check_tables_against_parts(const std::filesystem::path& dir) {
   return checked;
 }
 
-/// The tables of two study directories, equal file by file (parts.csv without its seconds).
+/// The tables of two study directories, equal file by file, but for the times (seconds and CPU)
+/// in parts.csv and timing-by-kind.csv.
 inline void expect_same_tables(const std::filesystem::path& a, const std::filesystem::path& b) {
   for (const auto& e : std::filesystem::directory_iterator(a / "tables")) {
     const std::string name = e.path().filename().string();
-    if (name == "parts.csv") {
+    if (name == "parts.csv" || name == "timing-by-kind.csv") {
       auto ra = read_csv_cells(e.path()), rb = read_csv_cells(b / "tables" / name);
-      ASSERT_EQ(ra.size(), rb.size());
+      ASSERT_EQ(ra.size(), rb.size()) << name;
+      ASSERT_FALSE(ra.empty()) << name;
+      const std::vector<std::string> header = ra[0];
       for (std::size_t r = 0; r < ra.size(); ++r) {
-        ASSERT_EQ(ra[r].size(), rb[r].size());
-        ra[r][3] = rb[r][3] = "";  // seconds
-        EXPECT_EQ(ra[r], rb[r]);
+        ASSERT_EQ(ra[r].size(), rb[r].size()) << name;
+        for (std::size_t c = 0; c < header.size(); ++c)
+          if (r > 0 && (header[c] == "seconds" || header[c] == "cpu_s" || header[c] == "cpu_ratio"))
+            ra[r][c] = rb[r][c] = "";
+        EXPECT_EQ(ra[r], rb[r]) << name;
       }
       continue;
     }

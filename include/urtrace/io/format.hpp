@@ -46,6 +46,9 @@ std::string printable(std::string_view text);
 /// Shortest round-trip decimal text of `v` (for CSV cells).
 std::string format_double(double v);
 
+/// The same text appended to `out` (a log of millions of cells builds no temporary strings).
+void append_double(std::string& out, double v);
+
 /// `v` with `digits` significant digits (%g), for messages.
 std::string format_number(double v, int digits = 6);
 

@@ -48,6 +48,10 @@ struct RolloutResult {
 /// timing floor counts them.
 long long rollout_steps_done();
 
+/// The same count for the rollouts the calling thread has made: a study part that runs on one
+/// thread measures its own steps with it.
+long long rollout_steps_done_on_this_thread();
+
 /// Number of control steps of a rollout over `reference` with `settings`.
 int rollout_steps(const Reference& reference, const RolloutSettings& settings);
 
