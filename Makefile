@@ -47,11 +47,18 @@ build: configure
 test-release: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
+# Under the sanitizers three of the release run's long rollout-bound cases are left out: the
+# tuned and the tracked contour plans (the contour field and the arm's clearance along a tool path
+# run sanitized in ContourField's and WholeArm's tests) and Ctrl-C during a full tuning (resume
+# runs sanitized in CliTune's other tests), so that `make test` stays within CI's 30 minutes.
+# The release run keeps them all.
+SANITIZE_SKIP ?= CliTune.CtrlCCheckpoints|CliPlan.TheTunedContourField|CliPlan.TheTrackedArmKeeps
+
 test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study'
+	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study' -E '$(SANITIZE_SKIP)'
 
 # one build at a time, even under make -j
 test:

@@ -619,25 +619,31 @@ class BareStepProbe {
     }
   }
 
-  /// Seconds of one bare mj_step over `steps` replayed steps (at most the rollout's).
-  double measure(int steps) const {
+  /// A worker's own data to probe with (kept, so that a probe finds its memory mapped).
+  MjDataPtr make_probe_data() const { return make_data(*prepared_.model); }
+
+  /// Seconds of one bare mj_step over `steps` replayed steps (at most the rollout's less the
+  /// warm-up), after kWarmUp untimed ones.
+  double measure(mjData& data, int steps) const {
     const mjModel& m = *prepared_.model;
-    const MjDataPtr data = make_data(m);
-    mj_resetData(&m, data.get());
-    for (int j = 0; j < 6; ++j) data->qpos[j] = prepared_.reference.q.front()[j];
-    mj_forward(&m, data.get());
-    const int n = std::min<int>(steps, int(torques_.size()));
+    mj_resetData(&m, &data);
+    for (int j = 0; j < 6; ++j) data.qpos[j] = prepared_.reference.q.front()[j];
+    mj_forward(&m, &data);
+    const int n = std::min<int>(steps, int(torques_.size()) - kWarmUp);
+    const auto step = [&](int r) {
+      for (int j = 0; j < 6; ++j) data.ctrl[j] = torques_[std::size_t(r)][j];
+      mj_step(&m, &data);
+    };
+    for (int r = 0; r < kWarmUp; ++r) step(r);
     const double t0 = thread_cpu_seconds();
-    for (int r = 0; r < n; ++r) {
-      for (int j = 0; j < 6; ++j) data->ctrl[j] = torques_[std::size_t(r)][j];
-      mj_step(&m, data.get());
-    }
+    for (int r = kWarmUp; r < kWarmUp + n; ++r) step(r);
     return (thread_cpu_seconds() - t0) / n;
   }
 
   int steps() const { return int(torques_.size()); }
 
  private:
+  static constexpr int kWarmUp = 100;
   Scenario scenario_;
   PreparedTrack prepared_;
   std::vector<Joints> torques_;
@@ -694,7 +700,11 @@ PaperResult run_paper_study(const PaperRequest& request) {
   }
   const BareStepProbe probe;
   std::vector<double> bare_probes;  // under the mutex once the workers run
-  for (int rep = 0; rep < 5; ++rep) bare_probes.push_back(probe.measure(probe.steps()));
+  {
+    const MjDataPtr data = probe.make_probe_data();
+    for (int rep = 0; rep < 5; ++rep) bare_probes.push_back(probe.measure(*data, probe.steps()));
+  }
+  const double bare_at_start_s = median_of(bare_probes);  // alone: no part runs yet
   const long long steps_before = rollout_steps_done();
   const double cpu_before = cpu_seconds();
   const auto t0 = Clock::now();
@@ -727,6 +737,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
   };
   const auto stopped = [&] { return request.stop && request.stop->load(); };
   const auto worker = [&] {
+    const MjDataPtr probe_data = probe.make_probe_data();
     std::unique_lock<std::mutex> lock(mutex);
     for (;;) {
       const Part* next = nullptr;
@@ -752,7 +763,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
       lock.unlock();
       {
         // 1 000 bare steps (2 ms) before each part: the floor's bare mj_step over the run
-        const double bare = probe.measure(1000);
+        const double bare = probe.measure(*probe_data, 1000);
         const std::lock_guard<std::mutex> g(mutex);
         bare_probes.push_back(bare);
       }
@@ -817,6 +828,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
       {"rollout_steps", rollout_steps_done() - steps_before},
       {"bare_step_s", median_of(bare_probes)},
       {"bare_step_probes", bare_probes.size()},
+      {"bare_step_alone_s", bare_at_start_s},
       {"bare_step_min_s", *std::min_element(bare_probes.begin(), bare_probes.end())},
       {"bare_step_max_s", *std::max_element(bare_probes.begin(), bare_probes.end())},
       {"cpu_s", cpu_seconds() - cpu_before},
@@ -853,6 +865,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
   timing.bare_step_min_s = this_run["bare_step_min_s"].get<double>();
   timing.bare_step_max_s = this_run["bare_step_max_s"].get<double>();
   timing.bare_step_probes = int(bare_probes.size());
+  timing.bare_step_alone_s = bare_at_start_s;
   timing.cores = cores;
   timing.parts_run = result.parts_run;
   timing.parts_skipped = result.parts_skipped;

@@ -20,9 +20,10 @@ struct StudyTiming {
   double bare_step_s = 0;       ///< one bare mj_step, this run's median probe
   double bare_step_min_s = 0, bare_step_max_s = 0;  ///< this run's fastest and slowest probe
   int bare_step_probes = 0;
-  double bare_cpu_s = 0;    ///< Σ over the runs of rollout_steps × their bare_step_s
-  double cpu_s = 0;         ///< the runs' user + system time (all threads)
-  double core_seconds = 0;  ///< Σ over the runs of wall_s × cores
+  double bare_step_alone_s = 0;  ///< this run's 5 probes at the start, before any part runs
+  double bare_cpu_s = 0;         ///< Σ over the runs of rollout_steps × their bare_step_s
+  double cpu_s = 0;              ///< the runs' user + system time (all threads)
+  double core_seconds = 0;       ///< Σ over the runs of wall_s × cores
   double this_run_wall_s = 0;
   int runs = 1;
   int cores = 1;

@@ -1227,6 +1227,7 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
         {"bare_step_min_s", timing.bare_step_min_s},
         {"bare_step_max_s", timing.bare_step_max_s},
         {"bare_step_probes", timing.bare_step_probes},
+        {"bare_step_alone_s", timing.bare_step_alone_s},
         {"cpu_s", timing.cpu_s},
         {"cpu_utilisation", timing.core_seconds > 0 ? timing.cpu_s / timing.core_seconds : 0.0},
         {"cpu_ratio", timing.bare_cpu_s > 0 ? timing.cpu_s / timing.bare_cpu_s : 0.0},
@@ -1239,8 +1240,10 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
          "summed over the runs into this directory (study-runs.json; a resumed study is timed "
          "whole): rollout_steps (mj_step calls of the runs' rollouts) x bare_step_s (one bare "
          "mj_step replaying a rollout's torques, in thread CPU time: the median of 5 probes of "
-         "2 500 steps at the start and one of 1 000 before every part, on the part's thread "
-         "while the others run) / cores; cpu_utilisation = cpu_s / (wall_s x cores), below 1 where "
+         "2 400 steps at the start and one of 1 000 before every part, on the part's thread "
+         "while the others run, each after 100 untimed steps on data the thread keeps; "
+         "bare_step_alone_s is the start's alone) / cores; cpu_utilisation = cpu_s / (wall_s x "
+         "cores), below 1 where "
          "the "
          "parts waited or other processes held the cores; cpu_ratio = cpu_s / (rollout_steps x "
          "bare_step_s), the study's CPU per simulated step against a bare mj_step; parts_run and "
