@@ -77,6 +77,10 @@ void run_export(const ExportOptions& o) {
                   << micro(f.contour_error_between_max_m) << " (straight joint lines "
                   << micro(f.contour_error_linear_max_m) << "); resampling "
                   << format_number(f.resampling_error_max_rad, 3) << " rad; "
+                  << (source.obstacles.empty()
+                          ? std::string()
+                          : "arm clearance min " + format_number(f.arm_clearance_min_m * 1e3, 4) +
+                                " mm; ")
                   << (o.check_only ? std::string("nothing written (--check-only)")
                                    : "-> " + o.out + " (+ .summary.json)")
                   << "\n";

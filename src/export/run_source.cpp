@@ -350,6 +350,11 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
         src.start_q = bent.start_q ? *bent.start_q : prepared.reference.q.front();
         src.contour = prepared.contour;
         src.name = bent.name;
+        src.obstacles = bent.plan.obstacles;
+        if (src.obstacles.empty()) try {  // a bent contour written before it kept them
+            src.obstacles = scenario_of(summary, dir).plan.obstacles;
+          } catch (const Error&) {
+          }
       } else if (mode == "whole-arm") {
         src.run_kind = "plan whole-arm";
         std::vector<std::string> names;
@@ -363,6 +368,7 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
         try {  // the scenario's own start, where it declares one and still loads
           const Scenario s = scenario_of(summary, dir);
           src.robot = s.robot;
+          src.obstacles = s.plan.obstacles;
           if (s.start_q) src.start_q = *s.start_q;
         } catch (const Error&) {
         }
@@ -377,6 +383,7 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
     src.run_kind = summary.contains("tuning") ? "tune" : "track";
     const Scenario s = scenario_of(summary, dir);
     src.robot = s.robot;
+    src.obstacles = s.plan.obstacles;
     const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
     const auto& rec = summary.at("reference");
     src.start_q = joints_from(rec.at("start_q_rad"),

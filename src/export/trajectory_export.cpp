@@ -10,6 +10,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/plan/potential_field.hpp"
 #include "urtrace/robot/kinematics.hpp"
 #include "urtrace/version.hpp"
 
@@ -327,6 +328,19 @@ ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
       data->qvel[j] = dq[j];
       data->qacc[j] = ddq[j];
     }
+    // the whole arm clear of the run's obstacles
+    if (!source.obstacles.empty()) {
+      const double c = arm_clearance(robot, q, source.obstacles);
+      if (c < f.arm_clearance_min_m) f.arm_clearance_min_m = c, f.arm_clearance_min_at_s = t;
+      if (!(c > 0)) {
+        std::string name;
+        for (const Obstacle& o : source.obstacles)
+          if (name.empty() && !(arm_clearance(robot, q, {o}) > 0)) name = o.name;
+        throw_infeasible("export refused: " + at_time(t) + "the arm touches obstacle '" + name +
+                         "' (clearance " + format_number(c * 1e3, 4) +
+                         " mm): the run's scenario places it there");
+      }
+    }
     mj_inverse(&plant, data.get());
     for (int j = 0; j < 6; ++j) {
       const double tau = data->qfrc_inverse[j];
@@ -504,6 +518,11 @@ ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
                 {"jerk_rad_s3", joints_json(f.jerk_peak)},
                 {"torque_Nm", joints_json(f.torque_peak)}};
   j["resampling_error_max_rad"] = f.resampling_error_max_rad;
+  j["arm_clearance"] = {
+      {"obstacles", source.obstacles.size()},
+      {"min_m", nullable(f.arm_clearance_min_m)},
+      {"at_s",
+       source.obstacles.empty() ? nlohmann::json() : nlohmann::json(f.arm_clearance_min_at_s)}};
   j["contour_error"] = {{"set_points_max_m", nullable(f.contour_error_set_points_max_m)},
                         {"set_points_mean_m", nullable(f.contour_error_set_points_mean_m)},
                         {"between_max_m", nullable(f.contour_error_between_max_m)},

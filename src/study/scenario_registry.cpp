@@ -47,8 +47,7 @@ std::string scenario_with_polyline(const Scenario& s, const std::vector<Vec3>& p
                                    double duration_s) {
   toml::table doc = toml::parse(s.text, s.source);
   doc.erase("contour");
-  doc.erase("plan");
-  doc.erase("obstacles");
+  doc.erase("plan");  // its obstacles stay: an export of the bent contour's track checks the arm
   doc.insert_or_assign("name", s.name + "-bent");
   doc.insert_or_assign(
       "description",

@@ -3,8 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "support.hpp"
+#include "urtrace/plan/potential_field.hpp"
+#include "urtrace/study/scenario.hpp"
 
 namespace urtrace {
 namespace {
@@ -85,6 +89,57 @@ TEST(CliExport, ThePlanWholeArmPathExportsAndHoldsNoSimulation) {
       run_cli("export " + dir.string() + " --format csv --trajectory simulated --check-only");
   EXPECT_EQ(sim.exit_code, 2);
   EXPECT_NE(sim.out.find("holds no simulated trajectory"), std::string::npos) << sim.out;
+}
+
+// the set-points' joint angles of an exported CSV (a comment line, a header, then rows)
+std::vector<Joints> exported_q(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string line, cell;
+  std::getline(in, line);  // "# urtrace ... export of ..."
+  std::getline(in, line);  // t_s,q1_rad,...
+  std::vector<Joints> q;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    for (std::stringstream ss(line); std::getline(ss, cell, ',');) row.push_back(std::stod(cell));
+    Joints r;
+    for (int j = 0; j < 6; ++j) r[j] = row.at(1 + j);
+    q.push_back(r);
+  }
+  return q;
+}
+
+TEST(CliExport, AnArmThatWouldHitTheRunsObstacleIsRefusedAndTheBentContourPasses) {
+  // PDC-PID on paper-pdc-apf's circle ignoring the sphere drives the arm through it: refused,
+  // naming the obstacle, and nothing written
+  const fs::path ignore = fresh_dir("export_ignore");
+  ASSERT_EQ(run_cli("track paper-pdc-apf --quiet --out " + ignore.string()).exit_code, 0);
+  const fs::path refused = scratch_dir() / "ignore.csv";
+  const CliRun r = run_cli("export " + ignore.string() + " --format csv --out " + refused.string());
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_NE(r.out.find("the arm touches obstacle 'sphere'"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(refused));
+
+  // the plan's bent contour keeps it clear: the summary's smallest clearance (over the followed
+  // signal) lies at or below every set-point's, recomputed here from the exported file
+  const fs::path plan = fresh_dir("export_bent");
+  ASSERT_EQ(run_cli("plan paper-pdc-apf --quiet --out " + plan.string()).exit_code, 0);
+  const fs::path out = scratch_dir() / "bent.csv";
+  const CliRun e = run_cli("export " + plan.string() + " --format csv --out " + out.string());
+  ASSERT_EQ(e.exit_code, 0) << e.out;
+  const nlohmann::json s = read_json(out.string() + ".summary.json");
+  EXPECT_EQ(s["arm_clearance"]["obstacles"], 1);
+  const Scenario sc = load_scenario("paper-pdc-apf");
+  double at_points = INFINITY;
+  for (const Joints& q : exported_q(out))
+    at_points = std::min(at_points, arm_clearance(robot_model(sc.robot), q, sc.plan.obstacles));
+  const double reported = s["arm_clearance"]["min_m"].get<double>();
+  EXPECT_LE(reported, at_points + 1e-12);
+  EXPECT_GT(reported, at_points - 1e-3);  // 8 checks a period: within a millimetre
+  EXPECT_GE(reported, sc.plan.descent.margin_m);
+
+  // the bent contour keeps the obstacles, so an export of its track is checked the same way
+  EXPECT_EQ(load_scenario((plan / "contour.toml").string()).plan.obstacles.size(), 1u);
+  EXPECT_NE(e.out.find("arm clearance min"), std::string::npos) << e.out;
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 // into the files its drivers take (URScript servoj, ROS JointTrajectory as YAML, ROS 1 bag and
 // ROS 2 MCAP, CSV). Everything here is file-free except write_export() and load_run().
 
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "urtrace/path/contour.hpp"
+#include "urtrace/plan/obstacles.hpp"
 #include "urtrace/robot/mjcf.hpp"
 #include "urtrace/robot/robot_model.hpp"
 
@@ -50,6 +52,8 @@ struct ExportSource {
   Joints start_q = Joints::Zero();  ///< the run's declared start configuration
   std::optional<Contour> contour;   ///< none for a whole-arm path
   std::string timing;               ///< how the trajectory was timed (for a plan's path)
+  /// The run's scenario's obstacles: the whole arm must stay clear of them (none: not checked).
+  std::vector<Obstacle> obstacles;
 };
 
 /// Limits, rates and output settings of an export. Defaults: reference/ur5.md §1.5-1.6 and
@@ -121,13 +125,18 @@ struct ExportFigures {
   double contour_error_between_max_m = 0, contour_error_between_mean_m = 0;
   double contour_error_linear_max_m = 0;
   bool has_contour = false;
+  /// The whole arm's smallest clearance from the source's obstacles on the followed signal
+  /// (infinite without obstacles), and when.
+  double arm_clearance_min_m = INFINITY, arm_clearance_min_at_s = 0;
 };
 
 /// Checks `points` as a robot would run them and throws Error(Infeasible) naming the first
 /// offence in time (time, joint, value and limit): the start configuration, position limits, a
 /// jump between set-points or a hidden 2π wrap, speed, acceleration, jerk and inverse-dynamics
 /// torque (MuJoCo mj_inverse on `plant` with the payload) on the followed signal, the last
-/// set-point at rest. Returns the figures, including the contour error against `source.contour`.
+/// set-point at rest, and the whole arm's capsules clear of `source.obstacles` (no contact).
+/// Returns the figures, including the contour error against `source.contour` and the arm's
+/// clearance.
 ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
                                const ExportSource& source, const SetPoints& points,
                                const ExportSettings& settings);
