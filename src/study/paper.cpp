@@ -657,6 +657,22 @@ double median_of(std::vector<double> v) {
 
 }  // namespace
 
+namespace {
+
+// a file of the study directory that an earlier run wrote, read back on --resume
+json read_study_file(const fs::path& file, const char* what) {
+  try {
+    json j = json::parse(read_file(file));
+    if (!j.is_object()) throw_bad_input(file.string() + ": " + what + " is not a JSON object");
+    return j;
+  } catch (const json::exception& e) {
+    throw_bad_input(file.string() + ": " + what + " is not valid JSON (" + e.what() +
+                    "): remove it, or run the study into another directory");
+  }
+}
+
+}  // namespace
+
 PaperResult run_paper_study(const PaperRequest& request) {
   request.validate();
   const PaperBudget budget = request.budget();
@@ -675,11 +691,22 @@ PaperResult run_paper_study(const PaperRequest& request) {
                             {"step_duration_s", budget.step_duration_s}};
   const fs::path settings_file = root / "study-settings.json";
   if (request.resume && fs::exists(settings_file)) {
-    const json old = json::parse(read_file(settings_file));
-    if (old["budgets"] != budget_json)
+    const json old = read_study_file(settings_file, "the study's settings");
+    if (old.value("budgets", json()) != budget_json)
       throw_bad_setting("resume", "resume: " + root.string() + " was run with the budgets " +
-                                      old["budgets"].dump() + ", not " + budget_json.dump() +
-                                      " (--quick or not must match)");
+                                      old.value("budgets", json()).dump() + ", not " +
+                                      budget_json.dump() + " (--quick or not must match)");
+  }
+  // the earlier runs into DIR, read before anything runs: this run's figures join them
+  const fs::path runs_file = root / "study-runs.json";
+  json runs = json::array();
+  if (request.resume && fs::exists(runs_file)) {
+    const json old = read_study_file(runs_file, "the study's runs");
+    if (!old.contains("runs") || !old["runs"].is_array())
+      throw_bad_input(runs_file.string() +
+                      ": the study's runs lack their 'runs' array: remove the file, or run the "
+                      "study into another directory");
+    runs = old["runs"];
   }
   ensure_directory(root);
   write_file_atomic(settings_file, json{{"budgets", budget_json}}.dump(2) + "\n");
@@ -694,7 +721,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
   for (const Part& p : parts) {
     const fs::path marker = parts_dir / p.name / "part.json";
     if (request.resume && fs::exists(marker)) {
-      records[p.name] = json::parse(read_file(marker));
+      records[p.name] = read_study_file(marker, "a finished part's record");
       ++result.parts_skipped;
     }
   }
@@ -836,12 +863,6 @@ PaperResult run_paper_study(const PaperRequest& request) {
       {"parts_run", result.parts_run},
       {"parts_skipped", result.parts_skipped},
       {"complete", complete}};
-  const fs::path runs_file = root / "study-runs.json";
-  json runs = json::array();
-  if (request.resume && fs::exists(runs_file)) {
-    const json old = json::parse(read_file(runs_file));
-    if (old.is_object() && old.contains("runs") && old["runs"].is_array()) runs = old["runs"];
-  }
   runs.push_back(this_run);
   write_file_atomic(runs_file, json{{"runs", runs}}.dump(2) + "\n");
   if (failure) std::rethrow_exception(failure);

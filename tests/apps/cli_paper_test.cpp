@@ -6,6 +6,8 @@
 
 #include <filesystem>
 
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include "../study/paper_checks.hpp"
@@ -111,6 +113,16 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
   EXPECT_LT(steps1, whole["rollout_steps"].get<long long>());
   // and the copy resumed after the first run counts that run too
   EXPECT_EQ(testing::read_json(copy / "study.json")["timing"]["runs"], 2);
+
+  // a damaged file of the directory is named before anything runs, and the study is left as it was
+  std::ofstream(copy / "study-runs.json") << "{\"runs\": [";
+  const std::string before = testing::file_text(copy / "study.json");
+  const auto damaged = run_cli("paper --quick --resume --quiet --out " + copy.string());
+  EXPECT_EQ(damaged.exit_code, 2) << damaged.out;
+  EXPECT_NE(damaged.out.find("study-runs.json: the study's runs is not valid JSON"),
+            std::string::npos)
+      << damaged.out;
+  EXPECT_EQ(testing::file_text(copy / "study.json"), before);
 }
 
 TEST(CliPaper, BadFlagsExitTwoNamingThem) {
