@@ -47,12 +47,14 @@ build: configure
 test-release: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
-# Under the sanitizers three of the release run's long rollout-bound cases are left out: the
-# tuned and the tracked contour plans (the contour field and the arm's clearance along a tool path
-# run sanitized in ContourField's and WholeArm's tests) and Ctrl-C during a full tuning (resume
-# runs sanitized in CliTune's other tests), so that `make test` stays within CI's 30 minutes.
+# Under the sanitizers four of the release run's long cases are left out: the tuned and the
+# tracked contour plans (the contour field and the arm's clearance along a tool path run sanitized
+# in ContourField's and WholeArm's tests), the bent contour's export (its corner rounding takes
+# minutes unoptimised; the export's arm check runs sanitized in the refusal test) and Ctrl-C during
+# a full tuning (resume runs sanitized in CliTune's other tests), so that `make test` stays within
+# CI's 30 minutes.
 # The release run keeps them all.
-SANITIZE_SKIP ?= CliTune.CtrlCCheckpoints|CliPlan.TheTunedContourField|CliPlan.TheTrackedArmKeeps
+SANITIZE_SKIP ?= CliTune.CtrlCCheckpoints|CliPlan.TheTunedContourField|CliPlan.TheTrackedArmKeeps|CliExport.TheBentContourKeeps
 
 test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF

@@ -108,7 +108,7 @@ std::vector<Joints> exported_q(const fs::path& csv) {
   return q;
 }
 
-TEST(CliExport, AnArmThatWouldHitTheRunsObstacleIsRefusedAndTheBentContourPasses) {
+TEST(CliExport, AnArmThatWouldHitTheRunsObstacleIsRefusedNamingIt) {
   // PDC-PID on paper-pdc-apf's circle ignoring the sphere drives the arm through it: refused,
   // naming the obstacle, and nothing written
   const fs::path ignore = fresh_dir("export_ignore");
@@ -118,9 +118,11 @@ TEST(CliExport, AnArmThatWouldHitTheRunsObstacleIsRefusedAndTheBentContourPasses
   EXPECT_EQ(r.exit_code, 3) << r.out;
   EXPECT_NE(r.out.find("the arm touches obstacle 'sphere'"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(refused));
+}
 
-  // the plan's bent contour keeps it clear: the summary's smallest clearance (over the followed
-  // signal) lies at or below every set-point's, recomputed here from the exported file
+TEST(CliExport, TheBentContourKeepsTheArmClearAtEverySetPoint) {
+  // the plan's bent contour keeps the arm clear: the summary's smallest clearance (over the
+  // followed signal) lies at or below every set-point's, recomputed here from the exported file
   const fs::path plan = fresh_dir("export_bent");
   ASSERT_EQ(run_cli("plan paper-pdc-apf --quiet --out " + plan.string()).exit_code, 0);
   const fs::path out = scratch_dir() / "bent.csv";
