@@ -23,6 +23,7 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/json.hpp"
+#include "urtrace/metrics/statistics.hpp"
 #include "urtrace/plan/potential_field.hpp"
 #include "urtrace/robot/kinematics.hpp"
 #include "urtrace/sim/rollout.hpp"
@@ -649,12 +650,6 @@ class BareStepProbe {
   std::vector<Joints> torques_;
 };
 
-double median_of(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n == 0 ? NAN : n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
-}
-
 }  // namespace
 
 namespace {
@@ -731,7 +726,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
     const MjDataPtr data = probe.make_probe_data();
     for (int rep = 0; rep < 5; ++rep) bare_probes.push_back(probe.measure(*data, probe.steps()));
   }
-  const double bare_at_start_s = median_of(bare_probes);  // alone: no part runs yet
+  const double bare_at_start_s = median(bare_probes);  // alone: no part runs yet
   const long long steps_before = rollout_steps_done();
   const double cpu_before = cpu_seconds();
   const auto t0 = Clock::now();
@@ -853,7 +848,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
   const json this_run = {
       {"wall_s", std::chrono::duration<double>(Clock::now() - t0).count()},
       {"rollout_steps", rollout_steps_done() - steps_before},
-      {"bare_step_s", median_of(bare_probes)},
+      {"bare_step_s", median(bare_probes)},
       {"bare_step_probes", bare_probes.size()},
       {"bare_step_alone_s", bare_at_start_s},
       {"bare_step_min_s", *std::min_element(bare_probes.begin(), bare_probes.end())},
