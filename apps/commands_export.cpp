@@ -5,6 +5,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "commands.hpp"
@@ -16,7 +17,8 @@ namespace urtrace::cli {
 namespace {
 
 struct ExportOptions {
-  std::string run, format, out, trajectory = "desired", payload_com, topic;
+  std::string run, format, out, trajectory = "desired", payload_com;
+  std::optional<std::string> topic;  // given (even empty) or the settings' default
   bool check_only = false;
   ExportSettings settings;
 };
@@ -61,16 +63,17 @@ void run_export(const ExportOptions& o) {
           const auto v = parse_number_list("--payload-com", o.payload_com, 3);
           s.payload_com_m = Vec3(v[0], v[1], v[2]);
         }
-        if (!o.topic.empty()) s.topic = o.topic;
+        if (o.topic) s.topic = *o.topic;
         s.validate();
         const ExportFormat format = parse_export_format(o.format);
         const TrajectoryChoice choice = parse_trajectory_choice(o.trajectory);
+        if (!o.check_only) check_export_destination(o.out, run_inputs(o.run));
         const ExportSource source = load_run(o.run, choice, s);
         const ExportResult r = export_trajectory(source, format, s);
         if (!o.check_only) write_export(o.out, r);
         const ExportFigures& f = r.figures;
-        std::cout << source.run_kind << " '" << source.name << "' " << to_string(choice) << " -> "
-                  << to_string(format) << ": " << f.set_points << " set-points at "
+        std::cout << source.run_kind << " '" << printable(source.name) << "' " << to_string(choice)
+                  << " -> " << to_string(format) << ": " << f.set_points << " set-points at "
                   << s.robot_rate_hz << " Hz (" << format_number(f.duration_s) << " s), "
                   << r.content.size() << " bytes, checks passed; contour error at set-points max "
                   << micro(f.contour_error_set_points_max_m) << ", between them max "
@@ -82,7 +85,7 @@ void run_export(const ExportOptions& o) {
                           : "arm clearance min " + format_number(f.arm_clearance_min_m * 1e3, 4) +
                                 " mm; ")
                   << (o.check_only ? std::string("nothing written (--check-only)")
-                                   : "-> " + o.out + " (+ .summary.json)")
+                                   : "-> " + printable(o.out) + " (+ .summary.json)")
                   << "\n";
       },
       export_flags());

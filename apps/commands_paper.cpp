@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/report/report.hpp"
 #include "urtrace/study/paper.hpp"
 
@@ -60,12 +61,11 @@ void add_paper_commands(CLI::App& app) {
                    std::isfinite(left) ? std::to_string(long(std::lround(left))).c_str() : "?",
                    part.c_str());
     };
-    const PaperResult out = [&] {
-      const SigintFlag sigint;
-      r.stop = sigint.flag();
+    // the request's errors by the flag that set the field
+    const auto flagged = [](auto&& call) {
       return naming_flags([&] {
         try {
-          return run_paper_study(r);
+          return call();
         } catch (const Error& e) {
           if (e.field() == "seeds") throw e.renamed("--seeds");
           if (e.field() == "cores") throw e.renamed("--cores");
@@ -73,7 +73,15 @@ void add_paper_commands(CLI::App& app) {
           throw;
         }
       });
+    };
+    flagged([&] { return (r.validate(), 0); });  // refused before the directory is taken
+    RunDirectory dir(o->out, "paper");           // one study at a time in a directory
+    const PaperResult out = [&] {
+      const SigintFlag sigint;
+      r.stop = sigint.flag();
+      return flagged([&] { return run_paper_study(r); });
     }();
+    dir.commit();
     if (out.interrupted)
       throw Error(ErrorKind::Interrupted,
                   "interrupted after " + std::to_string(out.parts_run + out.parts_skipped) +

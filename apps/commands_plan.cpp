@@ -74,6 +74,8 @@ void add_plan_commands(CLI::App& app) {
                 j["status"].get<std::string>().c_str(), j["path_length_m"].get<double>(),
                 j["min_clearance_m"].get<double>(), j["final_error_m"].get<double>(),
                 printable(o->out).c_str());
+    if (j.contains("detail"))
+      std::printf("  %s\n", printable(j["detail"].get<std::string>()).c_str());
   });
 }
 

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 
 #include <CLI/CLI.hpp>
 
@@ -64,6 +65,9 @@ int main(int argc, char** argv) {
     return report(e.what(), 2);
   } catch (const urtrace::Error& e) {
     return report(e.what(), e.exit_code());
+  } catch (const std::filesystem::filesystem_error& e) {
+    // a path the user gave that the system refuses (a symlink loop, no permission): their input
+    return report(e.what(), 2);
   } catch (const std::exception& e) {
     return report(std::string("internal error: ") + e.what(), 1);
   }

@@ -81,6 +81,7 @@ add_library(urtrace
   study/paper.cpp
   study/paper_tables.cpp
   io/format.cpp
+  io/json.cpp
   io/run_directory.cpp
   report/csv.cpp
   report/page.cpp

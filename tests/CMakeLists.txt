@@ -28,8 +28,10 @@ urtrace_test(test_export export/export_test.cpp)
 urtrace_test(test_apps apps/cli_kinematics_test.cpp apps/cli_track_test.cpp apps/cli_tune_test.cpp
              apps/cli_plan_test.cpp apps/cli_export_test.cpp)
 add_dependencies(test_apps urtrace_cli)
-# issue 13's cases: every refusal, checkpoint damage and run-directory hazard, through the CLI
-urtrace_test(test_reliability reliability/cli_reliability_test.cpp)
+# issues 13 and 18: every refusal, checkpoint damage, run-directory hazard, injection through a
+# user string and run file of the wrong kind, through the CLI
+urtrace_test(test_reliability reliability/cli_reliability_test.cpp
+             reliability/cli_reliability_round2_test.cpp)
 add_dependencies(test_reliability urtrace_cli)
 
 # the export read back by real clients (Debian's genpy and rosbag, npm's @mcap/core and
@@ -97,5 +99,6 @@ add_test(NAME report_browser
          COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:urtrace_cli> -DNODE=${URTRACE_NODE}
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/report_browser
                  -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cjs
+                 -DHOSTILE=${CMAKE_CURRENT_SOURCE_DIR}/report/hostile.toml
                  -DSTUDY=ON -P ${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cmake)
 set_tests_properties(report_browser PROPERTIES LABELS browser TIMEOUT 600)

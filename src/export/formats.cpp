@@ -515,7 +515,9 @@ std::string mcap(const SetPoints& p, const ExportSettings& s) {
 }  // namespace
 
 std::string format_set_points(const SetPoints& points, ExportFormat format,
-                              const ExportSettings& settings, const std::string& header) {
+                              const ExportSettings& settings, const std::string& header_text) {
+  // the header is a one-line comment in every text format: nothing in it may end the line
+  const std::string header = comment_text(header_text);
   switch (format) {
     case ExportFormat::UrScript:
       return urscript(points, settings, header);

@@ -8,9 +8,12 @@
 #include <map>
 #include <sstream>
 
+#include "urtrace/control/reference.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/export/trajectory_export.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/robot/kinematics.hpp"
 #include "urtrace/study/track.hpp"
 
@@ -21,19 +24,32 @@ namespace fs = std::filesystem;
 
 nlohmann::json read_summary(const fs::path& dir) {
   const fs::path file = dir / "summary.json";
-  if (!fs::is_regular_file(file))
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw_bad_input(dir.string() + ": not a urtrace run directory (" +
+                    (file_kind(dir) == "missing" ? std::string("it does not exist")
+                                                 : "it is " + file_kind(dir)) +
+                    ")");
+  if (!fs::exists(file, ec) && file_kind(file) == "missing")
     throw_bad_input(dir.string() + ": not a urtrace run directory (no summary.json)");
-  try {
-    return nlohmann::json::parse(read_file(file));
-  } catch (const nlohmann::json::exception& e) {
-    throw_bad_input(file.string() + ": not valid JSON: " + e.what());
-  }
+  const nlohmann::json j = read_json_file(file.string());
+  if (!j.is_object()) throw_bad_input(file.string() + ": not a JSON object");
+  return j;
 }
 
-// the named numeric columns of a CSV file with a header row
-std::vector<std::vector<double>> read_columns(const fs::path& file,
+// a file of the run, checked against the hash its summary records
+std::string read_run_file(const fs::path& dir, const nlohmann::json& summary,
+                          const std::string& name, ExportSource& src) {
+  const std::string text = read_file(dir / name);
+  check_run_file(dir, summary, name, text);
+  src.inputs.push_back(dir / name);
+  return text;
+}
+
+// the named numeric columns of a CSV text with a header row, every cell a finite number
+std::vector<std::vector<double>> read_columns(const std::string& text, const fs::path& file,
                                               const std::vector<std::string>& names) {
-  std::istringstream in(read_file(file));
+  std::istringstream in(text);
   std::string line;
   std::getline(in, line);
   std::vector<std::string> header;
@@ -66,29 +82,86 @@ std::vector<std::vector<double>> read_columns(const fs::path& file,
     for (std::size_t c = 0; c < names.size(); ++c) {
       if (index[c] >= static_cast<int>(cells.size()))
         throw_bad_input(file.string() + ":" + std::to_string(row) + ": too few columns");
-      columns[c].push_back(cells[index[c]]);
+      const double v = cells[index[c]];
+      if (!std::isfinite(v))
+        throw_bad_input(file.string() + ":" + std::to_string(row) + ": " + names[c] + " = " +
+                        format_double(v) + " is not a finite number");
+      columns[c].push_back(v);
     }
   }
   return columns;
 }
 
-Joints joints_from(const nlohmann::json& j, const std::string& what) {
-  if (!j.is_array() || j.size() != 6) throw_bad_input(what + ": expected six numbers");
+Joints joints_from(const nlohmann::json& doc, const std::string& pointer, const std::string& file) {
+  const nlohmann::json& j = json_field(doc, pointer, file);
+  if (!j.is_array() || j.size() != 6)
+    throw_bad_input(file + ": " + pointer + ": expected six numbers");
   Joints q;
-  for (int i = 0; i < 6; ++i) q[i] = j[i].get<double>();
+  for (int i = 0; i < 6; ++i) q[i] = json_number(doc, pointer + "/" + std::to_string(i), file);
   return q;
 }
 
-Scenario scenario_of(const nlohmann::json& summary, const fs::path& dir) {
-  const auto& s = summary.at("scenario");
-  const std::string source = s.at("source").get<std::string>();
-  if (source == "built-in") return load_scenario(s.at("name").get<std::string>());
-  // a scenario file: as the run named it, else beside the run directory
-  if (fs::exists(source)) return load_scenario(source);
-  const fs::path beside = dir / fs::path(source).filename();
-  if (fs::exists(beside)) return load_scenario(beside.string());
-  throw_bad_input((dir / "summary.json").string() + ": the run's scenario file '" + source +
-                  "' is not found (needed to rebuild its reference)");
+// every sample within the robot's joint range and speed limit, and no step between two samples
+// faster than the joint can move: a damaged log is refused by row, whatever row it is
+void check_samples(const SampledTrajectory& t, const RobotModel& robot, const fs::path& file) {
+  for (std::size_t i = 0; i < t.q.size(); ++i)
+    for (int j = 0; j < 6; ++j) {
+      const std::string at = file.string() + ":" + std::to_string(i + 2) + ": ";
+      if (i > 0 && std::abs(t.q[i][j] - t.q[i - 1][j]) > 1.01 * robot.speed_max[j] * t.dt_s + 1e-9)
+        throw_bad_input(at + "q" + std::to_string(j + 1) + "_rad = " + format_number(t.q[i][j]) +
+                        " is " + format_number(std::abs(t.q[i][j] - t.q[i - 1][j])) +
+                        " rad from the row before, more than the joint moves in " +
+                        format_number(t.dt_s) + " s at its speed limit " +
+                        format_number(robot.speed_max[j]) + " rad/s");
+      if (t.q[i][j] < robot.q_min[j] || t.q[i][j] > robot.q_max[j])
+        throw_bad_input(at + "q" + std::to_string(j + 1) + "_rad = " + format_number(t.q[i][j]) +
+                        " lies outside the joint's range [" + format_number(robot.q_min[j]) + ", " +
+                        format_number(robot.q_max[j]) + "] rad");
+      if (std::abs(t.dq[i][j]) > robot.speed_max[j])
+        throw_bad_input(
+            at + "dq" + std::to_string(j + 1) + "_rad_s = " + format_number(t.dq[i][j]) +
+            " exceeds the joint's speed limit " + format_number(robot.speed_max[j]) + " rad/s");
+    }
+}
+
+// the run's scenario: the built-in it names, or its file (at the absolute path the run recorded,
+// else beside the run directory), whose text must be the one the run was made from
+Scenario scenario_of(const nlohmann::json& summary, const fs::path& dir, ExportSource& src) {
+  const std::string file = (dir / "summary.json").string();
+  const std::string source = json_string(summary, "/scenario/source", file);
+  const nlohmann::json& hash_field = json_field(summary, "/scenario", file);
+  if (!hash_field.contains("text_fnv1a64"))
+    throw_bad_input(file +
+                    ": /scenario/text_fnv1a64: missing (a run written before urtrace "
+                    "recorded its scenario's hash): re-run it to export it");
+  const std::string hash = json_string(summary, "/scenario/text_fnv1a64", file);
+  const auto matching = [&](const Scenario& s, const std::string& where) {
+    if (text_fnv1a64(s.text) != hash)
+      throw_bad_input(where + ": is not the scenario the run was made from (" + file +
+                      " records text_fnv1a64 " + hash + ", this text " + text_fnv1a64(s.text) +
+                      "): edited since; re-run the run with it, or restore it");
+    return s;
+  };
+  if (source == "built-in") {
+    const std::string name = json_string(summary, "/scenario/name", file);
+    return matching(load_scenario(name), "built-in scenario '" + name + "'");
+  }
+  std::vector<fs::path> candidates;
+  if (summary["scenario"].contains("path"))
+    candidates.push_back(json_string(summary, "/scenario/path", file));
+  else if (fs::path(source).is_absolute())
+    candidates.push_back(source);
+  candidates.push_back(dir / fs::path(source).filename());
+  for (const fs::path& c : candidates) {
+    std::error_code ec;
+    if (!fs::exists(c, ec)) continue;
+    const std::string text = read_file(c);
+    src.inputs.push_back(c);
+    return matching(parse_scenario(text, c.string()), c.string());
+  }
+  throw_bad_input(file + ": the run's scenario file '" + source + "' is not found at " +
+                  candidates.front().string() + " nor beside the run directory (needed to " +
+                  "rebuild its reference)");
 }
 
 // cubic spline y(x) through (x_i, y_i): natural (zero second derivative at the ends) or clamped
@@ -327,104 +400,122 @@ SampledTrajectory rounded_contour_motion(const Scenario& bent, const ExportSetti
 
 }  // namespace
 
+std::vector<fs::path> run_inputs(const fs::path& dir) {
+  const nlohmann::json summary = read_summary(dir);
+  std::vector<fs::path> inputs{dir / "summary.json"};
+  if (const auto it = summary.find("files_fnv1a64"); it != summary.end() && it->is_object())
+    for (const auto& [name, hash] : it->items())
+      if (fs::path(name).filename() == name) inputs.push_back(dir / name);
+  if (const auto sc = summary.find("scenario"); sc != summary.end() && sc->is_object()) {
+    for (const char* key : {"path", "source"})
+      if (sc->contains(key) && (*sc)[key].is_string() && (*sc)[key] != "built-in") {
+        const fs::path p = (*sc)[key].get<std::string>();
+        inputs.push_back(p);
+        inputs.push_back(dir / p.filename());
+      }
+  }
+  return inputs;
+}
+
 ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
                       const ExportSettings& settings) {
   settings.validate();
   const nlohmann::json summary = read_summary(dir);
+  const std::string file = (dir / "summary.json").string();
   ExportSource src;
   src.choice = choice;
-  try {
-    src.name = summary.at("scenario").at("name").get<std::string>();
-    if (summary.contains("mode")) {
-      const std::string mode = summary.at("mode").get<std::string>();
-      if (choice == TrajectoryChoice::Simulated)
-        throw_bad_input(
-            dir.string() + ": a plan run holds no simulated trajectory" +
-            (mode == "contour" ? "; track its contour.toml and export that run" : std::string()));
-      if (mode == "contour") {
-        src.run_kind = "plan contour";
-        const Scenario bent = load_scenario((dir / "contour.toml").string());
-        const PreparedTrack prepared = prepare_track(bent, ControllerKind::Tdc);
-        src.robot = bent.robot;
-        src.trajectory = rounded_contour_motion(bent, settings, src.timing);
-        src.start_q = bent.start_q ? *bent.start_q : prepared.reference.q.front();
-        src.contour = prepared.contour;
-        src.name = bent.name;
-        src.obstacles = bent.plan.obstacles;
-        if (src.obstacles.empty()) try {  // a bent contour written before it kept them
-            src.obstacles = scenario_of(summary, dir).plan.obstacles;
-          } catch (const Error&) {
-          }
-      } else if (mode == "whole-arm") {
-        src.run_kind = "plan whole-arm";
-        std::vector<std::string> names;
-        for (int j = 1; j <= 6; ++j) names.push_back("q" + std::to_string(j) + "_rad");
-        const auto cols = read_columns(dir / "path.csv", names);
-        std::vector<Joints> nodes(cols[0].size());
-        for (std::size_t i = 0; i < nodes.size(); ++i)
-          for (int j = 0; j < 6; ++j) nodes[i][j] = cols[j][i];
-        if (nodes.size() < 2) throw_bad_input((dir / "path.csv").string() + ": fewer than 2 rows");
-        src.start_q = nodes.front();
-        try {  // the scenario's own start, where it declares one and still loads
-          const Scenario s = scenario_of(summary, dir);
-          src.robot = s.robot;
-          src.obstacles = s.plan.obstacles;
-          if (s.start_q) src.start_q = *s.start_q;
-        } catch (const Error&) {
-        }
-        src.trajectory = time_joint_path(nodes, robot_model(src.robot), settings, src.timing);
-      } else {
-        throw_bad_input(dir.string() + ": a plan of mode '" + mode +
-                        "' has no joint trajectory (export whole-arm or contour plans)");
-      }
-      return src;
-    }
-    // track or tune: the reference rebuilt from the scenario, checked against the summary
-    src.run_kind = summary.contains("tuning") ? "tune" : "track";
-    const Scenario s = scenario_of(summary, dir);
-    src.robot = s.robot;
-    src.obstacles = s.plan.obstacles;
-    const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
-    const auto& rec = summary.at("reference");
-    src.start_q = joints_from(rec.at("start_q_rad"),
-                              (dir / "summary.json").string() + ": reference.start_q_rad");
-    const int samples = rec.at("samples").get<int>();
-    if (samples != prepared.reference.samples() ||
-        (prepared.reference.q.front() - src.start_q).cwiseAbs().maxCoeff() > 1e-9)
-      throw_bad_input((dir / "summary.json").string() + ": scenario '" + s.name +
-                      "' no longer gives the run's reference (" +
-                      std::to_string(prepared.reference.samples()) + " samples against " +
-                      std::to_string(samples) + ", or another start); re-run it");
-    src.contour = prepared.contour;
-    if (choice == TrajectoryChoice::Desired) {
-      src.trajectory.dt_s = prepared.reference.dt_s;
-      src.trajectory.q = prepared.reference.q;
-      src.trajectory.dq = prepared.reference.dq;
-    } else {
-      std::vector<std::string> names{"t_s"};
+  src.inputs.push_back(dir / "summary.json");
+  src.name = json_string(summary, "/scenario/name", file);
+  if (summary.contains("mode")) {
+    const std::string mode = json_string(summary, "/mode", file);
+    if (choice == TrajectoryChoice::Simulated)
+      throw_bad_input(
+          dir.string() + ": a plan run holds no simulated trajectory" +
+          (mode == "contour" ? "; track its contour.toml and export that run" : std::string()));
+    if (json_string(summary, "/status", file) != "reached")
+      throw_bad_input(file + ": the plan's status is '" + json_string(summary, "/status", file) +
+                      "', not 'reached': only a plan that reached its goal clear of every "
+                      "obstacle is exported");
+    if (mode == "contour") {
+      src.run_kind = "plan contour";
+      const std::string text = read_run_file(dir, summary, "contour.toml", src);
+      const Scenario bent = parse_scenario(text, (dir / "contour.toml").string());
+      const PreparedTrack prepared = prepare_track(bent, ControllerKind::Tdc);
+      src.robot = bent.robot;
+      src.trajectory = rounded_contour_motion(bent, settings, src.timing);
+      src.start_q = bent.start_q ? *bent.start_q : prepared.reference.q.front();
+      src.contour = prepared.contour;
+      src.name = bent.name;
+      src.obstacles = bent.plan.obstacles;
+    } else if (mode == "whole-arm") {
+      src.run_kind = "plan whole-arm";
+      std::vector<std::string> names;
       for (int j = 1; j <= 6; ++j) names.push_back("q" + std::to_string(j) + "_rad");
-      for (int j = 1; j <= 6; ++j) names.push_back("dq" + std::to_string(j) + "_rad_s");
-      const auto cols = read_columns(dir / "log.csv", names);
-      const std::size_t n = cols[0].size();
-      if (n < 2) throw_bad_input((dir / "log.csv").string() + ": fewer than 2 rows");
-      const double dt = cols[0][1] - cols[0][0];
-      for (std::size_t i = 0; i < n; ++i)
-        if (std::abs(cols[0][i] - cols[0][0] - static_cast<double>(i) * dt) > 1e-9)
-          throw_bad_input((dir / "log.csv").string() + ": row " + std::to_string(i + 2) + ": t_s " +
-                          format_double(cols[0][i]) + " is off the grid of " + format_double(dt) +
-                          " s");
-      src.trajectory.dt_s = std::round(dt * 1e9) / 1e9;
-      src.trajectory.q.resize(n);
-      src.trajectory.dq.resize(n);
-      for (std::size_t i = 0; i < n; ++i)
-        for (int j = 0; j < 6; ++j) {
-          src.trajectory.q[i][j] = cols[1 + j][i];
-          src.trajectory.dq[i][j] = cols[7 + j][i];
-        }
+      const auto cols =
+          read_columns(read_run_file(dir, summary, "path.csv", src), dir / "path.csv", names);
+      std::vector<Joints> nodes(cols[0].size());
+      for (std::size_t i = 0; i < nodes.size(); ++i)
+        for (int j = 0; j < 6; ++j) nodes[i][j] = cols[j][i];
+      if (nodes.size() < 2) throw_bad_input((dir / "path.csv").string() + ": fewer than 2 rows");
+      const Scenario s = scenario_of(summary, dir, src);
+      src.robot = s.robot;
+      src.obstacles = s.plan.obstacles;
+      src.start_q = s.start_q ? *s.start_q : nodes.front();
+      src.trajectory = time_joint_path(nodes, robot_model(src.robot), settings, src.timing);
+    } else {
+      throw_bad_input(dir.string() + ": a plan of mode '" + printable(mode) +
+                      "' has no joint trajectory (export whole-arm or contour plans)");
     }
-  } catch (const nlohmann::json::exception& e) {
-    throw_bad_input((dir / "summary.json").string() + ": " + e.what());
+    return src;
   }
+  // track or tune: the reference rebuilt from the scenario, checked against the summary
+  src.run_kind = summary.contains("tuning") ? "tune" : "track";
+  const Scenario s = scenario_of(summary, dir, src);
+  src.robot = s.robot;
+  src.obstacles = s.plan.obstacles;
+  const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
+  src.start_q = joints_from(summary, "/reference/start_q_rad", file);
+  const long long samples = json_integer(summary, "/reference/samples", file, 2, kMaxSamples);
+  if (samples != prepared.reference.samples() ||
+      (prepared.reference.q.front() - src.start_q).cwiseAbs().maxCoeff() > 1e-9)
+    throw_bad_input(file + ": scenario '" + printable(s.name) +
+                    "' no longer gives the run's reference (" +
+                    std::to_string(prepared.reference.samples()) + " samples against " +
+                    std::to_string(samples) + ", or another start); re-run it");
+  src.contour = prepared.contour;
+  if (choice == TrajectoryChoice::Desired) {
+    src.trajectory.dt_s = prepared.reference.dt_s;
+    src.trajectory.q = prepared.reference.q;
+    src.trajectory.dq = prepared.reference.dq;
+    return src;
+  }
+  const fs::path log = dir / "log.csv";
+  std::vector<std::string> names{"t_s"};
+  for (int j = 1; j <= 6; ++j) names.push_back("q" + std::to_string(j) + "_rad");
+  for (int j = 1; j <= 6; ++j) names.push_back("dq" + std::to_string(j) + "_rad_s");
+  const auto cols = read_columns(read_run_file(dir, summary, "log.csv", src), log, names);
+  const std::size_t n = cols[0].size();
+  if (n < 2) throw_bad_input(log.string() + ": fewer than 2 rows");
+  const double dt = cols[0][1] - cols[0][0];
+  if (std::abs(dt - prepared.reference.dt_s) > 1e-9)
+    throw_bad_input(log.string() + ": row 3: the time step " + format_double(dt) +
+                    " s is not the run's " + format_double(prepared.reference.dt_s) + " s");
+  if (n > std::size_t(kMaxSamples) * 2)
+    throw_bad_input(log.string() + ": " + std::to_string(n) + " rows, more than a run logs");
+  for (std::size_t i = 0; i < n; ++i)
+    if (std::abs(cols[0][i] - cols[0][0] - static_cast<double>(i) * dt) > 1e-9)
+      throw_bad_input(log.string() + ": row " + std::to_string(i + 2) + ": t_s " +
+                      format_double(cols[0][i]) + " is off the grid of " + format_double(dt) +
+                      " s");
+  src.trajectory.dt_s = std::round(dt * 1e9) / 1e9;
+  src.trajectory.q.resize(n);
+  src.trajectory.dq.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int j = 0; j < 6; ++j) {
+      src.trajectory.q[i][j] = cols[1 + j][i];
+      src.trajectory.dq[i][j] = cols[7 + j][i];
+    }
+  check_samples(src.trajectory, robot_model(src.robot), log);
   return src;
 }
 

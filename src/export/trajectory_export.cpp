@@ -4,6 +4,7 @@
 #include "urtrace/export/trajectory_export.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -20,6 +21,71 @@ namespace {
 constexpr const char* kJointNames[6] = {"shoulder_pan_joint", "shoulder_lift_joint",
                                         "elbow_joint",        "wrist_1_joint",
                                         "wrist_2_joint",      "wrist_3_joint"};
+
+// why `name` cannot name the exported URScript function, or nullptr: a keyword of the language
+// (the controller cannot parse `def end():`), or a name the program calls or defines (it would
+// shadow it). Compared without case, so no spelling of a keyword gets through.
+const char* urscript_reserved(const std::string& name) {
+  static constexpr const char* kKeywords[] = {"def",
+                                              "sec",
+                                              "end",
+                                              "if",
+                                              "elif",
+                                              "else",
+                                              "while",
+                                              "for",
+                                              "in",
+                                              "return",
+                                              "break",
+                                              "continue",
+                                              "pass",
+                                              "halt",
+                                              "thread",
+                                              "run",
+                                              "kill",
+                                              "join",
+                                              "true",
+                                              "false",
+                                              "none",
+                                              "and",
+                                              "or",
+                                              "not",
+                                              "xor",
+                                              "is",
+                                              "global",
+                                              "local",
+                                              "struct",
+                                              "assert",
+                                              "enter_critical",
+                                              "exit_critical"};
+  static constexpr const char* kProgramNames[] = {
+      "servoj", "movej", "stopj", "textmsg", "popup", "get_steptime", "traj", "n", "i"};
+  std::string lower;
+  for (char c : name) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* k : kKeywords)
+    if (lower == k) return "a URScript keyword";
+  for (const char* k : kProgramNames)
+    if (lower == k) return "a name the exported program calls or defines";
+  return nullptr;
+}
+
+// why `topic` is not a global ROS name both ROS 1 and ROS 2 accept, or nullptr: '/' then tokens
+// of letters, digits and '_', each starting with a letter, none empty (no "//", no trailing '/'),
+// no "__" (ROS 2 reserves it)
+const char* ros_topic_fault(const std::string& topic) {
+  if (topic.empty()) return "empty";
+  if (topic[0] != '/') return "it must start with '/'";
+  if (topic.size() == 1 || topic.back() == '/') return "it must not end with '/'";
+  if (topic.find("//") != std::string::npos) return "'//' is an empty token";
+  if (topic.find("__") != std::string::npos) return "'__' is reserved";
+  for (std::size_t i = 1; i < topic.size(); ++i) {
+    const auto c = static_cast<unsigned char>(topic[i]);
+    if (topic[i - 1] == '/' && !std::isalpha(c)) return "every token must start with a letter";
+    if (!std::isalnum(c) && c != '_' && c != '/')
+      return "only letters, digits, '_' and '/' are allowed";
+  }
+  return nullptr;
+}
 
 // the quintic through (p0, v0, a0) at τ = 0 and (p1, v1, a1) at τ = h, as coefficients of τ^i
 struct Quintic {
@@ -69,6 +135,9 @@ std::vector<Joints> source_accelerations(const SampledTrajectory& s) {
 }
 
 long long source_period_ns(const SampledTrajectory& s) {
+  if (!(s.dt_s > 0 && s.dt_s <= 1))
+    throw_bad_input("trajectory: sample period " + format_number(s.dt_s) +
+                    " s is outside (0, 1] s");
   const double ns = s.dt_s * 1e9;
   const long long r = std::llround(ns);
   if (r <= 0 || std::abs(ns - static_cast<double>(r)) > 1e-6)
@@ -189,19 +258,21 @@ void ExportSettings::validate() const {
     });
   };
   if (!identifier(program_name, false))
-    throw_bad_setting("program_name", "program_name: '" + program_name +
+    throw_bad_setting("program_name", "program_name: '" + printable(program_name) +
                                           "' is not a URScript name (a letter or _, then "
                                           "letters, digits, _)");
+  if (const char* word = urscript_reserved(program_name))
+    throw_bad_setting("program_name",
+                      "program_name: '" + program_name + "' is " + word + "; choose another name");
   const bool prefix_ok = std::all_of(joint_prefix.begin(), joint_prefix.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/';
   });
   if (!prefix_ok)
-    throw_bad_setting("joint_prefix", "joint_prefix: '" + joint_prefix +
+    throw_bad_setting("joint_prefix", "joint_prefix: '" + printable(joint_prefix) +
                                           "' may hold only letters, digits, _ and /");
-  if (topic.empty() || topic[0] != '/' || !std::all_of(topic.begin(), topic.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/';
-      }))
-    throw_bad_setting("topic", "topic: '" + topic + "' is not a ROS topic name (/a/b_c)");
+  if (const char* why = ros_topic_fault(topic))
+    throw_bad_setting("topic", "topic: '" + printable(topic) + "' is not a ROS topic name (" + why +
+                                   ", as in /a/b_c)");
 }
 
 std::vector<std::string> ur_joint_names(const std::string& prefix) {
@@ -215,6 +286,9 @@ SetPoints resample(const SampledTrajectory& s, long long period_ns) {
     throw_bad_input("trajectory: needs at least two samples with positions and velocities");
   if (period_ns <= 0) throw_bad_input("period_ns: must be positive");
   const long long dt_ns = source_period_ns(s);
+  if (static_cast<double>(s.q.size() - 1) * static_cast<double>(dt_ns) > 3600e9)
+    throw_bad_input("trajectory: " + std::to_string(s.q.size()) + " samples of " +
+                    format_number(s.dt_s) + " s last more than an hour");
   const std::vector<Joints> acc = source_accelerations(s);
   const long long end_ns = (static_cast<long long>(s.q.size()) - 1) * dt_ns;
   const long long n = (end_ns + period_ns - 1) / period_ns + 1;  // to the first multiple ≥ end
@@ -545,13 +619,31 @@ ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
                        std::to_string(f.set_points) + " set-points, " +
                        format_number(f.duration_s) + " s";
   r.content = format_set_points(r.points, format, settings, header);
+  r.inputs = source.inputs;
   j["bytes"] = r.content.size();
   r.export_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_begin).count();
   j["export_s"] = r.export_s;
   return r;
 }
 
+void check_export_destination(const std::filesystem::path& out,
+                              const std::vector<std::filesystem::path>& inputs) {
+  for (const std::filesystem::path& f :
+       {out, std::filesystem::path(out.string() + ".summary.json")}) {
+    check_output_file(f, "--out");
+    const std::filesystem::path entry = output_entry(f);
+    for (const std::filesystem::path& input : inputs) {
+      std::error_code ec;
+      const std::filesystem::path resolved = std::filesystem::weakly_canonical(input, ec);
+      if (!ec && resolved == entry)
+        throw_bad_input("--out: '" + f.string() + "' is " + input.string() +
+                        ", a file of the run being exported; choose another name");
+    }
+  }
+}
+
 void write_export(const std::filesystem::path& out, const ExportResult& result) {
+  check_export_destination(out, result.inputs);
   const std::filesystem::path summary = out.string() + ".summary.json";
   write_file_atomic(out, result.content);
   try {

@@ -43,7 +43,7 @@ RunDirectory::RunDirectory(std::filesystem::path dir, const std::string& command
   // open, lock, and check that the name still is the file locked (a holder that released it may
   // have removed it in between)
   for (int attempt = 0;; ++attempt) {
-    fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+    fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC, 0644);
     if (fd_ < 0) {
       const int err = errno;
       if (created_) std::filesystem::remove(dir_, ec);
@@ -59,6 +59,16 @@ RunDirectory::RunDirectory(std::filesystem::path dir, const std::string& command
     }
     struct stat a {
     }, b{};
+    if (::fstat(fd_, &a) == 0 && (!S_ISREG(a.st_mode) || a.st_nlink != 1)) {
+      // a hard link to another file (or a FIFO, a device) at the lock's name: writing the
+      // holder's name would truncate what it points to
+      ::close(fd_);
+      fd_ = -1;
+      throw_bad_setting(
+          "out", flag + ": '" + lock.string() + "' is not urtrace's lock file (" +
+                     (S_ISREG(a.st_mode) ? "a file with another hard link" : file_kind(lock)) +
+                     "): remove it");
+    }
     if (::fstat(fd_, &a) == 0 && ::lstat(lock.c_str(), &b) == 0 && a.st_ino == b.st_ino &&
         a.st_dev == b.st_dev)
       break;
@@ -80,14 +90,56 @@ RunDirectory::RunDirectory(std::filesystem::path dir, const std::string& command
   for (const auto& e : std::filesystem::directory_iterator(dir_, ec))
     if (is_temporary_name(e.path().filename().string()) && e.is_regular_file(ec))
       std::filesystem::remove(e.path(), ec);
+  // where a run writes a file, nothing else may stand (refused now, not after the work)
+  for (const char* name : kRunFileNames) {
+    const std::string kind = file_kind(dir_ / name);
+    if (kind != "missing" && kind != "a regular file" && kind != "a symbolic link") {
+      release();
+      throw_bad_setting("out", flag + ": '" + (dir_ / name).string() + "' is " + kind +
+                                   ", where the run writes a file: remove it or choose another "
+                                   "directory");
+    }
+  }
 }
 
 RunDirectory::~RunDirectory() {
+  release();
+}
+
+void RunDirectory::release() {
   if (fd_ < 0) return;
   std::error_code ec;
   std::filesystem::remove(dir_ / kLockName, ec);
   ::close(fd_);
+  fd_ = -1;
   if (created_ && !committed_) std::filesystem::remove(dir_, ec);  // only if it is empty
+}
+
+void write_run_files(const std::filesystem::path& dir, const std::vector<RunFile>& files,
+                     nlohmann::json summary) {
+  begin_run_outputs(dir);
+  nlohmann::json hashes = nlohmann::json::object();
+  for (const RunFile& f : files) {
+    write_file_atomic(dir / f.name, f.text);
+    hashes[f.name] = text_fnv1a64(f.text);
+  }
+  summary["files_fnv1a64"] = hashes;
+  write_file_atomic(dir / kCommitMarker, summary.dump(2) + "\n");
+}
+
+void check_run_file(const std::filesystem::path& dir, const nlohmann::json& summary,
+                    const std::string& name, const std::string& text) {
+  const std::string file = (dir / name).string();
+  const auto it = summary.find("files_fnv1a64");
+  if (it == summary.end() || !it->is_object() || !it->contains(name) || !(*it)[name].is_string())
+    throw_bad_input(file +
+                    ": its run's summary.json records no hash of it (files_fnv1a64), so "
+                    "it cannot be told from an edited copy: re-run the command that "
+                    "wrote it");
+  if ((*it)[name].get<std::string>() != text_fnv1a64(text))
+    throw_bad_input(file + ": differs from the file its run wrote (summary.json files_fnv1a64 " +
+                    (*it)[name].get<std::string>() + ", the file " + text_fnv1a64(text) +
+                    "): edited or damaged since; re-run the command that wrote it");
 }
 
 }  // namespace urtrace

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -482,17 +483,30 @@ PlanResult plan_point(const FieldParameters& field, const DescentSettings& s, co
   return r;
 }
 
-double arm_clearance(const RobotModel& robot, const Joints& q,
-                     const std::vector<Obstacle>& obstacles) {
+namespace {
+
+// the arm's clearance at q and the obstacle that sets it (-1 without obstacles)
+std::pair<double, int> nearest_obstacle(const RobotModel& robot, const Joints& q,
+                                        const std::vector<Obstacle>& obstacles) {
   const auto f = link_frames(robot, q);
   double c = INFINITY;
+  int nearest = -1;
   for (int b = 0; b < 6; ++b) {
     Vec3 a, e;
     capsule_segment(robot, f, q, b, a, e);
-    for (const Obstacle& o : obstacles)
-      c = std::min(c, distance_to_segment(o, a, e).d - robot.capsules[b].radius_m);
+    for (std::size_t k = 0; k < obstacles.size(); ++k) {
+      const double d = distance_to_segment(obstacles[k], a, e).d - robot.capsules[b].radius_m;
+      if (d < c) c = d, nearest = int(k);
+    }
   }
-  return c;
+  return {c, nearest};
+}
+
+}  // namespace
+
+double arm_clearance(const RobotModel& robot, const Joints& q,
+                     const std::vector<Obstacle>& obstacles) {
+  return nearest_obstacle(robot, q, obstacles).first;
 }
 
 ToolPathClearance tool_path_arm_clearance(const RobotModel& robot, const Mat3& R,
@@ -509,8 +523,8 @@ ToolPathClearance tool_path_arm_clearance(const RobotModel& robot, const Mat3& R
       break;
     }
     o.seed = ik.solutions[0].q;
-    const double c = arm_clearance(robot, *o.seed, obstacles);
-    if (c < out.min_clearance_m) out.min_clearance_m = c, out.at = int(i);
+    const auto [c, k] = nearest_obstacle(robot, *o.seed, obstacles);
+    if (c < out.min_clearance_m) out.min_clearance_m = c, out.at = int(i), out.obstacle = k;
   }
   return out;
 }

@@ -44,7 +44,7 @@ std::vector<double> Csv::numbers(int c) const {
   return v;
 }
 
-Csv read_csv(const std::filesystem::path& path) {
+Csv read_csv(const std::filesystem::path& path, std::size_t min_rows) {
   const std::string text = read_file(path);
   Csv csv;
   csv.path = path;
@@ -98,6 +98,9 @@ Csv read_csv(const std::filesystem::path& path) {
   if (any || !cell.empty() || !row.empty()) end_row();
   if (csv.header.empty() || (csv.header.size() == 1 && csv.header[0].empty()))
     throw_bad_input(path.string() + ": empty, no header row");
+  if (csv.cells.size() < min_rows)
+    throw_bad_input(path.string() + ": " + std::to_string(csv.cells.size()) +
+                    " data rows; a run's file has at least " + std::to_string(min_rows));
   return csv;
 }
 

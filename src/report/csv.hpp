@@ -27,7 +27,7 @@ struct Csv {
 
 /// Reads `path`; throws Error(BadInput) naming it if it cannot be read, has no header, or a row
 /// has another number of cells than the header.
-Csv read_csv(const std::filesystem::path& path);
+Csv read_csv(const std::filesystem::path& path, std::size_t min_rows = 0);
 
 /// Parses a whole cell as a finite or non-finite double; false if it is not a number.
 bool parse_cell(std::string_view text, double& value);

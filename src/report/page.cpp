@@ -1,6 +1,7 @@
 #include "page.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -69,6 +70,9 @@ std::string html_escape(std::string_view text) {
       case '"':
         out += "&quot;";
         break;
+      case '\'':
+        out += "&#39;";
+        break;
       default:
         out += ch;
     }
@@ -112,12 +116,43 @@ nlohmann::json rounded(const std::vector<double>& v, const std::vector<std::size
   return a;
 }
 
-// a script's text inlined into <script>: "</script" inside it would end the element early
+// a script's text (the bundled assets, never a user string) inlined into <script>: "</script" in
+// any case would end the element early
 std::string script_safe(std::string_view js) {
-  std::string out(js);
-  for (std::size_t at = out.find("</script"); at != std::string::npos;
-       at = out.find("</script", at + 2))
-    out.replace(at, 2, "<\\/");
+  std::string out;
+  out.reserve(js.size());
+  for (std::size_t i = 0; i < js.size(); ++i) {
+    const auto starts = [&](std::string_view w) {
+      if (js.size() - i < w.size()) return false;
+      for (std::size_t k = 0; k < w.size(); ++k)
+        if (std::tolower(static_cast<unsigned char>(js[i + k])) != w[k]) return false;
+      return true;
+    };
+    if (js[i] == '<' && starts("</script")) {
+      out += "<\\/";
+      ++i;  // the '/'
+    } else {
+      out += js[i];
+    }
+  }
+  return out;
+}
+
+// JSON inlined into <script type="application/json">: every '<', '>' and '&' as a \u escape, so
+// no user string in it (a scenario, obstacle or file name) can close or restart an element
+std::string json_script_safe(const std::string& json) {
+  std::string out;
+  out.reserve(json.size());
+  for (char ch : json) {
+    if (ch == '<')
+      out += "\\u003c";
+    else if (ch == '>')
+      out += "\\u003e";
+    else if (ch == '&')
+      out += "\\u0026";
+    else
+      out += ch;
+  }
   return out;
 }
 
@@ -206,7 +241,7 @@ std::string render_page(const Page& page) {
   h += report_asset("report.css");
   h += "</style>\n</head><body>\n<header class=\"page\"><h1>" + html_escape(page.title) + "</h1>" +
        lead + "</header>\n" + toc + "<main>\n" + body + "</main>\n";
-  h += "<script id=\"urtrace-data\" type=\"application/json\">" + script_safe(data.dump()) +
+  h += "<script id=\"urtrace-data\" type=\"application/json\">" + json_script_safe(data.dump()) +
        "</script>\n";
   h += "<script>\n" + script_safe(report_asset("plotly.js")) + "\n</script>\n";
   h += "<script>\n" + script_safe(report_asset("viewer.js")) + "\n</script>\n";

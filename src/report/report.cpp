@@ -27,20 +27,25 @@ const char* to_string(RunKind kind) {
 }
 
 RunKind detect_run_kind(const fs::path& dir) {
-  if (!fs::is_directory(dir)) throw_bad_input("report: " + dir.string() + " is not a directory");
-  if (fs::exists(dir / "study.json")) return RunKind::Study;
-  if (!fs::exists(dir / "summary.json"))
+  // error_code forms throughout: a symlink loop or an unreadable entry is the input's fault
+  std::error_code ec;
+  const auto exists = [&](const fs::path& p) { return fs::exists(p, ec); };
+  if (!fs::is_directory(dir, ec))
+    throw_bad_input("report: " + dir.string() + " is not a directory" +
+                    (ec ? " (" + ec.message() + ")" : " (" + file_kind(dir) + ")"));
+  if (exists(dir / "study.json")) return RunKind::Study;
+  if (!exists(dir / "summary.json"))
     throw_bad_input("report: " + dir.string() +
                     " holds neither study.json (a study) nor summary.json (a track, tune, plan "
                     "or step run)");
   const nlohmann::json s = read_json(dir / "summary.json");
   if (!s.is_object()) throw_bad_input((dir / "summary.json").string() + ": not a JSON object");
-  if (s.contains("mode") && fs::exists(dir / "path.csv")) return RunKind::Plan;
+  if (s.contains("mode") && exists(dir / "path.csv")) return RunKind::Plan;
   if (s.contains("pdc") || s.contains("tdc")) return RunKind::Step;
-  if (s.contains("tuning") && s.contains("metrics") && fs::exists(dir / "history.csv") &&
-      fs::exists(dir / "log.csv"))
+  if (s.contains("tuning") && s.contains("metrics") && exists(dir / "history.csv") &&
+      exists(dir / "log.csv"))
     return RunKind::Tune;
-  if (s.contains("metrics") && fs::exists(dir / "log.csv")) return RunKind::Track;
+  if (s.contains("metrics") && exists(dir / "log.csv")) return RunKind::Track;
   throw_bad_input("report: " + (dir / "summary.json").string() +
                   " is no run urtrace knows: it needs `mode` and path.csv (plan), `pdc`/`tdc` "
                   "(step), or `metrics` and log.csv (track; with `tuning` and history.csv, tune)");

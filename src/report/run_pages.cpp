@@ -154,7 +154,7 @@ Table settings_table(const json& obj, const std::string& pointer, const std::str
 }
 
 Figure convergence_figure(const fs::path& dir, const std::string& command, bool log_y) {
-  const Csv h = read_csv(dir / "history.csv");
+  const Csv h = read_csv(dir / "history.csv", 1);
   const auto g = col(h, "generation");
   json best = line_trace("best", g, col(h, "best"));
   json mean = line_trace("population mean", g, col(h, "mean"));
@@ -205,7 +205,7 @@ std::vector<Joints> joint_rows(const Csv& csv) {
 }
 
 Page track_page(const fs::path& dir, const json& s, bool tuned) {
-  const Csv log = read_csv(dir / "log.csv");
+  const Csv log = read_csv(dir / "log.csv", 2);
   const json& sc = s.at("scenario");
   const std::string controller = str(s, "controller");
   std::string command;
@@ -445,7 +445,7 @@ Page plan_page(const fs::path& dir, const json& s) {
                std::to_string(tu.value("seed", 0));
   }
   command += " --out " + dir_arg(dir) + " && urtrace report " + dir_arg(dir);
-  const Csv path = read_csv(dir / "path.csv");
+  const Csv path = read_csv(dir / "path.csv", 1);
   const json obstacles = obstacles_of(s);
 
   Page page;
@@ -751,7 +751,8 @@ Page step_page(const fs::path& dir, const json& s) {
 
   Section figs{"figures", "Figures", {}};
   std::vector<Csv> logs;
-  for (const std::string& c : controllers) logs.push_back(read_csv(dir / ("step_" + c + ".csv")));
+  for (const std::string& c : controllers)
+    logs.push_back(read_csv(dir / ("step_" + c + ".csv"), 2));
   for (int j : {2, 3}) {
     json traces = json::array();
     for (std::size_t k = 0; k < logs.size(); ++k) {

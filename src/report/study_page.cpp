@@ -215,12 +215,12 @@ Figure replay_entry(const fs::path& dir, const json& entry, const std::string& w
     const std::string label = i < labels.size() ? labels[i].get<std::string>() : run;
     const std::string color = palette(int(i));
     if (fs::exists(dir / run / "log.csv")) {
-      const Csv log = read_csv(dir / run / "log.csv");
+      const Csv log = read_csv(dir / run / "log.csv", 2);
       runs.push_back(replay_run(robot, label, color, log.numbers("t_s"), joint_rows(log)));
       lines.push_back(replay_line(label + ": desired contour", "#777777", log.numbers("xd_m"),
                                   log.numbers("yd_m"), log.numbers("zd_m"), 1500, 0.6));
     } else if (fs::exists(dir / run / "path.csv")) {
-      const Csv path = read_csv(dir / run / "path.csv");
+      const Csv path = read_csv(dir / run / "path.csv", 1);
       if (path.column("q1_rad") >= 0) {
         const auto q = joint_rows(path);
         runs.push_back(replay_run(robot, label, color, replay_clock(q.size()), q, 30));

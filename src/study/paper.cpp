@@ -13,6 +13,7 @@
 #include <mutex>
 #include <numbers>
 #include <set>
+#include <system_error>
 #include <thread>
 
 #include <sys/resource.h>
@@ -31,6 +32,7 @@
 #include "urtrace/study/step.hpp"
 #include "urtrace/study/track.hpp"
 #include "urtrace/study/tuning.hpp"
+#include "urtrace/tune/problem.hpp"
 
 namespace urtrace {
 
@@ -59,8 +61,9 @@ PaperBudget PaperRequest::budget() const {
 void PaperRequest::validate() const {
   if (seeds < 1 || seeds > 50)
     throw_bad_setting("seeds", "seeds: between 1 and 50 seeds, got " + std::to_string(seeds));
-  if (cores < 0)
-    throw_bad_setting("cores", "cores: at least 1 (0: every core), got " + std::to_string(cores));
+  if (cores < 0 || cores > tune::kMaxThreads)
+    throw_bad_setting("cores", "cores: between 1 and " + std::to_string(tune::kMaxThreads) +
+                                   " (0: every core), got " + std::to_string(cores));
   if (out.empty()) throw_bad_setting("out", "out: the study needs a directory");
 }
 
@@ -839,8 +842,22 @@ PaperResult run_paper_study(const PaperRequest& request) {
     }
   };
   {
+    // no more workers than parts to run; a worker the system refuses ends the study cleanly
+    const int workers = std::max(1, std::min(cores, int(parts.size() - done.size())));
     std::vector<std::thread> pool;
-    for (int i = 0; i < cores; ++i) pool.emplace_back(worker);
+    try {
+      for (int i = 0; i < workers; ++i) pool.emplace_back(worker);
+    } catch (const std::system_error& e) {
+      {
+        const std::lock_guard<std::mutex> g(mutex);
+        failure = std::make_exception_ptr(
+            Error(ErrorKind::BadInput,
+                  "cores: the system started only " + std::to_string(pool.size()) + " of " +
+                      std::to_string(workers) + " workers (" + e.what() + "): ask for fewer",
+                  "cores"));
+      }
+      changed.notify_all();
+    }
     for (auto& t : pool) t.join();
   }
   // this run's figures join those of the earlier runs into DIR (a resumed study is timed whole)

@@ -11,6 +11,7 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/json.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/sim/reference.hpp"
 #include "urtrace/study/tuning.hpp"
 #include "urtrace/tune/driver.hpp"
@@ -161,12 +162,34 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
 
   const ScenePlan planned = plan_scene(scene, field);
   out.result = planned.plan;
+  // a bent contour is followed by the whole arm: reached only if all of it stays clear, and
+  // infeasible where the arm cannot reach a point of it
+  if (mode == PlanMode::Contour && planned.contour.arm) {
+    const ToolPathClearance& a = *planned.contour.arm;
+    const auto point = [&](int i) {
+      return "point " + std::to_string(i) + " " + format_point(planned.plan.points[std::size_t(i)]);
+    };
+    if (a.unreachable >= 0)
+      throw_infeasible("plan: the bent contour's " + point(a.unreachable) +
+                       " is out of the arm's reach with the scenario's tool orientation "
+                       "(lower [plan] influence_m or k_o, or move the contour)");
+    if (a.min_clearance_m < 0 && out.result.status == PlanStatus::Reached) {
+      out.result.status = PlanStatus::Collision;
+      out.result.detail = "the arm following the bent contour enters obstacle '" +
+                          s.plan.obstacles[std::size_t(a.obstacle)].name + "' by " +
+                          format_number(-a.min_clearance_m * 1e3, 3) + " mm at its " + point(a.at);
+    }
+  }
   const PlanResult& r = out.result;
   nlohmann::json j;
   j["status"] = to_string(r.status);
   if (!r.detail.empty()) j["detail"] = r.detail;
   j["mode"] = to_string(mode);
-  j["scenario"] = {{"name", s.name}, {"source", s.source}, {"description", s.description}};
+  j["scenario"] = {{"name", s.name},
+                   {"source", s.source},
+                   {"text_fnv1a64", text_fnv1a64(s.text)},
+                   {"description", s.description}};
+  if (s.source != "built-in") j["scenario"]["path"] = scenario_path(s);
   j["field"] = {{"kind", to_string(mode == PlanMode::WholeArm ? FieldKind::Khatib : field.kind)},
                 {"k_r", field.k_r},
                 {"k_a", field.k_a},
@@ -176,7 +199,9 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
   j["path_length_m"] = r.length_m;
   j["min_clearance_m"] = r.min_clearance_m;
   j["margin_m"] = s.plan.descent.margin_m;
-  j["clearance_ok"] = r.min_clearance_m >= s.plan.descent.margin_m;
+  j["clearance_ok"] =
+      std::min(r.min_clearance_m, planned.contour.arm ? planned.contour.arm->min_clearance_m
+                                                      : INFINITY) >= s.plan.descent.margin_m;
   j["final_error_m"] = r.final_error_m;
   j["turning_rad"] = r.turning_rad;
   j["iterations"] = r.iterations;
@@ -233,14 +258,17 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
 }  // namespace
 
 void write_plan(const std::filesystem::path& dir, const PlanOutput& out) {
-  // summary.json marks a complete run: removed first, written last
-  begin_run_outputs(dir);
-  if (!out.history.empty()) write_file_atomic(dir / "history.csv", tune::history_csv(out.history));
-  if (out.interrupted) return;
-  write_file_atomic(dir / "path.csv", out.path_csv);
-  if (!out.potential_csv.empty()) write_file_atomic(dir / "potential.csv", out.potential_csv);
-  if (!out.contour_toml.empty()) write_file_atomic(dir / "contour.toml", out.contour_toml);
-  write_file_atomic(dir / "summary.json", out.summary.dump(2) + "\n");
+  std::vector<RunFile> files;
+  if (!out.history.empty()) files.push_back({"history.csv", tune::history_csv(out.history)});
+  if (out.interrupted) {  // the history so far, and no summary: not a complete run
+    begin_run_outputs(dir);
+    for (const RunFile& f : files) write_file_atomic(dir / f.name, f.text);
+    return;
+  }
+  files.push_back({"path.csv", out.path_csv});
+  if (!out.potential_csv.empty()) files.push_back({"potential.csv", out.potential_csv});
+  if (!out.contour_toml.empty()) files.push_back({"contour.toml", out.contour_toml});
+  write_run_files(dir, files, out.summary);
 }
 
 }  // namespace urtrace

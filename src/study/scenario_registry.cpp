@@ -28,6 +28,12 @@ Scenario load_scenario(const std::string& name_or_path) {
   return parse_scenario(read_file(name_or_path), name_or_path);
 }
 
+std::string scenario_path(const Scenario& scenario) {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::absolute(scenario.source, ec);
+  return (ec ? std::filesystem::path(scenario.source) : p).lexically_normal().string();
+}
+
 std::vector<std::pair<std::string, std::string>> builtin_scenarios() {
   std::vector<std::pair<std::string, std::string>> list;
   for (const auto& [name, text] : builtin_scenario_texts()) {

@@ -1,5 +1,6 @@
 #include "urtrace/study/track.hpp"
 #include "urtrace/io/json.hpp"
+#include "urtrace/io/run_directory.hpp"
 
 #include <chrono>
 
@@ -157,6 +158,7 @@ nlohmann::json track_summary(const Scenario& s, const PreparedTrack& p, const Ga
   j["end_time_s"] = run.result.end_time_s;
   j["scenario"] = {{"name", s.name},
                    {"source", s.source},
+                   {"text_fnv1a64", text_fnv1a64(s.text)},
                    {"description", s.description},
                    {"placement", s.placement},
                    {"robot", s.robot},
@@ -164,6 +166,7 @@ nlohmann::json track_summary(const Scenario& s, const PreparedTrack& p, const Ga
                    {"contour_length_m", p.contour.length_m()},
                    {"tool_rpy_rad", json_array(s.tool_rpy_rad)},
                    {"frame", "base (DH frame 0)"}};
+  if (s.source != "built-in") j["scenario"]["path"] = scenario_path(s);
   double peak = 0;
   for (const auto& dq : p.reference.dq) peak = std::max(peak, dq.cwiseAbs().maxCoeff());
   j["reference"] = {{"samples", p.reference.samples()},
@@ -214,10 +217,7 @@ std::string log_csv(const RolloutLog& log) {
 
 void write_track_dir(const std::filesystem::path& dir, const std::string& log_text,
                      const nlohmann::json& summary) {
-  // summary.json marks a complete run: removed first, written last
-  begin_run_outputs(dir);
-  write_file_atomic(dir / "log.csv", log_text);
-  write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");
+  write_run_files(dir, {{"log.csv", log_text}}, summary);
 }
 
 }  // namespace urtrace

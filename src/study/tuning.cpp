@@ -8,6 +8,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/run_directory.hpp"
 
 namespace urtrace {
 namespace {
@@ -16,12 +17,13 @@ std::string num(double v) {
   return format_number(v, 4);
 }
 
+// the criteria that were set (a summary holds only finite numbers, never null)
 nlohmann::json criteria_json(const tune::StopCriteria& c) {
-  return {{"target_fitness", c.target_fitness ? nlohmann::json(*c.target_fitness) : nullptr},
-          {"max_seconds", c.max_seconds > 0 ? nlohmann::json(c.max_seconds) : nullptr},
-          {"stall_generations",
-           c.stall_generations > 0 ? nlohmann::json(c.stall_generations) : nullptr},
-          {"stall_tolerance", c.stall_tolerance}};
+  nlohmann::json j = {{"stall_tolerance", c.stall_tolerance}};
+  if (c.target_fitness) j["target_fitness"] = *c.target_fitness;
+  if (c.max_seconds > 0) j["max_seconds"] = c.max_seconds;
+  if (c.stall_generations > 0) j["stall_generations"] = c.stall_generations;
+  return j;
 }
 
 }  // namespace
@@ -214,13 +216,17 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
 
 void write_tuning(const std::filesystem::path& dir, const GainTuningResult& r,
                   ControllerKind controller) {
-  // summary.json marks a complete run: removed first, written last
-  begin_run_outputs(dir);
-  write_file_atomic(dir / "history.csv", tune::history_csv(r.tuning.run.history));
-  if (r.interrupted()) return;
-  write_file_atomic(dir / "gains.toml", gains_to_toml(r.gains, controller));
-  write_file_atomic(dir / "log.csv", log_csv(r.best.log));
-  write_file_atomic(dir / "summary.json", r.summary.dump(2) + "\n");
+  const std::string history = tune::history_csv(r.tuning.run.history);
+  if (r.interrupted()) {  // the history so far, and no summary: not a complete run
+    begin_run_outputs(dir);
+    write_file_atomic(dir / "history.csv", history);
+    return;
+  }
+  write_run_files(dir,
+                  {{"history.csv", history},
+                   {"gains.toml", gains_to_toml(r.gains, controller)},
+                   {"log.csv", log_csv(r.best.log)}},
+                  r.summary);
 }
 
 }  // namespace urtrace

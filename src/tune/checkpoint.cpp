@@ -1,8 +1,12 @@
 #include "checkpoint.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <exception>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "random.hpp"
 #include "urtrace/error.hpp"
@@ -103,6 +107,29 @@ class Checker {
   std::string source_;
 };
 
+// the fitness of every member, on as many threads as the machine has (each its own workspace)
+std::vector<double> evaluate_members(const Problem& problem, const std::vector<Vector>& members) {
+  std::vector<double> f(members.size());
+  const std::size_t threads = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1,
+                                                      std::max<std::size_t>(members.size(), 1));
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(threads);
+  for (std::size_t t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      try {
+        const auto workspace = problem.make_workspace();
+        for (std::size_t i = t; i < members.size(); i += threads)
+          f[i] = sanitize_fitness(problem.fitness(members[i].data(), *workspace));
+      } catch (...) {
+        errors[t] = std::current_exception();
+      }
+    });
+  for (auto& t : pool) t.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  return f;
+}
+
 }  // namespace
 
 void validate_checkpoint_header(const json& cp, const std::filesystem::path& source) {
@@ -133,11 +160,24 @@ void validate_checkpoint(const json& cp, const AlgorithmSettings& settings, cons
     c.whole(c.member(r, "generation", p), p + ".generation", long(g), long(g));
     const long ev = long(c.whole(c.member(r, "evaluations", p), p + ".evaluations",
                                  previous_evaluations + 1, ours ? budget : 100 * budget));
+    // generation 0 evaluates the whole initial population; each later one at most NP members
+    if (ours && g == 0 && ev != long(np))
+      c.fail(p + ".evaluations",
+             "= " + std::to_string(ev) +
+                 ", but the initial population costs np = " + std::to_string(np) + " evaluations");
+    if (ours && g > 0 && ev - previous_evaluations > long(np))
+      c.fail(p + ".evaluations",
+             "= " + std::to_string(ev) + " is more than np = " + std::to_string(np) +
+                 " after the generation before's " + std::to_string(previous_evaluations));
     const double best = c.finite(c.member(r, "best", p), p + ".best");
     if (best > previous_best)
       c.fail(p + ".best", "= " + format_number(best) + " is worse than the generation before's " +
                               format_number(previous_best) + " (the best so far never worsens)");
-    c.finite(c.member(r, "mean", p), p + ".mean");
+    // the population's mean is never below the best so far, which is at most every member's
+    const double mean = c.finite(c.member(r, "mean", p), p + ".mean");
+    if (mean < best - 1e-12 * std::abs(best))
+      c.fail(p + ".mean", "= " + format_number(mean) + " is below the best " + format_number(best) +
+                              " (no member scores better than the best)");
     if (c.finite(c.member(r, "std", p), p + ".std") < 0) c.fail(p + ".std", "must not be negative");
     if (c.finite(c.member(r, "elapsed_s", p), p + ".elapsed_s") < 0)
       c.fail(p + ".elapsed_s", "must not be negative");
@@ -152,15 +192,18 @@ void validate_checkpoint(const json& cp, const AlgorithmSettings& settings, cons
   const json& a = c.member(cp, "algorithm", "");
   Vector best_x;
   double best_f = 0;
+  std::vector<Vector> members;  // the population and the fitness values the checkpoint gives them
+  std::vector<double> member_f;
   if (ours) {
     const json& pop = c.member(a, "population", "algorithm");
     const bool lshade = settings.algorithm == "lshade";
     const json& x = c.array(c.member(pop, "x", "algorithm.population"), "algorithm.population.x",
                             lshade ? std::min<std::size_t>(4, np) : np, np);
     for (std::size_t i = 0; i < x.size(); ++i)
-      c.vector(x[i], "algorithm.population.x[" + std::to_string(i) + "]", box);
+      members.push_back(c.vector(x[i], "algorithm.population.x[" + std::to_string(i) + "]", box));
     const auto f =
         c.numbers(c.member(pop, "f", "algorithm.population"), "algorithm.population.f", x.size());
+    member_f = f;
     best_x = c.vector(c.member(pop, "best_x", "algorithm.population"),
                       "algorithm.population.best_x", box);
     best_f =
@@ -217,6 +260,8 @@ void validate_checkpoint(const json& cp, const AlgorithmSettings& settings, cons
         c.fail("algorithm.pagmo", "holds members of the wrong dimension");
       if (!std::isfinite(scratch->fitness()[i]))
         c.fail("algorithm.pagmo", "holds a non-finite fitness");
+      members.push_back(scratch->population()[i]);
+      member_f.push_back(scratch->fitness()[i]);
     }
   }
 
@@ -233,6 +278,34 @@ void validate_checkpoint(const json& cp, const AlgorithmSettings& settings, cons
     c.fail(ours ? "algorithm.population.best_f" : "algorithm.best_f",
            "= " + format_number(best_f, 17) + " is not the fitness of its best_x, " +
                format_number(actual, 17));
+
+  // every member's fitness is what the member scores: the population evaluated again (one
+  // generation's cost, on every core, outside every counter)
+  const std::vector<double> again = evaluate_members(problem, members);
+  for (std::size_t i = 0; i < members.size(); ++i)
+    if (again[i] != member_f[i])
+      c.fail(
+          (ours ? "algorithm.population.f[" : "algorithm.pagmo fitness[") + std::to_string(i) + "]",
+          "= " + format_number(member_f[i], 17) + " is not the fitness of its member, " +
+              format_number(again[i], 17));
+
+  // last, what no field check can see (an edited engine state, a count that is plausible but
+  // not the run's): the digest the run wrote over the whole checkpoint
+  const auto digest = cp.find("digest_fnv1a64");
+  if (digest == cp.end() || !digest->is_string())
+    c.fail("digest_fnv1a64", "is missing (a checkpoint of an older urtrace): start the run anew");
+  if (digest->get<std::string>() != checkpoint_digest(cp))
+    c.fail("digest_fnv1a64", "= " + digest->get<std::string>() +
+                                 " is not the digest of the "
+                                 "checkpoint's content (" +
+                                 checkpoint_digest(cp) +
+                                 "): it was edited or damaged after the run wrote it");
+}
+
+std::string checkpoint_digest(const json& checkpoint) {
+  json body = checkpoint;
+  body.erase("digest_fnv1a64");
+  return text_fnv1a64(body.dump());
 }
 
 }  // namespace urtrace::tune

@@ -2,6 +2,7 @@
 // Checking a checkpoint before a run resumes from it.
 
 #include <filesystem>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -23,5 +24,10 @@ void validate_checkpoint_header(const nlohmann::json& checkpoint,
 /// Error(BadInput), field "resume", naming `source` and the first bad field with its value.
 void validate_checkpoint(const nlohmann::json& checkpoint, const AlgorithmSettings& settings,
                          const Problem& problem, const std::filesystem::path& source);
+
+/// The digest a checkpoint carries as `digest_fnv1a64`: text_fnv1a64 of its JSON text without
+/// that field. It tells a checkpoint edited or damaged after it was written; it is no signature
+/// (whoever edits the file can recompute it).
+std::string checkpoint_digest(const nlohmann::json& checkpoint);
 
 }  // namespace urtrace::tune

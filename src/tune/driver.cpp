@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
 
 namespace urtrace::tune {
 
@@ -62,11 +63,7 @@ Tuning run_tuning(Problem& problem, const TuningRequest& request) {
 }
 
 std::string text_hash(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  return text_fnv1a64(text);
 }
 
 }  // namespace urtrace::tune

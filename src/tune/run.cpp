@@ -175,6 +175,7 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
     nlohmann::json h = nlohmann::json::array();
     for (const auto& r : result.history) h.push_back(to_json(r));
     cp["history"] = h;
+    cp["digest_fnv1a64"] = checkpoint_digest(cp);
     if (options.checkpoint.has_parent_path()) ensure_directory(options.checkpoint.parent_path());
     write_file_atomic(options.checkpoint, cp.dump());
   };

@@ -7,10 +7,17 @@
 //   - an exit-0 run's summary.json holds only finite numbers (a NaN or an infinity is written as
 //     null) and at least one simulated step (track) or planned point (plan);
 //   - nothing is written outside --out (the sandbox holds the scenario and --out, nothing else);
-//   - a non-zero exit leaves --out as it was (absent, or a directory with one file of ours).
+//   - a non-zero exit leaves --out as it was (absent, or a directory with one file of ours);
+//   - after an exit-0 run, `export` (a random format; now and then after one value of summary.json,
+//     log.csv or path.csv was damaged) and `report` of its --out hold the same invariants, write
+//     finite peaks, and leave no user string unescaped: a text export is printable ASCII whose
+//     header comment stays on its line, a page opens and closes exactly its three scripts and
+//     inlines no '<'. A quarter of the cases carry a hostile scenario name (kHostileNames).
 // Usage: urtrace_fuzz CLI --cases N [--seed S] [--time-limit-s T] [--memory-mb M]
 //        [--findings DIR] [--work DIR]. Exits 1 if any case broke an invariant, after listing them.
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -51,6 +58,14 @@ using Rng = std::mt19937_64;
 std::size_t pick(Rng& rng, std::size_t n) {
   return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
 }
+
+// names (TOML strings) that try to get out of a comment of a robot program or data file, or out
+// of the report's markup and scripts: a newline, a carriage return, quotes, the comment characters,
+// YAML's line breaks, a terminal escape, the closing tags in mixed case
+const std::vector<std::string> kHostileNames = {
+    "\"x\\nset_standard_digital_out(0, True)\\r\\nhalt # \\\"q\\\" '\"",
+    "\"</ScRiPt><img src=x onerror=window.pwned=1>\"",
+    "\"\\u2028\\u0085 \\u001b[2J </script ><!-- , \\\\\"", "\"END\\r\\n  movej([0,0,0,0,0,0])\""};
 
 // values that have broken parsers and numerics before: limits of the types, zero, signs,
 // denormals, non-finite spellings, wrong types
@@ -103,7 +118,9 @@ const std::vector<std::string> kValues = {"0",
                                           "\"polyline\"",
                                           "\"line\"",
                                           "\"rk4\"",
-                                          "\"implicit\""};
+                                          "\"implicit\"",
+                                          kHostileNames[0],
+                                          kHostileNames[1]};
 
 bool is_number(const std::string& v, double& x) {
   char* end = nullptr;
@@ -219,6 +236,94 @@ std::string non_finite(const nlohmann::json& j, const std::string& path = "") {
   return "";
 }
 
+// one value of a run file damaged: a random line of summary.json holding `"key": value` gets a
+// value from kValues, or a random cell of log.csv / path.csv one; returns what it did
+std::string damage_run_file(Rng& rng, const fs::path& dir) {
+  const char* names[] = {"summary.json", "log.csv", "path.csv"};
+  const std::string name = names[pick(rng, 3)];
+  std::ifstream in(dir / name);
+  if (!in) return "";
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  in.close();
+  if (lines.size() < 2) return "";
+  const std::string value = kValues[pick(rng, kValues.size())];
+  std::string what;
+  if (name == "summary.json") {
+    std::vector<std::size_t> keyed;
+    for (std::size_t i = 0; i < lines.size(); ++i)
+      if (lines[i].find("\": ") != std::string::npos) keyed.push_back(i);
+    if (keyed.empty()) return "";
+    std::string& l = lines[keyed[pick(rng, keyed.size())]];
+    const auto at = l.find("\": ") + 3;
+    const bool comma = !l.empty() && l.back() == ',';
+    what = "summary.json: '" + l + "' -> ";
+    l = l.substr(0, at) + value + (comma ? "," : "");
+    what += "'" + l + "'";
+  } else {
+    const std::size_t row = 1 + pick(rng, lines.size() - 1);
+    std::vector<std::string> cells;
+    std::istringstream r(lines[row]);
+    for (std::string c; std::getline(r, c, ',');) cells.push_back(c);
+    if (cells.empty()) return "";
+    const std::size_t c = pick(rng, cells.size());
+    what = name + ": row " + std::to_string(row + 1) + " cell " + std::to_string(c + 1) + " '" +
+           cells[c] + "' -> '" + value + "'";
+    cells[c] = value;
+    std::string joined;
+    for (std::size_t k = 0; k < cells.size(); ++k) joined += (k ? "," : "") + cells[k];
+    lines[row] = joined;
+  }
+  std::ofstream out(dir / name, std::ios::trunc);
+  for (const auto& l : lines) out << l << "\n";
+  return what;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::size_t count_no_case(const std::string& text, const std::string& what) {
+  std::string lower = text;
+  for (char& c : lower) c = char(std::tolower(static_cast<unsigned char>(c)));
+  std::size_t n = 0;
+  for (std::size_t at = lower.find(what); at != std::string::npos; at = lower.find(what, at + 1))
+    ++n;
+  return n;
+}
+
+// what a text export or a report page must never hold, whatever the names in its run: a header
+// comment that spills onto the next line, a byte a controller may not read, a script ended early
+std::string unescaped(const fs::path& file, const std::string& format) {
+  const std::string text = read_text(file);
+  if (format == "report") {
+    if (count_no_case(text, "<script") != 3 || count_no_case(text, "</script") != 3)
+      return "report.html: a user string opened or closed a script";
+    const auto begin = text.find("<script id=\"urtrace-data\"");
+    const auto end = text.find("</script>", begin);
+    if (begin == std::string::npos ||
+        text.substr(begin + 1, end - begin - 1).find('<') != std::string::npos)
+      return "report.html: a '<' in the inlined data";
+    return "";
+  }
+  if (format != "urscript" && format != "ros-yaml" && format != "csv") return "";
+  for (unsigned char c : text)
+    if (c != '\n' && (c < 0x20 || c >= 0x7f)) return format + ": a byte outside printable ASCII";
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l) && lines.size() < 3;) lines.push_back(l);
+  const std::string after = format == "urscript"   ? "  # servoj("
+                            : format == "ros-yaml" ? "# trajectory_msgs/JointTrajectory"
+                                                   : "t_s,";
+  const std::size_t line = format == "urscript" ? 2 : 1;
+  if (lines.size() <= line || lines[line].rfind(after, 0) != 0)
+    return format + ": the header comment spilled onto the next line";
+  return "";
+}
+
 struct Outcome {
   int exit_code = -1, signal = 0;
   bool killed = false;
@@ -309,7 +414,7 @@ int main(int argc, char** argv) {
   const auto& bases = urtrace::builtin_scenario_texts();
   Rng rng(o.seed);
   long by_code[256] = {};
-  long findings = 0;
+  long findings = 0, followups = 0;
   double slowest = 0;
   long largest_kb = 0;
   fs::remove_all(o.work);
@@ -326,6 +431,16 @@ int main(int argc, char** argv) {
     const std::size_t mutations = pick(rng, 3) ? 1 : 2 + pick(rng, 3);
     for (std::size_t m = 0; m < mutations; ++m) what += (m ? "; " : "") + mutate(rng, lines);
     std::string text;
+    for (const auto& l : lines) text += l + "\n";
+    // a hostile name now and then, so that the commands after the run see one
+    if (pick(rng, 4) == 0)
+      for (std::string& l : lines)
+        if (l.rfind("name = ", 0) == 0) {
+          l = "name = " + kHostileNames[pick(rng, kHostileNames.size())];
+          what += "; hostile name";
+          break;
+        }
+    text.clear();
     for (const auto& l : lines) text += l + "\n";
     const bool plans = text.find("[plan]") != std::string::npos;
     const bool tracks = text.find("[contour]") != std::string::npos;
@@ -395,6 +510,63 @@ int main(int argc, char** argv) {
                        listing(sandbox / "out"));
     }
 
+    // the commands that read a run back: export in a random format (after, sometimes, one value
+    // of a run file damaged) and report. Each must also exit 0, 2 or 3, within the time, write
+    // only inside --out, finite numbers, and no user string unescaped in a program or page
+    std::string followed;
+    if (r.exit_code == 0 && !r.killed && !r.signal) {
+      if (pick(rng, 3) == 0) followed = damage_run_file(rng, sandbox / "out");
+      const char* formats[] = {"urscript", "ros-yaml", "ros1-bag", "mcap", "csv"};
+      const std::string format = formats[pick(rng, std::size(formats))];
+      std::vector<std::string> ex = {"export",         "out",    "--format", format, "--out",
+                                     "out/export.dat", "--quiet"};
+      if (args[0] != "plan" && pick(rng, 4) == 0)
+        ex.insert(ex.end(), {"--trajectory", "simulated"});
+      const std::vector<std::string> report = {"report", "out", "--quiet"};
+      for (const auto& command : {ex, report}) {
+        const std::string before = listing(sandbox / "out");
+        const Outcome f = run(o, sandbox, command);
+        ++followups;
+        ++by_code[f.signal ? 255 : (f.exit_code & 0xff)];
+        slowest = std::max(slowest, f.wall_s);
+        std::string cmd;
+        for (const auto& a : command) cmd += " " + a;
+        const std::string label =
+            cmd + (followed.empty() ? "" : " (after " + followed + ")") + ": ";
+        if (f.killed)
+          broken.push_back(label + "hang");
+        else if (f.signal)
+          broken.push_back(label + "signal " + std::to_string(f.signal));
+        else if (f.exit_code != 0 && f.exit_code != 2 && f.exit_code != 3)
+          broken.push_back(label + "exit code " + std::to_string(f.exit_code) + ": " + f.output);
+        for (const auto& e : fs::directory_iterator(sandbox)) {
+          const std::string n = e.path().filename().string();
+          if (n != "scenario.toml" && n != "out") broken.push_back(label + "wrote " + n);
+        }
+        if (f.exit_code == 0 && !f.killed && !f.signal) {
+          const bool is_export = command[0] == "export";
+          if (is_export) {
+            try {
+              const auto j =
+                  nlohmann::json::parse(read_text(sandbox / "out" / "export.dat.summary.json"));
+              if (const std::string s = non_finite(j["peaks"]); !s.empty())
+                broken.push_back(label + "export summary: " + s);
+              if (!j["resampling_error_max_rad"].is_number())
+                broken.push_back(label + "export summary: resampling_error_max_rad not a number");
+            } catch (const std::exception& e) {
+              broken.push_back(label + "export summary: " + e.what());
+            }
+          }
+          const std::string u =
+              unescaped(sandbox / "out" / (is_export ? "export.dat" : "report.html"),
+                        is_export ? format : "report");
+          if (!u.empty()) broken.push_back(label + u);
+        } else if (listing(sandbox / "out") != before) {
+          broken.push_back(label + "a refused command changed --out");
+        }
+      }
+    }
+
     if (!broken.empty()) {
       ++findings;
       std::string cmd = "urtrace";
@@ -417,9 +589,11 @@ int main(int argc, char** argv) {
   }
   fs::remove_all(o.work);
   std::printf(
-      "urtrace_fuzz: %ld cases (seed %llu): exit 0: %ld, 2: %ld, 3: %ld, other: %ld; "
-      "slowest %.2f s, largest %ld MB; %ld broke an invariant\n",
-      o.cases, o.seed, by_code[0], by_code[2], by_code[3],
-      o.cases - by_code[0] - by_code[2] - by_code[3], slowest, largest_kb / 1024, findings);
+      "urtrace_fuzz: %ld cases (seed %llu) and %ld export/report runs of their run directories: "
+      "exit 0: %ld, 2: %ld, 3: %ld, other: %ld; slowest %.2f s, largest %ld MB; %ld broke an "
+      "invariant\n",
+      o.cases, o.seed, followups, by_code[0], by_code[2], by_code[3],
+      o.cases + followups - by_code[0] - by_code[2] - by_code[3], slowest, largest_kb / 1024,
+      findings);
   return findings ? 1 : 0;
 }

@@ -7,6 +7,7 @@
 #include <csignal>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
 #include <string>
@@ -14,11 +15,15 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <sys/resource.h>
+#include <sys/stat.h>
 
 #include "support.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/io/json.hpp"
+#include "urtrace/io/run_directory.hpp"
 
 namespace urtrace {
 namespace {
@@ -333,6 +338,111 @@ TEST(WriteFileAtomic, ThreadsWritingOnePathNeverMixTheirContents) {
   EXPECT_NE(std::find(contents.begin(), contents.end(), last), contents.end())
       << "mixed content of " << last.size() << " bytes";
   EXPECT_EQ(entries(dir), std::vector<std::string>{"shared"});
+}
+
+// ---- issue 18: user strings in files, the files urtrace reads, the run directory's hashes ------
+
+TEST(CommentText, NoLineBreakOfAnyReaderAndOnlyAsciiReachesTheFile) {
+  // LF, CR, YAML 1.1's NEL (U+0085) and line/paragraph separators (U+2028, U+2029), a C1 CSI
+  const std::string raw =
+      "a\nb\rc\xc2\x85"
+      "d\xe2\x80\xa8"
+      "e\xe2\x80\xa9"
+      "f\xc2\x9bg\x1b[0m";
+  const std::string c = comment_text(raw);
+  EXPECT_EQ(c, "a\\nb\\rc\\u0085d\\xe2\\x80\\xa8e\\xe2\\x80\\xa9f\\u009bg\\x1b[0m");
+  for (unsigned char ch : c) {
+    EXPECT_GE(ch, 0x20);
+    EXPECT_LT(ch, 0x7f);
+  }
+  // printable() keeps UTF-8 text for the terminal, but not its C1 controls
+  EXPECT_EQ(printable("K\xc3\xb6ln \xc2\x9b"
+                      "31m"),
+            "K\xc3\xb6ln \\u009b31m");
+}
+
+TEST(ReadFile, RefusesWhatIsNotARegularFileWithoutBlockingAndBoundsTheSize) {
+  const std::filesystem::path dir = testing::fresh_dir("read_file");
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path fifo = dir / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  try {
+    read_file(fifo);  // a FIFO no one writes to: must not wait
+    FAIL() << "a FIFO was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("it is a FIFO, not a regular file"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(read_file(dir), Error);
+  EXPECT_THROW(read_file("/dev/zero"), Error);
+  testing::write_temp("read_file_ten", "0123456789");
+  EXPECT_EQ(read_file(testing::scratch_dir() / "read_file_ten"), "0123456789");
+  try {
+    read_file(testing::scratch_dir() / "read_file_ten", 9);
+    FAIL() << "a file above the bound was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("10 bytes, more than the 9 urtrace reads"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(TemporaryName, IsUrtracesOwnMarkerOnly) {
+  EXPECT_TRUE(is_temporary_name(".log.csv.urtrace-tmp-a1B2c3"));
+  EXPECT_FALSE(is_temporary_name(".log.csv.tmp-a1b2c3"));         // another program's
+  EXPECT_FALSE(is_temporary_name(".log.csv.urtrace-tmp-a1b2c"));  // five characters
+  EXPECT_FALSE(is_temporary_name(".log.csv.urtrace-tmp-a1b2c!"));
+  EXPECT_FALSE(is_temporary_name("log.csv.urtrace-tmp-a1b2c3"));  // not hidden
+}
+
+TEST(JsonFields, NameTheFileAndTheFieldAndNeverConvertAnIntegerOutOfRange) {
+  const auto doc = nlohmann::json::parse(
+      R"({"a": {"n": 1e300, "s": "x", "i": 12, "u": 18446744073709551615, "f": 1.5}})");
+  const auto message = [&](auto&& read) {
+    try {
+      read();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(json_integer(doc, "/a/i", "s.json", 0, 100), 12);
+  EXPECT_EQ(message([&] { json_integer(doc, "/a/n", "s.json", 0, 100); }),
+            "s.json: /a/n: expected an integer in [0, 100], got the number 1e+300");
+  EXPECT_EQ(message([&] { json_integer(doc, "/a/u", "s.json", 0, 100); }),
+            "s.json: /a/u: 18446744073709551615 is outside [0, 100]");
+  EXPECT_EQ(message([&] { json_integer(doc, "/a/f", "s.json", 0, 100); }),
+            "s.json: /a/f: expected an integer in [0, 100], got the number 1.5");
+  EXPECT_EQ(message([&] { json_string(doc, "/a/i", "s.json"); }),
+            "s.json: /a/i: expected a string, got the integer 12");
+  EXPECT_EQ(message([&] { json_number(doc, "/a/s", "s.json"); }),
+            "s.json: /a/s: expected a finite number, got a string");
+  EXPECT_EQ(message([&] { json_string(doc, "/b/c", "s.json"); }), "s.json: /b/c: missing");
+  EXPECT_EQ(message([&] { json_string(doc, "/a/s/t", "s.json"); }),
+            "s.json: /a/s/t: missing");  // through a string
+}
+
+TEST(WriteRunFiles, RecordsEveryFilesHashWhichTellsAnEditedFile) {
+  const std::filesystem::path dir = testing::fresh_dir("run_files");
+  write_run_files(dir, {{"log.csv", "t_s\n0\n"}, {"path.csv", "x\n1\n"}}, {{"status", "ok"}});
+  const auto summary = nlohmann::json::parse(read_file(dir / "summary.json"));
+  EXPECT_EQ(summary["files_fnv1a64"]["log.csv"], text_fnv1a64("t_s\n0\n"));
+  // FNV-1a 64 of "a", from the algorithm's published test vectors
+  EXPECT_EQ(text_fnv1a64("a"), "af63dc4c8601ec8c");
+  EXPECT_EQ(text_fnv1a64(""), "cbf29ce484222325");
+  EXPECT_NO_THROW(check_run_file(dir, summary, "log.csv", "t_s\n0\n"));
+  EXPECT_THROW(check_run_file(dir, summary, "log.csv", "t_s\n1\n"), Error);
+  EXPECT_THROW(check_run_file(dir, summary, "other.csv", ""), Error);  // none recorded
+}
+
+TEST(WriteRunFiles, AFailureWhileWritingLeavesNoSummary) {
+  const std::filesystem::path dir = testing::fresh_dir("run_files_fail");
+  std::filesystem::create_directories(dir / "log.csv" / "inside");  // the rename onto it fails
+  std::ofstream(dir / "summary.json") << "{\"status\": \"an older run\"}";
+  EXPECT_THROW(write_run_files(dir, {{"log.csv", "t_s\n"}}, {{"status", "ok"}}), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir / "summary.json"));
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_FALSE(is_temporary_name(e.path().filename().string())) << e.path();
 }
 
 }  // namespace

@@ -396,6 +396,44 @@ const std::vector<Damage> kDamages = {
      "evaluations must lie in [12, 12], got 7"},
     {"not_an_object", [](nlohmann::json& c) { c["fingerprint"] = 3; },
      "fingerprint must be an object, got 3"},
+    // issue 18: checkpoints that lied and were resumed. Counts that claim the budget (once an
+    // immediate `budget` stop reporting evaluations never made)
+    {"counts_claim_the_budget",
+     [](nlohmann::json& c) {
+       c["history"][0]["evaluations"] = 10;
+       c["history"][1]["evaluations"] = 11;
+     },
+     "history[0].evaluations = 10, but the initial population costs np = 4 evaluations"},
+    {"a_generation_of_more_than_np", [](nlohmann::json& c) { c["history"][1]["evaluations"] = 9; },
+     "history[1].evaluations = 9 is more than np = 4 after the generation before's 4"},
+    // fitness values not their members' (once resumed into other results)
+    {"every_fitness_1e300",
+     [](nlohmann::json& c) {
+       for (auto& f : c["algorithm"]["population"]["f"]) f = 1e300;
+     },
+     "algorithm.population.f[0] = 1.0000000000000001e+300 is not the fitness of its member"},
+    {"every_fitness_the_best",
+     [](nlohmann::json& c) {
+       auto& p = c["algorithm"]["population"];
+       int changed = 0;
+       for (auto& f : p["f"])
+         if (f != p["best_f"]) f = p["best_f"], ++changed;
+       ASSERT_GT(changed, 0);
+     },
+     "is not the fitness of its member"},
+    {"negative_mean", [](nlohmann::json& c) { c["history"][1]["mean"] = -1; },
+     "history[1].mean = -1 is below the best"},
+    // a well-formed engine state, altered: only the digest tells
+    {"engine_altered",
+     [](nlohmann::json& c) {
+       std::string e = c["algorithm"]["engine"];
+       char& digit = e[e.find(' ') - 1];  // the first word's last digit, one less (or 1)
+       digit = digit == '0' ? '1' : char(digit - 1);
+       c["algorithm"]["engine"] = e;
+     },
+     "digest_fnv1a64 = "},
+    {"no_digest", [](nlohmann::json& c) { c.erase("digest_fnv1a64"); },
+     "digest_fnv1a64 is missing"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Issue13, DamagedCheckpoint, ::testing::ValuesIn(kDamages),
@@ -462,20 +500,22 @@ TEST(Issue13, ASymlinkPlantedInOutIsReplacedNeverFollowed) {
 TEST(Issue13, TemporariesAKilledRunLeftAreRemovedAndTheSummaryIsWrittenLast) {
   const fs::path out = fresh_dir("stale");
   fs::create_directories(out);
-  std::ofstream(out / ".log.csv.tmp-a1b2c3") << "half a log";
-  std::ofstream(out / ".notes.tmp-keep") << "not ours";  // not a temporary's name: kept
+  std::ofstream(out / ".log.csv.urtrace-tmp-a1b2c3") << "half a log";
+  std::ofstream(out / ".notes.tmp-keep") << "not ours";    // not a temporary's name: kept
+  std::ofstream(out / ".notes.tmp-a1b2c3") << "a user's";  // another program's: kept
   std::ofstream(out / "summary.json") << "{\"status\": \"an older run\"}";
-  // a run that fails while writing (log.csv is a directory: its rename fails) leaves no
-  // summary.json claiming the directory complete
+  // a directory where the run writes log.csv: refused before the run (issue 18; it once failed
+  // while writing, exit 1), the older run's files as they were. (A failure while writing is
+  // WriteRunFiles.AFailureWhileWritingLeavesNoSummary in tests/io.)
   fs::create_directories(out / "log.csv");
   const auto failed = run_cli("track paper-linear --out " + out.string());
-  EXPECT_EQ(failed.exit_code, 1) << failed.out;
-  EXPECT_FALSE(fs::exists(out / "summary.json"));
-  EXPECT_FALSE(fs::exists(out / ".log.csv.tmp-a1b2c3"));
+  EXPECT_EQ(failed.exit_code, 2) << failed.out;
+  EXPECT_EQ(read_json(out / "summary.json")["status"], "an older run");
+  EXPECT_FALSE(fs::exists(out / ".log.csv.urtrace-tmp-a1b2c3"));
   EXPECT_TRUE(fs::exists(out / ".notes.tmp-keep"));
+  EXPECT_TRUE(fs::exists(out / ".notes.tmp-a1b2c3"));
   for (const auto& e : fs::directory_iterator(out))
-    EXPECT_FALSE(e.path().filename().string().find(".tmp-") != std::string::npos &&
-                 e.path().filename() != ".notes.tmp-keep")
+    EXPECT_FALSE(e.path().filename().string().find(".urtrace-tmp-") != std::string::npos)
         << e.path();
   fs::remove(out / "log.csv");
   const auto ok = run_cli("track paper-linear --out " + out.string());

@@ -241,6 +241,26 @@ async function testReport(context, dir, shots) {
     sourced += 1;
   }
   check(sourced > 0, name, 'tables hold sourced numbers');
+
+  // no user string ran as script: every payload of the hostile runs (hostile.toml, its directory
+  // and the run directories' names) would set window.__urtracePwned; none may, and none may have
+  // made an element of its own. On their pages each payload is shown, as text.
+  const injected = await page.evaluate(() => ({
+    pwned: window.__urtracePwned,
+    elements: document.querySelectorAll('img, svg[onload], [onerror], [onload], [onmouseover], ' +
+                                        'main script, header script').length,
+    text: document.body.innerText,
+  }));
+  check(injected.pwned === undefined, name, 'no injected script ran (window.__urtracePwned = ' +
+        injected.pwned + ')');
+  check(injected.elements === 0, name, 'no injected element (' + injected.elements + ')');
+  if (name.startsWith('hostile-')) {
+    const payloads = [name, '</SCRIPT><img src=x onerror=window.__urtracePwned=1>',
+                      '<ScRiPt>window.__urtracePwned=2</sCrIpT> & \'quotes\' "double"'];
+    if (name.startsWith('hostile-plan')) payloads.push('</ScRiPt ><img src=x onerror=window.__urtracePwned=4>');
+    for (const p of payloads)
+      check(injected.text.includes(p), name, 'the page shows "' + p + '" as text');
+  }
   check(errors.length === 0, name, 'no console errors: ' + errors.join(' | '));
   check(requests.length === 0, name, 'no network requests: ' + requests.join(' '));
 

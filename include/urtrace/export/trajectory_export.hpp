@@ -54,6 +54,9 @@ struct ExportSource {
   std::string timing;               ///< how the trajectory was timed (for a plan's path)
   /// The run's scenario's obstacles: the whole arm must stay clear of them (none: not checked).
   std::vector<Obstacle> obstacles;
+  /// The files the trajectory was read from (the run's summary and the files it names): an
+  /// export must never be written over one of them.
+  std::vector<std::filesystem::path> inputs;
 };
 
 /// Limits, rates and output settings of an export. Defaults: reference/ur5.md §1.5-1.6 and
@@ -152,9 +155,10 @@ struct ExportResult {
   ExportFormat format = ExportFormat::Csv;
   SetPoints points;
   ExportFigures figures;
-  std::string content;     ///< the file's bytes
-  nlohmann::json summary;  ///< what was exported, the settings, the figures
-  double export_s = 0;     ///< wall time of resampling, checking and formatting
+  std::string content;                        ///< the file's bytes
+  nlohmann::json summary;                     ///< what was exported, the settings, the figures
+  double export_s = 0;                        ///< wall time of resampling, checking and formatting
+  std::vector<std::filesystem::path> inputs;  ///< the source's files (never written over)
 };
 
 /// Resamples, checks (throwing before anything exists) and formats. Writes nothing.
@@ -172,7 +176,17 @@ std::string format_set_points(const SetPoints& points, ExportFormat format,
 ExportSource load_run(const std::filesystem::path& dir, TrajectoryChoice choice,
                       const ExportSettings& settings);
 
-/// Writes the file and its summary next to it (`out` + ".summary.json"), each atomically.
+/// The files of run directory `dir` an export reads or must leave alone: its summary.json, every
+/// file the summary records (files_fnv1a64) and its scenario file. Throws as load_run().
+std::vector<std::filesystem::path> run_inputs(const std::filesystem::path& dir);
+
+/// Checks, before any work, that `out` and `out` + ".summary.json" can be written
+/// (check_output_file) and are none of `inputs`; throws Error(BadInput) starting with "--out".
+void check_export_destination(const std::filesystem::path& out,
+                              const std::vector<std::filesystem::path>& inputs);
+
+/// Writes the file and its summary next to it (`out` + ".summary.json"), each atomically, after
+/// check_export_destination() against the result's inputs.
 void write_export(const std::filesystem::path& out, const ExportResult& result);
 
 }  // namespace urtrace

@@ -3,16 +3,21 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace urtrace {
 
 /// Holds an exclusive lock on a run directory while it lives: flock() on `DIR/.urtrace.lock`,
 /// which names the holder (pid and command). Taking it creates DIR if missing, refuses a
 /// directory another urtrace holds (Error(BadInput) naming `flag`, the directory and the holder)
-/// or one it cannot write in (Error(BadInput) naming `flag`), and removes the temporaries a killed
-/// run left (`.NAME.tmp-XXXXXX`). Released without commit(), it removes the lock file and, if it
-/// created DIR and nothing else was written there, DIR itself: a refused run leaves --out as it
-/// was. The lock is advisory: it keeps urtrace processes apart, not other programs.
+/// or one it cannot write in (Error(BadInput) naming `flag`), a lock name that is a hard link or no
+/// regular file, a run file name taken by a directory, FIFO or device (kRunFileNames), and removes
+/// the temporaries a killed run left (`.NAME.urtrace-tmp-XXXXXX`). Released without commit(), it
+/// removes the lock file and, if it created DIR and nothing else was written there, DIR itself: a
+/// refused run leaves --out as it was. The lock is advisory: it keeps urtrace processes apart, not
+/// other programs.
 class RunDirectory {
  public:
   RunDirectory(std::filesystem::path dir, const std::string& command, std::string flag = "--out");
@@ -25,13 +30,39 @@ class RunDirectory {
   void commit() { committed_ = true; }
 
  private:
+  void release();
   std::filesystem::path dir_;
   int fd_ = -1;
   bool created_ = false, committed_ = false;
 };
 
+/// Every file name a command writes in a run directory (DIR/NAME): the contract between the
+/// writers and their readers (export, report, paper). RunDirectory refuses a directory where one
+/// of these names is taken by anything but a regular file or a symlink (which is replaced).
+inline constexpr const char* kRunFileNames[] = {
+    "summary.json",  "log.csv",      "history.csv",         "gains.toml",     "path.csv",
+    "potential.csv", "contour.toml", "checkpoint.json",     "report.html",    "step_pdc.csv",
+    "step_tdc.csv",  "study.json",   "study-settings.json", "study-runs.json"};
+
 /// The name of the file whose presence marks a complete run directory: the writers remove it
 /// first and write it last, so a directory without it holds an unfinished or failed run.
 inline constexpr const char* kCommitMarker = "summary.json";
+
+/// One file of a run directory: its name in the directory and its whole content.
+struct RunFile {
+  std::string name, text;
+};
+
+/// Writes a complete run into `dir` (created if missing): summary.json removed first, every file
+/// written atomically, then summary.json last with `files_fnv1a64` ({name: text_fnv1a64}) of every
+/// file, so that a reader (export, report) can refuse a file edited or damaged after the run.
+void write_run_files(const std::filesystem::path& dir, const std::vector<RunFile>& files,
+                     nlohmann::json summary);
+
+/// Checks `text`, the content of file `name` of run directory `dir` whose summary is `summary`,
+/// against the hash the summary records; throws Error(BadInput) naming the file when it differs
+/// or the summary records none (a run written before urtrace recorded them: re-run it).
+void check_run_file(const std::filesystem::path& dir, const nlohmann::json& summary,
+                    const std::string& name, const std::string& text);
 
 }  // namespace urtrace

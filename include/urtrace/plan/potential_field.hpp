@@ -116,6 +116,7 @@ struct ToolPathClearance {
   double min_clearance_m = INFINITY;
   int at = -1;           ///< the point of the smallest clearance
   int unreachable = -1;  ///< the first point out of reach
+  int obstacle = -1;     ///< the obstacle nearest the arm at `at`
 };
 ToolPathClearance tool_path_arm_clearance(const RobotModel& robot, const Mat3& R,
                                           const std::vector<Vec3>& points, const Joints& seed,

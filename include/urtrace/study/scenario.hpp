@@ -85,6 +85,10 @@ std::string scenario_key_location(const Scenario& scenario, const std::string& t
 /// line and key on malformed or invalid input.
 Scenario load_scenario(const std::string& name_or_path);
 
+/// The absolute, normalised path of a scenario read from a file (its `source` against the current
+/// directory), which a run records so that it names the file wherever it is read from.
+std::string scenario_path(const Scenario& scenario);
+
 /// Parses TOML text; `source` names it in error messages.
 Scenario parse_scenario(const std::string& text, const std::string& source);
 
