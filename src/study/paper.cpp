@@ -809,18 +809,38 @@ PaperResult run_paper_study(const PaperRequest& request) {
       try {
         const fs::path dir = parts_dir / p.name;
         ensure_directory(dir);
+        // what interrupted attempts at this part spent (a tuning resumed from its checkpoint
+        // counts them too); a SIGKILLed attempt leaves none
+        const fs::path progress = dir / "part-progress.json";
+        json spent = {{"seconds", 0.0}, {"cpu_s", 0.0}, {"rollout_steps", 0}, {"attempts", 0}};
+        if (request.resume && fs::exists(progress))
+          spent = read_study_file(progress, "an interrupted part's progress");
         json extra = p.run(dir, root, pr);
+        const auto total = [&](const char* key, auto now) {
+          return json(spent.value(key, decltype(now)(0)) + now);
+        };
+        const json attempt = {
+            {"seconds", total("seconds", std::chrono::duration<double>(Clock::now() - start).count())},
+            {"cpu_s", total("cpu_s", thread_cpu_seconds() - cpu_start)},
+            {"rollout_steps",
+             total("rollout_steps", rollout_steps_done_on_this_thread() - steps_start)},
+            {"attempts", total("attempts", 1)}};
         if (!pr.interrupted) {
           record = {{"name", p.name},
                     {"kind", p.kind},
                     {"dir", "parts/" + p.name},
                     {"command", p.command},
-                    {"seconds", std::chrono::duration<double>(Clock::now() - start).count()},
-                    {"cpu_s", thread_cpu_seconds() - cpu_start},
-                    {"rollout_steps", rollout_steps_done_on_this_thread() - steps_start},
+                    {"seconds", attempt["seconds"]},
+                    {"cpu_s", attempt["cpu_s"]},
+                    {"rollout_steps", attempt["rollout_steps"]},
+                    {"attempts", attempt["attempts"]},
                     {"depends_on", p.deps},
                     {"extra", extra}};
           write_file_atomic(dir / "part.json", record.dump(2) + "\n");
+          std::error_code ec;
+          fs::remove(progress, ec);
+        } else {
+          write_file_atomic(progress, attempt.dump(2) + "\n");
         }
       } catch (...) {
         error = std::current_exception();

@@ -111,6 +111,20 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
   // cut short is run again, none is skipped), the second run alone fewer
   EXPECT_GE(steps0 + steps1, whole["rollout_steps"].get<long long>());
   EXPECT_LT(steps1, whole["rollout_steps"].get<long long>());
+  // each part counts every attempt at it: a part cut short and finished by the resume simulated
+  // at least the uninterrupted part's steps (its first attempt's steps are not lost)
+  int resumed_parts = 0;
+  for (const auto& e : fs::directory_iterator(cut / "parts")) {
+    const auto part = testing::read_json(e.path() / "part.json");
+    const auto same = testing::read_json(dir / "parts" / e.path().filename() / "part.json");
+    EXPECT_FALSE(fs::exists(e.path() / "part-progress.json")) << e.path();
+    if (part["attempts"] == 1) continue;
+    ++resumed_parts;
+    EXPECT_EQ(part["attempts"], 2) << e.path();
+    EXPECT_GE(part["rollout_steps"].get<long long>(), same["rollout_steps"].get<long long>())
+        << e.path();
+  }
+  EXPECT_GT(resumed_parts, 0);
   // and the copy resumed after the first run counts that run too
   EXPECT_EQ(testing::read_json(copy / "study.json")["timing"]["runs"], 2);
 
