@@ -11,7 +11,9 @@ CMAKE_ARGS ?=
 PACKAGES := cmake make g++ libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev \
             nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev \
             libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev chromium \
-            python3-yaml python3-genpy python3-trajectory-msgs python3-rosbag
+            python3-yaml python3-genpy python3-trajectory-msgs python3-rosbag \
+            librosbag-storage-dev libtrajectory-msgs-dev pluginlib-dev libclass-loader-dev \
+            librcpputils-dev libament-index-cpp-dev
 # Node.js and npm (the report's JavaScript in package.json, the export's MCAP client test in
 # tools/export-check): Debian's nodejs and npm, unless a node with its own npm is installed already
 # (NodeSource's nodejs provides npm and conflicts with Debian's)

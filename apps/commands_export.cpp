@@ -17,7 +17,7 @@ namespace urtrace::cli {
 namespace {
 
 struct ExportOptions {
-  std::string run, format, out, trajectory = "desired", payload_com;
+  std::string run, format, out, trajectory = "desired", payload_com, from_q;
   std::optional<std::string> topic;  // given (even empty) or the settings' default
   bool check_only = false;
   ExportSettings settings;
@@ -34,6 +34,9 @@ const std::map<std::string, std::string>& export_flags() {
       {"jerk_max_rad_s3", "--jerk-max"},
       {"torque_derating", "--torque-derating"},
       {"payload_kg", "--payload-kg"},
+      {"tool_speed_max_m_s", "--tool-speed-max"},
+      {"time_scale", "--time-scale"},
+      {"lead_in_from_q", "--from-q"},
       {"payload_com_m", "--payload-com"},
       {"lookahead_time_s", "--lookahead-time"},
       {"servo_gain", "--gain"},
@@ -63,6 +66,16 @@ void run_export(const ExportOptions& o) {
           const auto v = parse_number_list("--payload-com", o.payload_com, 3);
           s.payload_com_m = Vec3(v[0], v[1], v[2]);
         }
+        if (!o.from_q.empty()) {
+          const auto v = parse_number_list("--from-q", o.from_q, 6);
+          s.lead_in_from_q = Eigen::Map<const Joints>(v.data());
+        }
+        if (o.topic && o.topic->empty())
+          throw_bad_setting("topic",
+                            "topic: '' is empty; leave --topic out for the format's "
+                            "default (" +
+                                default_topic(ExportFormat::Ros1Bag) + " for ros1-bag, " +
+                                default_topic(ExportFormat::Mcap) + " for mcap)");
         if (o.topic) s.topic = *o.topic;
         s.validate();
         const ExportFormat format = parse_export_format(o.format);
@@ -74,8 +87,9 @@ void run_export(const ExportOptions& o) {
         const ExportFigures& f = r.figures;
         std::cout << source.run_kind << " '" << printable(source.name) << "' " << to_string(choice)
                   << " -> " << to_string(format) << ": " << f.set_points << " set-points at "
-                  << s.robot_rate_hz << " Hz (" << format_number(f.duration_s) << " s), "
-                  << r.content.size() << " bytes, checks passed; contour error at set-points max "
+                  << r.summary["robot_rate_hz"].get<int>() << " Hz (" << format_number(f.duration_s)
+                  << " s), " << r.content.size()
+                  << " bytes, checks passed; contour error at set-points max "
                   << micro(f.contour_error_set_points_max_m) << ", between them max "
                   << micro(f.contour_error_between_max_m) << " (straight joint lines "
                   << micro(f.contour_error_linear_max_m) << "); resampling "
@@ -87,6 +101,8 @@ void run_export(const ExportOptions& o) {
                   << (o.check_only ? std::string("nothing written (--check-only)")
                                    : "-> " + printable(o.out) + " (+ .summary.json)")
                   << "\n";
+        if (r.summary.contains("warning"))
+          print_note("export", "warning: " + r.summary["warning"].get<std::string>());
       },
       export_flags());
 }
@@ -104,8 +120,8 @@ void add_export_commands(CLI::App& app) {
   ex->add_option("--out", o->out, "file to write (and FILE.summary.json)");
   ex->add_option("--trajectory", o->trajectory, "desired (the reference) or simulated")
       ->capture_default_str();
-  ex->add_option("--robot-rate", s.robot_rate_hz, "controller rate: 125 (CB3) or 500 (e-Series)")
-      ->capture_default_str();
+  ex->add_option("--robot-rate", s.robot_rate_hz,
+                 "servoj rate, the robot's own: 125 (CB3) or 500 (e-Series); default: the robot's");
   ex->add_option("--speed-derating", s.speed_derating, "joint speed at most this x the limit")
       ->capture_default_str();
   ex->add_option("--accel-max", s.accel_max_rad_s2, "joint acceleration bound [rad/s^2]")
@@ -118,6 +134,14 @@ void add_export_commands(CLI::App& app) {
   ex->add_option("--payload-kg", s.payload_kg, "payload mass at the flange [kg]")
       ->capture_default_str();
   ex->add_option("--payload-com", o->payload_com, "payload centre x,y,z in the flange frame [m]");
+  ex->add_option("--from-q", o->from_q,
+                 "q1,...,q6 [rad]: where the robot is; begin with a lead-in from there");
+  ex->add_option("--time-scale", s.time_scale,
+                 "follow the run this many times as fast, (0, 1]: 0.5 takes twice as long")
+      ->capture_default_str();
+  ex->add_option("--tool-speed-max", s.tool_speed_max_m_s,
+                 "flange speed bound [m/s], at most 3: the robot's safety configuration's")
+      ->capture_default_str();
   ex->add_option("--lookahead-time", s.lookahead_time_s, "servoj lookahead_time [s], 0.03-0.2")
       ->capture_default_str();
   ex->add_option("--gain", s.servo_gain, "servoj gain, 100-2000")->capture_default_str();
@@ -135,7 +159,8 @@ void add_export_commands(CLI::App& app) {
   ex->add_option("--program-name", s.program_name, "URScript function name")->capture_default_str();
   ex->add_option("--ros-version", s.ros_yaml_version, "ros-yaml: 1 (secs/nsecs) or 2")
       ->capture_default_str();
-  ex->add_option("--topic", o->topic, "bag/MCAP topic")->default_str(s.topic);
+  ex->add_option("--topic", o->topic,
+                 "bag/MCAP topic (default: the UR driver's, ROS 1 for ros1-bag, ROS 2 for mcap)");
   ex->add_flag("--check-only", o->check_only, "run every check, write nothing");
   ex->callback([o] {
     if (o->out.empty() && !o->check_only) throw_bad_input("--out: required (or --check-only)");

@@ -78,6 +78,7 @@ add_library(urtrace
   export/trajectory_export.cpp
   export/formats.cpp
   export/run_source.cpp
+  export/ros1_bag.cpp
   study/paper.cpp
   study/paper_tables.cpp
   io/format.cpp
@@ -108,6 +109,37 @@ target_link_libraries(urtrace
   PRIVATE tomlplusplus::tomlplusplus Pagmo::pagmo Threads::Threads
           $<BUILD_INTERFACE:urtrace_warnings>)
 set_target_properties(urtrace PROPERTIES EXPORT_NAME urtrace)
+
+# the ROS 1 bag export through Debian's librosbag_storage and its generated trajectory_msgs
+# (librosbag-storage-dev, libtrajectory-msgs-dev; `make deps` installs them). Without them the
+# build goes on and `export --format ros1-bag` says what it lacks. Debian's rosbag headers include
+# pluginlib's, which are ROS 2's and reach class_loader, rcpputils, rcutils and ament_index_cpp
+# (installed with pluginlib-dev) under their own include directories.
+find_path(URTRACE_ROSBAG_INCLUDE rosbag/bag.h)
+find_path(URTRACE_TRAJECTORY_MSGS_INCLUDE trajectory_msgs/JointTrajectory.h)
+set(URTRACE_ROS1_BAG_LIBS)
+set(URTRACE_ROS1_BAG_FOUND ON)
+foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge boost_filesystem)
+  find_library(URTRACE_LIB_${lib} ${lib})
+  if(NOT URTRACE_LIB_${lib})
+    set(URTRACE_ROS1_BAG_FOUND OFF)
+  endif()
+  list(APPEND URTRACE_ROS1_BAG_LIBS ${URTRACE_LIB_${lib}})
+endforeach()
+if(URTRACE_ROSBAG_INCLUDE AND URTRACE_TRAJECTORY_MSGS_INCLUDE AND URTRACE_ROS1_BAG_FOUND)
+  set(URTRACE_ROS1_BAG ON PARENT_SCOPE)
+  set(ros1_bag_options -std=c++17)  # Debian's ROS 1 message headers predate C++20
+  foreach(dir pluginlib class_loader rcpputils rcutils ament_index_cpp)
+    list(APPEND ros1_bag_options -isystem /usr/include/${dir})
+  endforeach()
+  set_source_files_properties(export/ros1_bag.cpp PROPERTIES
+    COMPILE_DEFINITIONS URTRACE_HAVE_ROS1_BAG COMPILE_OPTIONS "${ros1_bag_options}")
+  target_link_libraries(urtrace PRIVATE ${URTRACE_ROS1_BAG_LIBS})
+  message(STATUS "urtrace: ROS 1 bags through librosbag_storage")
+else()
+  set(URTRACE_ROS1_BAG OFF PARENT_SCOPE)
+  message(STATUS "urtrace: no librosbag_storage and trajectory_msgs headers: no ROS 1 bag export")
+endif()
 if(URTRACE_SANITIZE)
   # an instrumented library links only with the sanitizer runtimes, and Eigen must allocate alike
   # on both sides (see urtrace_warnings): the installed target asks its consumers for both

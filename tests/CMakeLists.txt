@@ -42,6 +42,14 @@ add_test(NAME export_clients
                  $<TARGET_FILE:urtrace_cli> ${PROJECT_SOURCE_DIR}/tools/export-check
                  ${CMAKE_CURRENT_BINARY_DIR}/export_clients)
 set_tests_properties(export_clients PROPERTIES LABELS clients TIMEOUT 900)
+# tools/send_trajectory.py (the FollowJointTrajectory client for the ROS YAML): its dry run against
+# an independent read of real exports, the ROS 1 trajectory built with Debian's message classes and
+# round-tripped through genpy, its refusals of malformed files; it never sends (label `clients`)
+add_test(NAME export_send_trajectory
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export/send_trajectory_test.py
+                 $<TARGET_FILE:urtrace_cli> ${PROJECT_SOURCE_DIR}/tools/send_trajectory.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/export_send_trajectory)
+set_tests_properties(export_send_trajectory PROPERTIES LABELS clients TIMEOUT 600)
 
 urtrace_test(test_report report/report_test.cpp)
 add_dependencies(test_report urtrace_cli)

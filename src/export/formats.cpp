@@ -7,8 +7,11 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
+#include "ros1_bag.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/export/trajectory_export.hpp"
 #include "urtrace/io/format.hpp"
@@ -72,6 +75,16 @@ std::string urscript(const SetPoints& p, const ExportSettings& s, const std::str
   out += "    servoj(traj[i], 0, 0, " + t + ", " + script_number(s.lookahead_time_s) + ", " +
          script_number(s.servo_gain) + ")\n";
   out += "    i = i + 1\n";
+  out += "  end\n";
+  // servoj looks ahead: the last set-point held for at least the lookahead time, so the robot
+  // reaches it at rest before stopj (ecosystem.md §1.4: a trajectory ending abruptly trips
+  // "Invalid setpoints: Sudden stop")
+  const int hold = static_cast<int>(std::ceil(s.lookahead_time_s / s.period_s() - 1e-9));
+  out += "  j = 0\n";
+  out += "  while j < " + std::to_string(hold) + ":\n";
+  out += "    servoj(traj[n - 1], 0, 0, " + t + ", " + script_number(s.lookahead_time_s) + ", " +
+         script_number(s.servo_gain) + ")\n";
+  out += "    j = j + 1\n";
   out += "  end\n";
   out += "  stopj(" + script_number(s.accel_max_rad_s2) + ")\n";
   out += "end\n";
@@ -150,53 +163,7 @@ std::int32_t nanos_of(long long ns) {
   return static_cast<std::int32_t>(ns % 1'000'000'000);
 }
 
-// trajectory_msgs/JointTrajectory in ROS 1 serialisation (std_msgs/Header with seq)
-std::string ros1_message(const SetPoints& p, const ExportSettings& s) {
-  Bytes m;
-  m.u32(0);  // header.seq
-  m.u32(0);  // header.stamp.secs (0: start now)
-  m.u32(0);  // header.stamp.nsecs
-  m.u32(0);  // header.frame_id ""
-  const auto names = ur_joint_names(s.joint_prefix);
-  m.u32(6);
-  for (const auto& n : names) {
-    m.u32(static_cast<std::uint32_t>(n.size()));
-    m.str(n);
-  }
-  m.u32(static_cast<std::uint32_t>(p.size()));
-  for (int k = 0; k < p.size(); ++k) {
-    for (const Joints* v : {&p.q[k], &p.dq[k], &p.ddq[k]}) {
-      m.u32(6);
-      for (int j = 0; j < 6; ++j) m.f64((*v)[j]);
-    }
-    m.u32(0);  // effort
-    const long long ns = (k + 1LL) * p.period_ns;
-    m.i32(seconds_of(ns));
-    m.i32(nanos_of(ns));
-  }
-  return m.b;
-}
-
-// the message definitions, as the ROS 1 and ROS 2 .msg files declare the fields
-const char* const kRos1Definition =
-    "Header header\n"
-    "string[] joint_names\n"
-    "JointTrajectoryPoint[] points\n"
-    "\n"
-    "================================================================================\n"
-    "MSG: std_msgs/Header\n"
-    "uint32 seq\n"
-    "time stamp\n"
-    "string frame_id\n"
-    "\n"
-    "================================================================================\n"
-    "MSG: trajectory_msgs/JointTrajectoryPoint\n"
-    "float64[] positions\n"
-    "float64[] velocities\n"
-    "float64[] accelerations\n"
-    "float64[] effort\n"
-    "duration time_from_start\n";
-
+// the message definition, as the ROS 2 .msg files declare the fields
 const char* const kRos2Definition =
     "std_msgs/Header header\n"
     "string[] joint_names\n"
@@ -214,104 +181,6 @@ const char* const kRos2Definition =
     "float64[] accelerations\n"
     "float64[] effort\n"
     "builtin_interfaces/Duration time_from_start\n";
-
-// the ROS 1 MD5 sum of trajectory_msgs/JointTrajectory (a fact of the type; the tests compare it
-// with Debian's generated message class)
-const char* const kRos1Md5 = "65b4f94a94d1ed67169da35a02f33d3f";
-
-// one bag header field: length, name=value
-void bag_field(Bytes& h, const std::string& name, const std::string& value) {
-  h.u32(static_cast<std::uint32_t>(name.size() + 1 + value.size()));
-  h.str(name);
-  h.u8('=');
-  h.str(value);
-}
-std::string le32(std::uint32_t v) {
-  return std::string(reinterpret_cast<const char*>(&v), 4);
-}
-std::string le64(std::uint64_t v) {
-  return std::string(reinterpret_cast<const char*>(&v), 8);
-}
-std::string bag_time(std::uint32_t secs, std::uint32_t nsecs) {
-  return le32(secs) + le32(nsecs);
-}
-
-// a bag record: header length, header, data length, data
-void bag_record(Bytes& out, const Bytes& header, const std::string& data) {
-  out.u32(static_cast<std::uint32_t>(header.size()));
-  out.str(header.b);
-  out.u32(static_cast<std::uint32_t>(data.size()));
-  out.str(data);
-}
-
-// ROS bag format 2.0: the file header record, one uncompressed chunk holding the connection and
-// the message, its index, then the connection again and the chunk's info (the bag's index)
-std::string ros1_bag(const SetPoints& p, const ExportSettings& s) {
-  constexpr std::uint32_t kSecs = 1, kNsecs = 0;  // the message's log time: 1 s after the epoch
-  const std::string message = ros1_message(p, s);
-
-  Bytes conn_header;
-  bag_field(conn_header, "op", std::string(1, '\x07'));
-  bag_field(conn_header, "conn", le32(0));
-  bag_field(conn_header, "topic", s.topic);
-  Bytes conn_data;
-  bag_field(conn_data, "topic", s.topic);
-  bag_field(conn_data, "type", "trajectory_msgs/JointTrajectory");
-  bag_field(conn_data, "md5sum", kRos1Md5);
-  bag_field(conn_data, "message_definition", kRos1Definition);
-  bag_field(conn_data, "callerid", "/urtrace_export");
-  bag_field(conn_data, "latching", "0");
-  Bytes connection;
-  bag_record(connection, conn_header, conn_data.b);
-
-  Bytes chunk_data;
-  chunk_data.str(connection.b);
-  const std::uint32_t message_offset = static_cast<std::uint32_t>(chunk_data.size());
-  Bytes msg_header;
-  bag_field(msg_header, "op", std::string(1, '\x02'));
-  bag_field(msg_header, "conn", le32(0));
-  bag_field(msg_header, "time", bag_time(kSecs, kNsecs));
-  bag_record(chunk_data, msg_header, message);
-
-  constexpr std::size_t kFileHeaderRecord = 4096;
-  const std::string magic = "#ROSBAG V2.0\n";
-  const std::uint64_t chunk_pos = magic.size() + kFileHeaderRecord;
-
-  Bytes body;  // everything after the file header record
-  Bytes chunk_header;
-  bag_field(chunk_header, "op", std::string(1, '\x05'));
-  bag_field(chunk_header, "compression", "none");
-  bag_field(chunk_header, "size", le32(static_cast<std::uint32_t>(chunk_data.size())));
-  bag_record(body, chunk_header, chunk_data.b);
-  Bytes index_header;
-  bag_field(index_header, "op", std::string(1, '\x04'));
-  bag_field(index_header, "ver", le32(1));
-  bag_field(index_header, "conn", le32(0));
-  bag_field(index_header, "count", le32(1));
-  bag_record(body, index_header, bag_time(kSecs, kNsecs) + le32(message_offset));
-  const std::uint64_t index_pos = chunk_pos + body.size();
-  body.str(connection.b);
-  Bytes info_header;
-  bag_field(info_header, "op", std::string(1, '\x06'));
-  bag_field(info_header, "ver", le32(1));
-  bag_field(info_header, "chunk_pos", le64(chunk_pos));
-  bag_field(info_header, "start_time", bag_time(kSecs, kNsecs));
-  bag_field(info_header, "end_time", bag_time(kSecs, kNsecs));
-  bag_field(info_header, "count", le32(1));
-  bag_record(body, info_header, le32(0) + le32(1));
-
-  Bytes file_header;
-  bag_field(file_header, "op", std::string(1, '\x03'));
-  bag_field(file_header, "index_pos", le64(index_pos));
-  bag_field(file_header, "conn_count", le32(1));
-  bag_field(file_header, "chunk_count", le32(1));
-  Bytes out;
-  out.str(magic);
-  // the file header record is padded with spaces to 4096 bytes, as writers do
-  bag_record(out, file_header, std::string(kFileHeaderRecord - 8 - file_header.size(), ' '));
-  out.str(body.b);
-  return out.b;
-}
 
 // ---- MCAP (ROS 2) -----------------------------------------------------------------------------
 
@@ -510,6 +379,27 @@ std::string mcap(const SetPoints& p, const ExportSettings& s) {
   out.u32(crc32(out.b, summary_start, out.size()));
   out.str(magic);
   return out.b;
+}
+
+// the ROS 1 bag through Debian's librosbag_storage (ros1_bag.cpp)
+std::string ros1_bag(const SetPoints& p, const ExportSettings& s) {
+  if (!ros1_bag_available())
+    throw_bad_setting("format",
+                      "format: this build of urtrace has no ROS 1 bag writer (it needs Debian's "
+                      "librosbag-storage-dev and libtrajectory-msgs-dev: `make deps` installs "
+                      "them)");
+  std::vector<Ros1BagPoint> points(std::size_t(p.size()));
+  for (int k = 0; k < p.size(); ++k)
+    for (int j = 0; j < 6; ++j) {
+      points[std::size_t(k)][std::size_t(j)] = p.q[k][j];
+      points[std::size_t(k)][std::size_t(6 + j)] = p.dq[k][j];
+      points[std::size_t(k)][std::size_t(12 + j)] = p.ddq[k][j];
+    }
+  try {
+    return ros1_bag_bytes(ur_joint_names(s.joint_prefix), points, p.period_ns, s.topic);
+  } catch (const std::runtime_error& e) {
+    throw Error(ErrorKind::Internal, std::string("ros1-bag: ") + e.what());
+  }
 }
 
 }  // namespace

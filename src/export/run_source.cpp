@@ -400,6 +400,11 @@ SampledTrajectory rounded_contour_motion(const Scenario& bent, const ExportSetti
 
 }  // namespace
 
+SampledTrajectory lead_in_motion(const Joints& from, const Joints& to, const RobotModel& robot,
+                                 const ExportSettings& settings, std::string& timing) {
+  return time_joint_path({from, to}, robot, settings, timing);
+}
+
 std::vector<fs::path> run_inputs(const fs::path& dir) {
   const nlohmann::json summary = read_summary(dir);
   std::vector<fs::path> inputs{dir / "summary.json"};
@@ -418,8 +423,9 @@ std::vector<fs::path> run_inputs(const fs::path& dir) {
 }
 
 ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
-                      const ExportSettings& settings) {
-  settings.validate();
+                      const ExportSettings& requested) {
+  requested.validate();
+  ExportSettings settings = requested;  // at the run's robot's rate, once the robot is known
   const nlohmann::json summary = read_summary(dir);
   const std::string file = (dir / "summary.json").string();
   ExportSource src;
@@ -442,6 +448,7 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
       const Scenario bent = parse_scenario(text, (dir / "contour.toml").string());
       const PreparedTrack prepared = prepare_track(bent, ControllerKind::Tdc);
       src.robot = bent.robot;
+      settings = requested.for_robot(robot_model(src.robot));
       src.trajectory = rounded_contour_motion(bent, settings, src.timing);
       src.start_q = bent.start_q ? *bent.start_q : prepared.reference.q.front();
       src.contour = prepared.contour;
@@ -461,6 +468,7 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
       src.robot = s.robot;
       src.obstacles = s.plan.obstacles;
       src.start_q = s.start_q ? *s.start_q : nodes.front();
+      settings = requested.for_robot(robot_model(src.robot));
       src.trajectory = time_joint_path(nodes, robot_model(src.robot), settings, src.timing);
     } else {
       throw_bad_input(dir.string() + ": a plan of mode '" + printable(mode) +
@@ -472,6 +480,7 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
   src.run_kind = summary.contains("tuning") ? "tune" : "track";
   const Scenario s = scenario_of(summary, dir, src);
   src.robot = s.robot;
+  (void)requested.for_robot(robot_model(src.robot));  // a rate that is not the robot's: refused
   src.obstacles = s.plan.obstacles;
   const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
   src.start_q = joints_from(summary, "/reference/start_q_rad", file);

@@ -59,7 +59,7 @@ const char* urscript_reserved(const std::string& name) {
                                               "enter_critical",
                                               "exit_critical"};
   static constexpr const char* kProgramNames[] = {
-      "servoj", "movej", "stopj", "textmsg", "popup", "get_steptime", "traj", "n", "i"};
+      "servoj", "movej", "stopj", "textmsg", "popup", "get_steptime", "traj", "n", "i", "j"};
   std::string lower;
   for (char c : name) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   for (const char* k : kKeywords)
@@ -169,6 +169,30 @@ void source_at(const SampledTrajectory& s, const std::vector<Joints>& acc, long 
   }
 }
 
+// `s` followed `scale` times as fast (0 < scale ≤ 1: slower), on the same sample period: sample i
+// is the source's spline at i·dt·scale, its velocity times scale; the last is the source's last
+SampledTrajectory time_scaled(const SampledTrajectory& s, double scale) {
+  const long long dt_ns = source_period_ns(s);
+  const std::vector<Joints> acc = source_accelerations(s);
+  const long long end_ns = (static_cast<long long>(s.q.size()) - 1) * dt_ns;
+  const auto n = static_cast<long long>(
+      std::ceil(static_cast<double>(end_ns) / scale / static_cast<double>(dt_ns) - 1e-9));
+  if (n > 3'600'000) throw_bad_input("time_scale: the slowed trajectory would last over an hour");
+  SampledTrajectory out;
+  out.dt_s = s.dt_s;
+  out.q.resize(std::size_t(n) + 1);
+  out.dq.resize(std::size_t(n) + 1);
+  for (long long i = 0; i < n; ++i) {
+    Joints ddq;
+    const long long t = std::llround(static_cast<double>(i * dt_ns) * scale);
+    source_at(s, acc, dt_ns, t, out.q[std::size_t(i)], out.dq[std::size_t(i)], ddq);
+    out.dq[std::size_t(i)] *= scale;
+  }
+  out.q.back() = s.q.back();
+  out.dq.back() = s.dq.back() * scale;
+  return out;
+}
+
 std::string joint_label(int j) {
   return "joint " + std::to_string(j + 1) + " (" + kJointNames[j] + ")";
 }
@@ -225,15 +249,20 @@ TrajectoryChoice parse_trajectory_choice(const std::string& name) {
 }
 
 void ExportSettings::validate() const {
-  if (robot_rate_hz != 125 && robot_rate_hz != 500)
+  if (robot_rate_hz != 0 && robot_rate_hz != 125 && robot_rate_hz != 500)
     throw_bad_setting("robot_rate_hz", "robot_rate_hz: " + std::to_string(robot_rate_hz) +
                                            " Hz is neither 125 (CB3, servoj t = 0.008 s) nor "
-                                           "500 (e-Series, t = 0.002 s)");
+                                           "500 (e-Series, t = 0.002 s); leave it out to take "
+                                           "the robot's");
   check_range("speed_derating", speed_derating, 1e-6, 1.0, "");
   check_range("accel_max_rad_s2", accel_max_rad_s2, 1e-6, 40.0, " rad/s^2");
   check_range("jerk_max_rad_s3", jerk_max_rad_s3, 1e-6, 1e6, " rad/s^3");
   check_range("torque_derating", torque_derating, 1e-6, 1.0, "");
   check_range("payload_kg", payload_kg, 0.0, 100.0, " kg");
+  check_range("tool_speed_max_m_s", tool_speed_max_m_s, 1e-6, 3.0, " m/s");
+  check_range("time_scale", time_scale, 0.01, 1.0, "");
+  if (lead_in_from_q && !lead_in_from_q->allFinite())
+    throw_bad_setting("lead_in_from_q", "lead_in_from_q: must be six finite angles");
   if (!payload_com_m.allFinite() || payload_com_m.norm() > 1.0)
     throw_bad_setting("payload_com_m",
                       "payload_com_m: must be finite and within 1 m of the "
@@ -270,9 +299,33 @@ void ExportSettings::validate() const {
   if (!prefix_ok)
     throw_bad_setting("joint_prefix", "joint_prefix: '" + printable(joint_prefix) +
                                           "' may hold only letters, digits, _ and /");
-  if (const char* why = ros_topic_fault(topic))
+  if (const char* why = topic.empty() ? nullptr : ros_topic_fault(topic))
     throw_bad_setting("topic", "topic: '" + printable(topic) + "' is not a ROS topic name (" + why +
                                    ", as in /a/b_c)");
+}
+
+std::string default_topic(ExportFormat format) {
+  if (format == ExportFormat::Ros1Bag) return "/scaled_pos_joint_traj_controller/command";
+  if (format == ExportFormat::Mcap) return "/scaled_joint_trajectory_controller/joint_trajectory";
+  return "";
+}
+
+ExportSettings ExportSettings::for_robot(const RobotModel& robot) const {
+  ExportSettings s = *this;
+  if (s.robot_rate_hz == 0) s.robot_rate_hz = robot.servo_rate_hz;
+  if (s.robot_rate_hz != robot.servo_rate_hz) {
+    const bool cb3 = robot.servo_rate_hz == 125;
+    throw_bad_setting(
+        "robot_rate_hz",
+        "robot_rate_hz: " + std::to_string(s.robot_rate_hz) + " Hz is not the " + robot.name +
+            "'s servoj rate, " + std::to_string(robot.servo_rate_hz) + " Hz (" +
+            (cb3 ? "a CB3 controller runs servoj at 125 Hz; the 500 Hz arm is the "
+                   "e-Series one, whose kinematics differ"
+                 : "an e-Series controller runs servoj at 500 Hz and halts a "
+                   "program timed for 125 Hz") +
+            "): leave --robot-rate out or give " + std::to_string(robot.servo_rate_hz));
+  }
+  return s;
 }
 
 std::vector<std::string> ur_joint_names(const std::string& prefix) {
@@ -333,6 +386,14 @@ double followed_bound_fraction(const SampledTrajectory& trajectory, const RobotM
         worst = std::max(worst, std::abs(f.a(t)) / settings.accel_max_rad_s2);
       }
     }
+  // and the flange's speed
+  for (int k = 0; k + 1 < p.size(); ++k)
+    for (int s = 0; s < S; ++s) {
+      Joints q, dq, ddq, jerk;
+      followed_signal(p, k, static_cast<double>(s) / S, q, dq, ddq, jerk);
+      worst = std::max(worst, (geometric_jacobian(robot, q).topRows<3>() * dq).norm() /
+                                  settings.tool_speed_max_m_s);
+    }
   return worst;
 }
 
@@ -373,7 +434,7 @@ ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
   const Joints tmax = settings.torque_derating * robot.torque_max;
   const int S = settings.check_substeps;
   double ec_sum_points = 0, ec_sum_between = 0;
-  long long between_count = 0;
+  long long between_count = 0, points_on_contour = 0;
 
   // one evaluation of the followed signal at time t
   const auto evaluate = [&](double t, const Joints& q, const Joints& dq, const Joints& ddq) {
@@ -396,6 +457,15 @@ ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
       f.speed_peak[j] = std::max(f.speed_peak[j], std::abs(dq[j]));
       f.accel_peak[j] = std::max(f.accel_peak[j], std::abs(ddq[j]));
     }
+    // the flange's speed, which the robot's safety configuration limits
+    const double v = (geometric_jacobian(robot, q).topRows<3>() * dq).norm();
+    f.tool_speed_peak_m_s = std::max(f.tool_speed_peak_m_s, v);
+    if (v > settings.tool_speed_max_m_s)
+      throw_infeasible("export refused: " + at_time(t) + "the flange moves at " +
+                       format_number(v, 4) + " m/s, above the tool speed limit " +
+                       format_number(settings.tool_speed_max_m_s) +
+                       " m/s (--tool-speed-max: set it to the robot's safety configuration, or "
+                       "slow the run down)");
     // inverse dynamics: the joint torques this motion needs on the model with the payload
     for (int j = 0; j < 6; ++j) {
       data->qpos[j] = q[j];
@@ -461,9 +531,11 @@ ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
     for (int s = 0; s < S; ++s) {
       followed_signal(p, k, static_cast<double>(s) / S, q, dq, ddq, jerk);
       evaluate(t0 + T * s / S, q, dq, ddq);
-      if (f.has_contour) {
+      // the contour error from where the contour starts (after a lead-in)
+      if (f.has_contour && t0 >= source.contour_start_s - 1e-9) {
         const double e = contour_error(q);
         if (s == 0) {
+          ++points_on_contour;
           ec_sum_points += e;
           f.contour_error_set_points_max_m = std::max(f.contour_error_set_points_max_m, e);
         } else {
@@ -501,8 +573,9 @@ ExportFigures check_set_points(const RobotModel& robot, const mjModel& plant,
   if (f.has_contour) {
     const double e = contour_error(p.q[last]);
     ec_sum_points += e;
+    ++points_on_contour;
     f.contour_error_set_points_max_m = std::max(f.contour_error_set_points_max_m, e);
-    f.contour_error_set_points_mean_m = ec_sum_points / p.size();
+    f.contour_error_set_points_mean_m = ec_sum_points / static_cast<double>(points_on_contour);
     f.contour_error_between_mean_m =
         between_count ? ec_sum_between / static_cast<double>(between_count) : 0;
   } else {
@@ -537,11 +610,41 @@ nlohmann::json nullable(double v) {
 
 }  // namespace
 
-ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
-                               const ExportSettings& settings) {
+ExportResult export_trajectory(const ExportSource& given, ExportFormat format,
+                               const ExportSettings& requested) {
   const auto t_begin = std::chrono::steady_clock::now();
-  settings.validate();
-  const RobotModel& robot = robot_model(source.robot);
+  requested.validate();
+  const RobotModel& robot = robot_model(given.robot);
+  ExportSettings settings = requested.for_robot(robot);
+  ExportSource source = given;  // at the time scale asked for (the same path, slower)
+  if (settings.time_scale != 1)
+    source.trajectory = time_scaled(given.trajectory, settings.time_scale);
+  // a lead-in from where the robot is: a straight joint-space move to the run's start, from rest
+  // to rest, timed as a whole-arm plan's path is; the contour (and its error) begins after it
+  if (settings.lead_in_from_q && (*settings.lead_in_from_q - source.start_q).cwiseAbs().maxCoeff() >
+                                     settings.start_tolerance_rad) {
+    std::string timing;
+    const SampledTrajectory lead =
+        lead_in_motion(*settings.lead_in_from_q, source.start_q, robot, settings, timing);
+    if (std::abs(lead.dt_s - source.trajectory.dt_s) > 1e-12)
+      throw_bad_input("lead_in_from_q: the run's samples are " +
+                      format_number(source.trajectory.dt_s) + " s apart, not " +
+                      format_number(lead.dt_s) + " s");
+    SampledTrajectory joined = lead;
+    joined.q.pop_back();  // the run's first sample is the lead-in's last
+    joined.dq.pop_back();
+    joined.q.insert(joined.q.end(), source.trajectory.q.begin(), source.trajectory.q.end());
+    joined.dq.insert(joined.dq.end(), source.trajectory.dq.begin(), source.trajectory.dq.end());
+    source.contour_start_s = lead.duration_s();
+    source.trajectory = std::move(joined);
+    source.start_q = *settings.lead_in_from_q;
+    source.timing = "lead-in: " + timing + (source.timing.empty() ? "" : "; then " + source.timing);
+  }
+  if (settings.topic.empty()) settings.topic = default_topic(format);
+  if (settings.payload_kg > robot.payload_max_kg)
+    throw_infeasible("payload_kg: " + format_number(settings.payload_kg) + " kg is above the " +
+                     robot.name + "'s rated payload of " + format_number(robot.payload_max_kg) +
+                     " kg");
   ExportResult r;
   r.format = format;
   r.points = resample(source.trajectory, settings.period_ns());
@@ -570,6 +673,20 @@ ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
       "accelerations, at " +
       std::to_string(settings.check_substeps) + " points per period (jerk exactly)";
   j["robot_rate_hz"] = settings.robot_rate_hz;
+  j["time_scale"] = settings.time_scale;
+  if (source.contour_start_s > 0) {
+    j["lead_in"] = {{"from_q_rad", joints_json(source.start_q)},
+                    {"duration_s", source.contour_start_s}};
+  }
+  if (source.run_kind == "track" || source.run_kind == "tune")
+    j["gains"] =
+        source.choice == TrajectoryChoice::Desired
+            ? "not exported: servoj takes positions, and these set-points are the run's "
+              "reference, the same for any gains (a tuned run exports the files its untuned run "
+              "does); the robot follows them with its own position servo"
+            : "shaped these set-points only: they are the joints simulated under urtrace's "
+              "controller with the run's gains; the robot follows them with its own position "
+              "servo, not with those gains";
   j["period_s"] = settings.period_s();
   j["set_points"] = f.set_points;
   j["duration_s"] = f.duration_s;
@@ -585,12 +702,15 @@ ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
       {"q_min_rad", joints_json(robot.q_min)},
       {"q_max_rad", joints_json(robot.q_max)},
       {"payload_kg", settings.payload_kg},
+      {"payload_max_kg", robot.payload_max_kg},
+      {"tool_speed_max_m_s", settings.tool_speed_max_m_s},
       {"payload_com_m",
        {settings.payload_com_m.x(), settings.payload_com_m.y(), settings.payload_com_m.z()}}};
   j["peaks"] = {{"speed_rad_s", joints_json(f.speed_peak)},
                 {"accel_rad_s2", joints_json(f.accel_peak)},
                 {"jerk_rad_s3", joints_json(f.jerk_peak)},
-                {"torque_Nm", joints_json(f.torque_peak)}};
+                {"torque_Nm", joints_json(f.torque_peak)},
+                {"tool_speed_m_s", f.tool_speed_peak_m_s}};
   j["resampling_error_max_rad"] = f.resampling_error_max_rad;
   j["arm_clearance"] = {
       {"obstacles", source.obstacles.size()},
@@ -621,6 +741,12 @@ ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
   r.content = format_set_points(r.points, format, settings, header);
   r.inputs = source.inputs;
   j["bytes"] = r.content.size();
+  // no limit on a program's size is documented, but users report large ones failing to load
+  if (format == ExportFormat::UrScript && r.content.size() > kUrScriptWarnBytes)
+    j["warning"] = "this URScript program is " + format_number(double(r.content.size()) / 1e6, 3) +
+                   " MB, above the " + format_number(double(kUrScriptWarnBytes) / 1e6) +
+                   " MB past which large programs have been reported to fail to load: try it on "
+                   "URSim first, or send the ROS export (the driver streams it)";
   r.export_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_begin).count();
   j["export_s"] = r.export_s;
   return r;

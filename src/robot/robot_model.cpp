@@ -31,6 +31,7 @@ std::array<LinkCapsule, 6> capsules_from_dh(const RobotModel& r, double off2, do
 RobotModel make_ur5() {
   RobotModel r;
   r.name = "ur5";
+  r.payload_max_kg = 5.0;
   r.description = "Universal Robots UR5 (CB3)";
   r.sources =
       "DH: ros-industrial/universal_robot ur_description/config/ur5/physical_parameters.yaml and "
@@ -64,6 +65,7 @@ RobotModel make_ur5() {
 RobotModel make_ur5e() {
   RobotModel r = make_ur5();
   r.name = "ur5e";
+  r.payload_max_kg = 5.0;
   r.description = "Universal Robots UR5e (e-Series)";
   r.sources =
       "DH, masses and centres of mass: Universal Robots, 'DH parameters for calculations of "
@@ -91,6 +93,7 @@ RobotModel make_ur5e() {
 RobotModel make_ur3() {
   RobotModel r = make_ur5();
   r.name = "ur3";
+  r.payload_max_kg = 3.0;
   r.description = "Universal Robots UR3 (CB3)";
   r.sources =
       "DH: ur_kinematics UR3_PARAMS; masses and centres of mass: Universal_Robots_ROS2_Description "
@@ -113,6 +116,7 @@ RobotModel make_ur3() {
 RobotModel make_ur3e() {
   RobotModel r = make_ur3();
   r.name = "ur3e";
+  r.payload_max_kg = 3.0;
   r.description = "Universal Robots UR3e (e-Series)";
   r.sources =
       "DH, masses and centres of mass: Universal Robots, 'DH parameters for calculations of "
@@ -131,6 +135,7 @@ RobotModel make_ur3e() {
 RobotModel make_ur10() {
   RobotModel r = make_ur5();
   r.name = "ur10";
+  r.payload_max_kg = 10.0;
   r.description = "Universal Robots UR10 (CB3)";
   r.sources =
       "DH: ur_kinematics UR10_PARAMS; masses and centres of mass: "
@@ -153,6 +158,8 @@ RobotModel make_ur10() {
 RobotModel make_ur10e() {
   RobotModel r = make_ur10();
   r.name = "ur10e";
+  // rated 10 kg when the UR10e was introduced (later units 12.5 kg): the lower, safe figure
+  r.payload_max_kg = 10.0;
   r.description = "Universal Robots UR10e (e-Series)";
   r.sources =
       "DH, masses and centres of mass: Universal Robots, 'DH parameters for calculations of "

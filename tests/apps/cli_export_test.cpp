@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "support.hpp"
+#include "urtrace/io/format.hpp"
 #include "urtrace/plan/potential_field.hpp"
 #include "urtrace/study/scenario.hpp"
 
@@ -65,6 +66,11 @@ TEST(CliExport, BadFlagsExitTwoNamingTheFlag) {
     EXPECT_FALSE(fs::exists(out));
   };
   expect("--format csv --robot-rate 250", "--robot-rate: 250 Hz is neither 125");
+  // the rate is the robot's (issue 19): a CB3 UR5 does not run servoj at 500 Hz
+  expect("--format urscript --robot-rate 500",
+         "--robot-rate: 500 Hz is not the ur5's servoj rate, 125 Hz");
+  expect("--format csv --time-scale 0", "--time-scale: 0 is outside");
+  expect("--format csv --tool-speed-max 5", "--tool-speed-max: 5 m/s is outside");
   expect("--format urscript --lookahead-time 0.5",
          "--lookahead-time: 0.5 s is outside [0.03, 0.2]");
   expect("--format urscript --gain 50", "--gain: 50 is outside [100, 2000]");
@@ -142,6 +148,136 @@ TEST(CliExport, TheBentContourKeepsTheArmClearAtEverySetPoint) {
   // the bent contour keeps the obstacles, so an export of its track is checked the same way
   EXPECT_EQ(load_scenario((plan / "contour.toml").string()).plan.obstacles.size(), 1u);
   EXPECT_NE(e.out.find("arm clearance min"), std::string::npos) << e.out;
+}
+
+// ---- issue 19 -------------------------------------------------------------------------------
+
+TEST(CliExport, AnESeriesRunExportsAtItsOwn500HzAndNotAt125) {
+  std::string text = builtin_scenario_text("paper-linear");
+  text.replace(text.find("robot = \"ur5\""), 13, "robot = \"ur5e\"");
+  const fs::path scenario = write_temp("linear_ur5e.toml", text);
+  const fs::path run = fresh_dir("export_ur5e");
+  ASSERT_EQ(run_cli("--quiet track " + scenario.string() + " --out " + run.string()).exit_code, 0);
+  const fs::path out = scratch_dir() / "ur5e.script";
+  const CliRun r = run_cli("export " + run.string() + " --format urscript --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json s = read_json(out.string() + ".summary.json");
+  EXPECT_EQ(s["robot_rate_hz"], 500);
+  EXPECT_EQ(s["servoj"]["t_s"], 0.002);
+  EXPECT_EQ(s["set_points"], 1001);  // 2 s at 2 ms, both ends
+  const CliRun slow =
+      run_cli("export " + run.string() + " --format urscript --robot-rate 125 " + "--check-only");
+  EXPECT_EQ(slow.exit_code, 2) << slow.out;
+  EXPECT_NE(slow.out.find("125 Hz is not the ur5e's servoj rate, 500 Hz"), std::string::npos)
+      << slow.out;
+}
+
+TEST(CliExport, EachBagFormatDefaultsToItsDriversTopic) {
+  for (const auto& [format, topic] :
+       {std::pair<std::string, std::string>{"ros1-bag",
+                                            "/scaled_pos_joint_traj_controller/command"},
+        {"mcap", "/scaled_joint_trajectory_controller/joint_trajectory"}}) {
+    const fs::path out = scratch_dir() / ("topic." + format);
+    ASSERT_EQ(run_cli("export " + linear_run().string() + " --format " + format + " --out " +
+                      out.string())
+                  .exit_code,
+              0);
+    EXPECT_EQ(read_json(out.string() + ".summary.json")["topic"], topic) << format;
+  }
+}
+
+TEST(CliExport, APayloadAboveTheRatingIsInfeasibleAndTheSummarySaysWhatTheGainsDo) {
+  const CliRun heavy =
+      run_cli("export " + linear_run().string() + " --format csv --check-only --payload-kg 8");
+  EXPECT_EQ(heavy.exit_code, 3) << heavy.out;
+  EXPECT_NE(heavy.out.find("8 kg is above the ur5's rated payload of 5 kg"), std::string::npos)
+      << heavy.out;
+  const fs::path out = scratch_dir() / "gains.csv";
+  ASSERT_EQ(
+      run_cli("export " + linear_run().string() + " --format csv --out " + out.string()).exit_code,
+      0);
+  const nlohmann::json s = read_json(out.string() + ".summary.json");
+  EXPECT_NE(s["gains"].get<std::string>().find("not exported"), std::string::npos) << s["gains"];
+  EXPECT_GT(s["peaks"]["tool_speed_m_s"].get<double>(), 0);
+  EXPECT_EQ(s["limits"]["tool_speed_max_m_s"], 1.5);
+}
+
+TEST(CliExport, ALeadInFromWhereTheRobotIsIsAStraightJointMoveThenTheRun) {
+  const nlohmann::json plain = [&] {
+    const fs::path out = scratch_dir() / "no_lead.csv";
+    EXPECT_EQ(run_cli("export " + linear_run().string() + " --format csv --out " + out.string())
+                  .exit_code,
+              0);
+    return read_json(out.string() + ".summary.json");
+  }();
+  Joints start;
+  for (int j = 0; j < 6; ++j) start[j] = plain["start_q_rad"][j];
+  Joints from = start;
+  from[0] -= 0.4;
+  from[2] += 0.3;
+  std::string q;
+  for (int j = 0; j < 6; ++j) q += (j ? "," : "") + format_double(from[j]);
+  const fs::path out = scratch_dir() / "lead.csv";
+  const CliRun r = run_cli("export " + linear_run().string() + " --format csv --from-q " + q +
+                           " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json s = read_json(out.string() + ".summary.json");
+  const double lead = s["lead_in"]["duration_s"];
+  EXPECT_GT(lead, 0.1);
+  EXPECT_NEAR(s["duration_s"].get<double>(), lead + plain["duration_s"].get<double>(), 0.009);
+  // the contour error is the run's, after the lead-in
+  EXPECT_LT(s["contour_error"]["set_points_max_m"].get<double>(), 1e-9);
+  // read back: the first row is `from`, every row of the lead-in lies on the straight joint
+  // segment from `from` to the start, and the row at the lead-in's end is the start
+  std::ifstream in(out);
+  std::string line;
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line[0] == 't') continue;
+    std::vector<double> v;
+    std::istringstream cells(line);
+    for (std::string c; std::getline(cells, c, ',');) v.push_back(std::stod(c));
+    rows.push_back(v);
+  }
+  ASSERT_GT(rows.size(), 10u);
+  for (int j = 0; j < 6; ++j) EXPECT_DOUBLE_EQ(rows[0][std::size_t(1 + j)], from[j]);
+  const Joints d = start - from;
+  for (const auto& row : rows) {
+    if (row[0] > lead + 1e-9) break;
+    Joints qk;
+    for (int j = 0; j < 6; ++j) qk[j] = row[std::size_t(1 + j)];
+    const double u = (qk - from).dot(d) / d.squaredNorm();
+    EXPECT_LT((qk - from - u * d).norm(), 1e-9) << "t " << row[0];
+    EXPECT_GE(u, -1e-12);
+    EXPECT_LE(u, 1 + 1e-12);
+    // a straight move's speed is along d: within 80 % of the 0.9·π rad/s bound on every joint
+    for (int j = 0; j < 6; ++j)
+      EXPECT_LE(std::abs(row[std::size_t(7 + j)]), 0.8 * 0.9 * 3.141592653589793 + 1e-9);
+  }
+}
+
+TEST(CliExport, ALargeUrScriptProgramIsWarnedAbout) {
+  // the line taken in 100 s: 12 501 set-points, about 1.1 MB of URScript
+  std::string text = builtin_scenario_text("paper-linear");
+  text.replace(text.find("duration_s = 2.0"), 16, "duration_s = 100.0");
+  const fs::path scenario = write_temp("linear_slow.toml", text);
+  const fs::path run = fresh_dir("export_slow");
+  ASSERT_EQ(run_cli("--quiet track " + scenario.string() + " --out " + run.string()).exit_code, 0);
+  const fs::path out = scratch_dir() / "slow.script";
+  const CliRun r = run_cli("export " + run.string() + " --format urscript --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json s = read_json(out.string() + ".summary.json");
+  EXPECT_GT(s["bytes"].get<double>(), 1e6);
+  EXPECT_EQ(s["bytes"].get<double>(), double(fs::file_size(out)));
+  ASSERT_TRUE(s.contains("warning"));
+  EXPECT_NE(r.out.find("export: warning: this URScript program is"), std::string::npos) << r.out;
+  // a short one is not
+  const fs::path small = scratch_dir() / "small.script";
+  ASSERT_EQ(
+      run_cli("export " + linear_run().string() + " --format urscript --out " + small.string())
+          .exit_code,
+      0);
+  EXPECT_FALSE(read_json(small.string() + ".summary.json").contains("warning"));
 }
 
 }  // namespace

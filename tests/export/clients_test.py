@@ -97,7 +97,8 @@ def compare_export(tag, run_dir, rate, prefix="", every_format=True):
     with rosbag.Bag(base + ".bag") as bag:
         info = bag.get_type_and_topic_info()
         topics = info.topics
-        check(list(topics) == ["/scaled_joint_trajectory_controller/joint_trajectory"],
+        # the ROS 1 driver's controller's topic (the ROS 2 one is the MCAP's)
+        check(list(topics) == ["/scaled_pos_joint_traj_controller/command"],
               tag + ": bag topic")
         check(topics[list(topics)[0]].msg_type == "trajectory_msgs/JointTrajectory",
               tag + ": bag type")
@@ -109,6 +110,10 @@ def compare_export(tag, run_dir, rate, prefix="", every_format=True):
     check(list(msgs[0].message.joint_names) == names, tag + ": bag names")
     check(points_of_msg(msgs[0].message) == ref, tag + ": bag points equal the YAML's")
     check(raw[0].message[1] == genpy_bytes, tag + ": bag bytes equal genpy's serialisation")
+    # Debian's `rosbag check`: the bag's message definition is the installed type's, whole
+    rc = subprocess.run(["rosbag", "check", base + ".bag"], capture_output=True, text=True)
+    check(rc.returncode == 0 and "Bag file does not need any migrations" in rc.stdout,
+          tag + ": rosbag check: " + rc.stdout.strip()[-200:] + rc.stderr.strip()[-200:])
 
     # ROS 2 MCAP through @mcap/core and @foxglove/rosmsg2-serialization
     export(run_dir, "mcap", base + ".mcap", *extra)
@@ -155,16 +160,25 @@ def compare_export(tag, run_dir, rate, prefix="", every_format=True):
 
 
 os.makedirs(WORK, exist_ok=True)
-for d in ["track", "tune", "arm", "pdc"]:
+for d in ["track", "track_ur5e", "tune", "arm", "pdc"]:
     shutil.rmtree(os.path.join(WORK, d), ignore_errors=True)
 run("track", "paper-circular", "--out", os.path.join(WORK, "track"))
+# the 500 Hz controller is an e-Series one: the same circle on a UR5e (a CB3 UR5 exports at
+# 125 Hz only)
+with open(os.path.join(os.path.dirname(os.path.dirname(TOOL)), "scenarios",
+                       "paper-circular.toml")) as f:
+    circle_ur5e = f.read().replace('robot = "ur5"', 'robot = "ur5e"', 1)
+with open(os.path.join(WORK, "circle_ur5e.toml"), "w") as f:
+    f.write(circle_ur5e)
+run("track", os.path.join(WORK, "circle_ur5e.toml"), "--out", os.path.join(WORK, "track_ur5e"))
 run("tune", "paper-circular", "--np", "5", "--generations", "1", "--threads", "2",
     "--out", os.path.join(WORK, "tune"))
 run("plan", "ur5-whole-arm", "--out", os.path.join(WORK, "arm"))
 run("plan", "paper-pdc-apf", "--out", os.path.join(WORK, "pdc"))
 
 for rate in (125, 500):
-    summary, _ = compare_export("track", os.path.join(WORK, "track"), rate)
+    summary, _ = compare_export("track", os.path.join(WORK, "track" if rate == 125 else
+                                                      "track_ur5e"), rate)
     # the contour error the set-points themselves reach on the circle (requirements: the
     # set-points are the reference's own IK samples; the followed quintic within 1 µm)
     ce = summary["contour_error"]

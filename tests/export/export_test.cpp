@@ -124,8 +124,9 @@ TEST(Check, PeaksOfAQuinticMoveAreItsAnalyticOnes) {
   for (int rate : {125, 500}) {
     ExportSettings settings;
     settings.robot_rate_hz = rate;
-    const ExportResult r =
-        export_trajectory(source_of(quintic_move(kHome, delta, T)), ExportFormat::Csv, settings);
+    ExportSource src = source_of(quintic_move(kHome, delta, T));
+    src.robot = rate == 500 ? "ur5e" : "ur5";  // the rate is the robot's: 500 Hz is an e-Series
+    const ExportResult r = export_trajectory(src, ExportFormat::Csv, settings);
     EXPECT_NEAR(r.figures.speed_peak[0], 15 * D / (8 * T), 1e-9);
     EXPECT_NEAR(r.figures.accel_peak[0], 10 * D / (std::sqrt(3.0) * T * T), 2e-3);
     EXPECT_NEAR(r.figures.jerk_peak[0], 60 * D / (T * T * T), 0.01 * 60 * D / (T * T * T));
@@ -194,9 +195,11 @@ TEST(Check, EveryKindOfViolationIsRefusedNamingTimeJointValueAndLimit) {
   const std::string jerk = refusal(source_of(quintic_move(kHome, only(4, 0.06), 0.3, 0.1)));
   EXPECT_NE(jerk.find("joint 5 (wrist_2_joint): jerk"), std::string::npos) << jerk;
   EXPECT_NE(jerk.find("above the bound 100 rad/s^3"), std::string::npos) << jerk;
-  // torque: 40 kg held with the arm stretched out
+  // torque: the rated 5 kg held with the arm stretched out, against 30 % of the limits (40 kg,
+  // which once served here, is now refused first as above the UR5's rating)
   ExportSettings heavy;
-  heavy.payload_kg = 40;
+  heavy.payload_kg = 5;
+  heavy.torque_derating = 0.3;
   Joints out = Joints::Zero();
   out[1] = -0.2;
   SampledTrajectory still;
@@ -206,7 +209,7 @@ TEST(Check, EveryKindOfViolationIsRefusedNamingTimeJointValueAndLimit) {
   EXPECT_NE(torque.find("joint 2 (shoulder_lift_joint): inverse-dynamics torque"),
             std::string::npos)
       << torque;
-  EXPECT_NE(torque.find("payload 40 kg"), std::string::npos);
+  EXPECT_NE(torque.find("payload 5 kg"), std::string::npos) << torque;
   // a jump the speed limit forbids, and a hidden 2π wrap
   SampledTrajectory jump = quintic_move(kHome, Joints::Zero(), 0.2, 0.2);
   for (std::size_t i = 200; i < jump.q.size(); ++i) jump.q[i][5] += 0.1;
@@ -263,8 +266,9 @@ TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
   for (int rate : {125, 500}) {
     ExportSettings s;
     s.robot_rate_hz = rate;
-    const ExportResult r =
-        export_trajectory(source_of(quintic_move(kHome, delta, 1.5)), ExportFormat::UrScript, s);
+    ExportSource src = source_of(quintic_move(kHome, delta, 1.5));
+    src.robot = rate == 500 ? "ur5e" : "ur5";
+    const ExportResult r = export_trajectory(src, ExportFormat::UrScript, s);
     std::istringstream in(r.content);
     std::string line;
     std::vector<std::string> lines;
@@ -337,6 +341,20 @@ TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
     EXPECT_EQ(defs, 1);
     EXPECT_EQ(opened, ends);
     EXPECT_EQ(servojs, 1);  // one loop
+    // then the last set-point held for at least the lookahead time, before stopj
+    const std::regex hold_re(R"(^  while j < (\d+):$)");
+    const std::string hold_servoj = "    servoj(traj[n - 1], 0, 0, " +
+                                    std::string(rate == 125 ? "0.0080000000" : "0.0020000000") +
+                                    ", 0.1000000000, 300.0000000000)";
+    bool held = false;
+    for (std::size_t i = 0; i + 4 < lines.size(); ++i)
+      if (std::regex_match(lines[i], m, hold_re)) {
+        held = true;
+        EXPECT_GE(std::stoi(m[1]) * (rate == 125 ? 0.008 : 0.002), 0.1 - 1e-12);
+        EXPECT_EQ(lines[i + 1], hold_servoj);
+        EXPECT_EQ(lines[i + 4].rfind("  stopj(", 0), 0u);
+      }
+    EXPECT_TRUE(held);
     ASSERT_EQ(static_cast<int>(points.size()), r.points.size());
     for (int k = 0; k < r.points.size(); ++k)
       EXPECT_LT((points[k] - r.points.q[k]).cwiseAbs().maxCoeff(), 5.0001e-11) << k;
@@ -360,6 +378,99 @@ TEST(Formats, BinaryFilesStartAndEndWithTheirMagic) {
   EXPECT_NE(csv.content.find("\nt_s,q1_rad,"), std::string::npos);
   EXPECT_EQ(parse_export_format("mcap"), ExportFormat::Mcap);
   EXPECT_THROW(parse_export_format("bag"), Error);
+}
+
+// ---- issue 19: the robot's rate, its rated payload, the tool's speed, a slower pass -----------
+
+std::string error_of(const ExportSource& src, const ExportSettings& settings, ErrorKind kind) {
+  try {
+    export_trajectory(src, ExportFormat::Csv, settings);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), kind) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "not refused";
+  return "";
+}
+
+TEST(RobotRate, IsTheRobotsOwnAndAnotherIsRefusedNamingBoth) {
+  EXPECT_EQ(ExportSettings{}.for_robot(robot_model("ur5")).robot_rate_hz, 125);
+  EXPECT_EQ(ExportSettings{}.for_robot(robot_model("ur10")).robot_rate_hz, 125);
+  EXPECT_EQ(ExportSettings{}.for_robot(robot_model("ur5e")).robot_rate_hz, 500);
+  EXPECT_EQ(ExportSettings{}.for_robot(robot_model("ur3e")).robot_rate_hz, 500);
+  Joints delta = Joints::Zero();
+  delta[0] = 0.2;
+  ExportSource src = source_of(quintic_move(kHome, delta, 1.0));
+  ExportSettings s;
+  s.robot_rate_hz = 500;
+  EXPECT_NE(error_of(src, s, ErrorKind::BadInput)
+                .find("robot_rate_hz: 500 Hz is not the ur5's servoj rate, 125 Hz"),
+            std::string::npos);
+  src.robot = "ur5e";
+  s.robot_rate_hz = 125;
+  EXPECT_NE(error_of(src, s, ErrorKind::BadInput)
+                .find("robot_rate_hz: 125 Hz is not the ur5e's servoj rate, 500 Hz"),
+            std::string::npos);
+  // the default follows the robot: a ur5e's script checks a 2 ms step
+  const ExportResult r = export_trajectory(src, ExportFormat::UrScript, {});
+  EXPECT_EQ(r.summary["robot_rate_hz"], 500);
+  EXPECT_EQ(r.points.period_ns, 2'000'000);
+  EXPECT_NE(r.content.find("get_steptime() < 0.0019990000"), std::string::npos);
+}
+
+TEST(Payload, AboveTheRatedPayloadIsInfeasibleWithTheRating) {
+  Joints delta = Joints::Zero();
+  delta[0] = 0.2;
+  const ExportSource src = source_of(quintic_move(kHome, delta, 1.0));
+  ExportSettings s;
+  s.payload_kg = 8;
+  EXPECT_NE(error_of(src, s, ErrorKind::Infeasible)
+                .find("payload_kg: 8 kg is above the ur5's rated payload of 5 kg"),
+            std::string::npos);
+  s.payload_kg = 5;
+  EXPECT_NO_THROW(export_trajectory(src, ExportFormat::Csv, s));
+}
+
+TEST(ToolSpeed, APureBaseRotationMovesTheFlangeAtOmegaTimesItsRadius) {
+  // the base alone turns by D in T: the flange circles the base axis at the radius forward
+  // kinematics gives, so its peak speed is r · 15D/(8T) (the quintic's peak rate)
+  const double D = 0.8, T = 1.5;
+  Joints delta = Joints::Zero();
+  delta[0] = D;
+  const ExportSource src = source_of(quintic_move(kHome, delta, T));
+  const Vec3 p = forward_kinematics(robot_model("ur5"), kHome).p;
+  const double expected = std::hypot(p.x(), p.y()) * 15 * D / (8 * T);
+  const ExportResult r = export_trajectory(src, ExportFormat::Csv, {});
+  EXPECT_NEAR(r.figures.tool_speed_peak_m_s, expected, 1e-6 * expected);
+  EXPECT_EQ(r.summary["peaks"]["tool_speed_m_s"], r.figures.tool_speed_peak_m_s);
+  ExportSettings s;
+  s.tool_speed_max_m_s = 0.9 * expected;
+  EXPECT_NE(error_of(src, s, ErrorKind::Infeasible).find("the flange moves at "),
+            std::string::npos);
+}
+
+TEST(TimeScale, HalfSpeedTakesTwiceAsLongAlongTheSamePath) {
+  const double D = 0.3, T = 1.0;
+  Joints delta = Joints::Zero();
+  delta[1] = D;
+  const ExportSource src = source_of(quintic_move(kHome, delta, T));
+  ExportSettings s;
+  s.time_scale = 0.5;
+  const ExportResult r = export_trajectory(src, ExportFormat::Csv, s);
+  // a quintic of 2T: speed 15D/(16T), acceleration 10D/(√3·4T²), every set-point on the path
+  EXPECT_NEAR(r.figures.duration_s, 2 * T, 0.008);
+  EXPECT_NEAR(r.figures.speed_peak[1], 15 * D / (16 * T), 1e-6);
+  EXPECT_NEAR(r.figures.accel_peak[1], 10 * D / (std::sqrt(3.0) * 4 * T * T), 2e-3);
+  for (int k = 0; k < r.points.size(); ++k) {
+    const double tau = std::min(r.points.time_s(k) / (2 * T), 1.0);
+    EXPECT_NEAR(r.points.q[k][1], kHome[1] + D * tau * tau * tau * (10 - 15 * tau + 6 * tau * tau),
+                1e-9);
+  }
+  EXPECT_EQ(r.summary["time_scale"], 0.5);
+  s.time_scale = 0;
+  EXPECT_THROW(s.validate(), Error);
+  s.time_scale = 1.5;
+  EXPECT_THROW(s.validate(), Error);
 }
 
 }  // namespace

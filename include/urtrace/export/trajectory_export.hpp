@@ -54,6 +54,8 @@ struct ExportSource {
   std::string timing;               ///< how the trajectory was timed (for a plan's path)
   /// The run's scenario's obstacles: the whole arm must stay clear of them (none: not checked).
   std::vector<Obstacle> obstacles;
+  /// When the contour begins [s] (after a lead-in; 0 without): its error is taken from there
+  double contour_start_s = 0;
   /// The files the trajectory was read from (the run's summary and the files it names): an
   /// export must never be written over one of them.
   std::vector<std::filesystem::path> inputs;
@@ -62,26 +64,44 @@ struct ExportSource {
 /// Limits, rates and output settings of an export. Defaults: reference/ur5.md §1.5-1.6 and
 /// reference/ecosystem.md §1.1, §1.5.
 struct ExportSettings {
-  int robot_rate_hz = 125;            ///< 125 (CB3, t = 0.008 s) or 500 (e-Series, t = 0.002 s)
-  double speed_derating = 0.9;        ///< joint speed ≤ derating × the robot's limit, (0, 1]
-  double accel_max_rad_s2 = 5.0;      ///< UR's MoveIt config's conservative bound; ≤ 40 (ur_rtde)
-  double jerk_max_rad_s3 = 100.0;     ///< reach the acceleration bound in no less than 50 ms
-  double torque_derating = 1.0;       ///< |τ| ≤ derating × the torque limit, (0, 1]
-  double payload_kg = 0.0;            ///< a point mass at the flange, ≤ 5 kg on the UR5
-  Vec3 payload_com_m = Vec3::Zero();  ///< its position in the flange frame [m]
-  double lookahead_time_s = 0.1;      ///< servoj lookahead, [0.03, 0.2] (UR's manual default)
-  double servo_gain = 300.0;          ///< servoj gain, [100, 2000] (UR's manual default)
-  double movej_speed_rad_s = 0.25;    ///< movej to the first set-point, > 0, ≤ derated limit
-  double movej_accel_rad_s2 = 0.5;    ///< its acceleration, > 0, ≤ accel_max_rad_s2
-  double start_tolerance_rad = 1e-6;  ///< first set-point vs the declared start configuration
+  /// The controller's servoj rate: 0 (default) takes the robot's own (RobotModel::servo_rate_hz:
+  /// CB3 125 Hz, t = 0.008 s; e-Series 500 Hz, t = 0.002 s); 125 or 500 must be the robot's.
+  int robot_rate_hz = 0;
+  double speed_derating = 0.9;     ///< joint speed ≤ derating × the robot's limit, (0, 1]
+  double accel_max_rad_s2 = 5.0;   ///< UR's MoveIt config's conservative bound; ≤ 40 (ur_rtde)
+  double jerk_max_rad_s3 = 100.0;  ///< reach the acceleration bound in no less than 50 ms
+  double torque_derating = 1.0;    ///< |τ| ≤ derating × the torque limit, (0, 1]
+  double payload_kg = 0.0;         ///< a point mass at the flange, ≤ the robot's rated payload
+  /// The flange's speed bound [m/s], (0, 3]: UR's safety configuration limits the tool speed
+  /// (1.5 m/s is PolyScope's default preset's tool speed limit; 3 m/s ur_rtde's
+  /// UR_TOOL_VELOCITY_MAX, reference/ecosystem.md §1.3). Set it to the robot's own configuration.
+  double tool_speed_max_m_s = 1.5;
+  /// The run followed this many times as fast, (0, 1] (MoveIt's velocity scaling): 0.5 takes
+  /// twice as long along the same path
+  double time_scale = 1.0;
+  /// Where the robot is [rad]: the export begins there with a lead-in (a straight joint-space
+  /// move to the run's start, rest to rest, within kPlanBoundFraction of the bounds); none: the
+  /// robot must be at the start configuration already
+  std::optional<Joints> lead_in_from_q;
+  Vec3 payload_com_m = Vec3::Zero();   ///< its position in the flange frame [m]
+  double lookahead_time_s = 0.1;       ///< servoj lookahead, [0.03, 0.2] (UR's manual default)
+  double servo_gain = 300.0;           ///< servoj gain, [100, 2000] (UR's manual default)
+  double movej_speed_rad_s = 0.25;     ///< movej to the first set-point, > 0, ≤ derated limit
+  double movej_accel_rad_s2 = 0.5;     ///< its acceleration, > 0, ≤ accel_max_rad_s2
+  double start_tolerance_rad = 1e-6;   ///< first set-point vs the declared start configuration
   double rest_tolerance_rad_s = 1e-3;  ///< the last set-point's speed counted as rest
   int check_substeps = 8;              ///< evaluations of the followed signal per period, ≥ 2
   std::string joint_prefix;            ///< prepended to the UR joint names (a tf_prefix)
   std::string program_name = "urtrace_trajectory";  ///< the URScript function's name
   int ros_yaml_version = 2;  ///< 2: time_from_start {sec, nanosec}; 1: {secs, nsecs}
-  std::string topic = "/scaled_joint_trajectory_controller/joint_trajectory";  ///< bag/MCAP
+  /// The bag's or MCAP's topic; empty: the format's driver's (default_topic())
+  std::string topic;
   /// Throws Error(BadInput) naming the field, its value and the range.
   void validate() const;
+  /// These settings at `robot`'s rate: robot_rate_hz 0 becomes its servoj rate; another rate than
+  /// the robot's throws Error(BadInput) naming both (a CB3 controller runs servoj at 125 Hz only,
+  /// and the 500 Hz arm of the same size is the e-Series one, whose kinematics differ).
+  ExportSettings for_robot(const RobotModel& robot) const;
   double period_s() const { return robot_rate_hz == 500 ? 0.002 : 0.008; }
   long long period_ns() const { return robot_rate_hz == 500 ? 2'000'000 : 8'000'000; }
 };
@@ -121,6 +141,7 @@ struct ExportFigures {
   double duration_s = 0;
   Joints speed_peak = Joints::Zero(), accel_peak = Joints::Zero(), jerk_peak = Joints::Zero();
   Joints torque_peak = Joints::Zero();
+  double tool_speed_peak_m_s = 0;       ///< the flange's largest speed on the followed signal
   double resampling_error_max_rad = 0;  ///< followed signal vs every source sample
   /// The tool's distance from the contour (NaN without one): at the set-points, on the followed
   /// quintic between them, and on straight joint-space lines between them.
@@ -161,6 +182,10 @@ struct ExportResult {
   std::vector<std::filesystem::path> inputs;  ///< the source's files (never written over)
 };
 
+/// Above this size a URScript export's summary carries a `warning` (no limit is documented; users
+/// report large programs failing to load).
+inline constexpr std::size_t kUrScriptWarnBytes = 1'000'000;
+
 /// Resamples, checks (throwing before anything exists) and formats. Writes nothing.
 ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
                                const ExportSettings& settings);
@@ -169,12 +194,24 @@ ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
 std::string format_set_points(const SetPoints& points, ExportFormat format,
                               const ExportSettings& settings, const std::string& header);
 
+/// The topic a UR driver's trajectory controller subscribes to, for `format`: a ROS 1 bag's is the
+/// ROS 1 ur_robot_driver's `/scaled_pos_joint_traj_controller/command`, an MCAP's the ROS 2
+/// driver's (Humble to Kilted) `/scaled_joint_trajectory_controller/joint_trajectory`
+/// (reference/ecosystem.md §1.2); empty for the other formats.
+std::string default_topic(ExportFormat format);
+
 /// Reads a run directory of `track`, `tune` (its best run), `plan --mode whole-arm` or
 /// `plan --mode contour`: the desired trajectory is rebuilt from the run's scenario (a plan's
 /// whole-arm path is timed within half the bounds of `settings`), the simulated one read from
 /// log.csv. Throws Error(BadInput) naming the file and what is missing or inconsistent.
 ExportSource load_run(const std::filesystem::path& dir, TrajectoryChoice choice,
                       const ExportSettings& settings);
+
+/// A straight joint-space motion from `from` to `to`, rest to rest, sampled at 1 kHz and timed by
+/// a quintic law as short as keeps the followed signal within 80 % of every bound of `settings`
+/// (speed, acceleration, jerk, tool speed), as a whole-arm plan's path is; `timing` says how.
+SampledTrajectory lead_in_motion(const Joints& from, const Joints& to, const RobotModel& robot,
+                                 const ExportSettings& settings, std::string& timing);
 
 /// The files of run directory `dir` an export reads or must leave alone: its summary.json, every
 /// file the summary records (files_fnv1a64) and its scenario file. Throws as load_run().

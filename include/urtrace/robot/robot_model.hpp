@@ -45,6 +45,8 @@ struct RobotModel {
   Joints speed_max = Joints::Zero();                      ///< joint speed limits [rad/s]
   Joints torque_max = Joints::Zero();                     ///< joint torque limits [N·m]
   int servo_rate_hz = 125;  ///< rate at which the real controller takes servoj set-points
+  /// Rated payload [kg] (UR5: 5 kg, reference/ur5.md §1.5; UR3 3 kg, UR10 10 kg: UR's data sheets)
+  double payload_max_kg = 5.0;
 
   /// Longest distance from the shoulder (frame-1 origin) to the wrist centre (frame-3 origin).
   double arm_reach_m() const;
