@@ -152,12 +152,20 @@ TEST(CliExport, TheBentContourKeepsTheArmClearAtEverySetPoint) {
 
 // ---- issue 19 -------------------------------------------------------------------------------
 
-TEST(CliExport, AnESeriesRunExportsAtItsOwn500HzAndNotAt125) {
+// a track run, in DIR `name`, of paper-linear with `what` in its text replaced by `with`
+fs::path linear_variant_run(const std::string& name, const std::string& what,
+                            const std::string& with) {
   std::string text = builtin_scenario_text("paper-linear");
-  text.replace(text.find("robot = \"ur5\""), 13, "robot = \"ur5e\"");
-  const fs::path scenario = write_temp("linear_ur5e.toml", text);
-  const fs::path run = fresh_dir("export_ur5e");
-  ASSERT_EQ(run_cli("--quiet track " + scenario.string() + " --out " + run.string()).exit_code, 0);
+  text.replace(text.find(what), what.size(), with);
+  const fs::path scenario = write_temp(name + ".toml", text);
+  const fs::path run = fresh_dir(name);
+  const CliRun r = run_cli("--quiet track " + scenario.string() + " --out " + run.string());
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  return run;
+}
+
+TEST(CliExport, AnESeriesRunExportsAtItsOwn500HzAndNotAt125) {
+  const fs::path run = linear_variant_run("export_ur5e", "robot = \"ur5\"", "robot = \"ur5e\"");
   const fs::path out = scratch_dir() / "ur5e.script";
   const CliRun r = run_cli("export " + run.string() + " --format urscript --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -258,11 +266,7 @@ TEST(CliExport, ALeadInFromWhereTheRobotIsIsAStraightJointMoveThenTheRun) {
 
 TEST(CliExport, ALargeUrScriptProgramIsWarnedAbout) {
   // the line taken in 100 s: 12 501 set-points, about 1.1 MB of URScript
-  std::string text = builtin_scenario_text("paper-linear");
-  text.replace(text.find("duration_s = 2.0"), 16, "duration_s = 100.0");
-  const fs::path scenario = write_temp("linear_slow.toml", text);
-  const fs::path run = fresh_dir("export_slow");
-  ASSERT_EQ(run_cli("--quiet track " + scenario.string() + " --out " + run.string()).exit_code, 0);
+  const fs::path run = linear_variant_run("export_slow", "duration_s = 2.0", "duration_s = 100.0");
   const fs::path out = scratch_dir() / "slow.script";
   const CliRun r = run_cli("export " + run.string() + " --format urscript --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
