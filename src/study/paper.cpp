@@ -820,7 +820,8 @@ PaperResult run_paper_study(const PaperRequest& request) {
           return json(spent.value(key, decltype(now)(0)) + now);
         };
         const json attempt = {
-            {"seconds", total("seconds", std::chrono::duration<double>(Clock::now() - start).count())},
+            {"seconds",
+             total("seconds", std::chrono::duration<double>(Clock::now() - start).count())},
             {"cpu_s", total("cpu_s", thread_cpu_seconds() - cpu_start)},
             {"rollout_steps",
              total("rollout_steps", rollout_steps_done_on_this_thread() - steps_start)},
