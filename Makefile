@@ -77,7 +77,7 @@ bench: build
 	  --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 	$(BUILD)/bench/urtrace_bench --benchmark_filter='WholeArmRandomScenes'
 
-# the README's tuner comparison: every tuner at the paper's budget on both paper contours, 5 seeds,
+# docs/tuning.md's tuner comparison: every tuner at the paper's budget on both paper contours, 5 seeds,
 # time to the paper DE's median result (about 20 minutes on a quiet 2-core machine)
 bench-tuners: build
 	$(BUILD)/bench/urtrace_time_to_target --csv $(BUILD)/time_to_target.csv

@@ -12,7 +12,7 @@ carry it (one shell argument holds 128 KiB; the circle's file is 566 kB), hence 
 
 Every joint gets a path and a goal tolerance (the passthrough controller refuses a goal without
 all of them) and the goal a goal_time_tolerance; the defaults are the UR drivers' own (0.2 rad,
-0.1 rad, 0.6 s). The robot must stand at the first point before it is sent (README, "Sending it
+0.1 rad, 0.6 s). The robot must stand at the first point before it is sent (docs/export.md, "Sending it
 to a robot"): the client reads one JointState and refuses beyond --start-tolerance, since the
 controller would reach the first point in one period (8 ms) from wherever the arm is. Ctrl-C
 cancels the goal, which stops the arm.

@@ -17,7 +17,7 @@ struct Case {
 class Tuning : public ::testing::TestWithParam<Case> {};
 
 // a small budget (SHADE, 12 × 11 evaluations) already beats the hand-chosen gains; the full
-// paper budget is reported in the README
+// paper budget is reported in docs/tuning.md
 TEST_P(Tuning, BeatsTheHandGainsWithASmallBudget) {
   const Scenario s = load_scenario(GetParam().scenario);
   GainTuningRequest r;

@@ -61,7 +61,7 @@ struct ScenePlan {
 };
 ScenePlan plan_scene(const PlanScene& scene, const FieldParameters& field);
 
-/// The APF fitness minimised by tuning (documented in the README and every summary):
+/// The APF fitness minimised by tuning (documented in docs/planning.md and every summary):
 /// point and whole-arm: L/L0 + 0.1·turning/π + 100·max(0, margin − c_min)/margin, plus 10 +
 /// 10·e/L0 if the goal is not reached (L path length, L0 straight distance, c_min the smallest
 /// clearance, e the final error); contour: deviation_mean/margin + 100·max(0, margin −
