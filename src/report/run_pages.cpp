@@ -8,6 +8,7 @@
 #include "pages.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
 #include "urtrace/study/scenario.hpp"
 
 namespace urtrace::report {
@@ -187,12 +188,7 @@ std::string shell_word(const std::string& w) {
 }
 
 json read_json(const fs::path& path) {
-  const std::string text = read_file(path);
-  try {
-    return json::parse(text);
-  } catch (const json::exception& e) {
-    throw_bad_input(path.string() + ": not valid JSON: " + e.what());
-  }
+  return read_json_file(path.string());
 }
 
 std::vector<Joints> joint_rows(const Csv& csv) {
