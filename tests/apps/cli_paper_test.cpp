@@ -124,7 +124,9 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
     EXPECT_GE(part["rollout_steps"].get<long long>(), same["rollout_steps"].get<long long>())
         << e.path();
   }
-  EXPECT_GT(resumed_parts, 0);
+  // (which parts a Ctrl-C after 3 s cuts depends on the machine's speed: PaperStudy.
+  // AnInterruptedPartCountsEveryAttempt cuts one deterministically)
+  (void)resumed_parts;
   // and the copy resumed after the first run counts that run too
   EXPECT_EQ(testing::read_json(copy / "study.json")["timing"]["runs"], 2);
 

@@ -5,6 +5,7 @@
 #include "urtrace/study/paper.hpp"
 
 #include <filesystem>
+#include <map>
 
 #include <gtest/gtest.h>
 
@@ -67,6 +68,35 @@ TEST(PaperStudy, TablesEqualTheirPartsAndResumeSkipsFinishedParts) {
   testing::expect_same_tables(dir, copy);
   EXPECT_EQ(testing::file_text(dir / "figures" / "fig3.csv"),
             testing::file_text(copy / "figures" / "fig3.csv"));
+}
+
+TEST(PaperStudy, AnInterruptedPartCountsEveryAttempt) {
+  // stopped as soon as a tuning part has checkpointed a generation: that part is cut mid-way
+  const fs::path dir = testing::fresh_dir("paper_cut");
+  PaperRequest r = tiny(dir);
+  std::atomic<bool> stop{false};
+  r.stop = &stop;
+  r.on_progress = [&](const std::string& part, double, double) {
+    if (fs::exists(dir / "parts" / part / "checkpoint.json")) stop = true;
+  };
+  ASSERT_TRUE(run_paper_study(r).interrupted);
+  std::map<std::string, nlohmann::json> cut;
+  for (const auto& e : fs::directory_iterator(dir / "parts"))
+    if (fs::exists(e.path() / "part-progress.json"))
+      cut[e.path().filename().string()] = testing::read_json(e.path() / "part-progress.json");
+  ASSERT_FALSE(cut.empty());
+  PaperRequest again = tiny(dir);
+  again.resume = true;
+  ASSERT_FALSE(run_paper_study(again).interrupted);
+  for (const auto& [name, first] : cut) {
+    SCOPED_TRACE(name);
+    EXPECT_EQ(first["attempts"], 1);
+    const auto part = testing::read_json(dir / "parts" / name / "part.json");
+    EXPECT_EQ(part["attempts"], 2);
+    EXPECT_GE(part["rollout_steps"].get<long long>(), first["rollout_steps"].get<long long>());
+    EXPECT_GE(part["seconds"].get<double>(), first["seconds"].get<double>());
+    EXPECT_FALSE(fs::exists(dir / "parts" / name / "part-progress.json"));
+  }
 }
 
 TEST(PaperStudy, StopBeforeStartRunsNothingAndWritesNoStudy) {
