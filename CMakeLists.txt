@@ -27,13 +27,19 @@ add_library(urtrace_warnings INTERFACE)
 target_compile_options(urtrace_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                                   -Wno-sign-conversion -Wno-restrict)
 if(URTRACE_SANITIZE)
+  # -Wno-maybe-uninitialized: the instrumentation makes GCC report std::function inside <regex>
+  # as maybe uninitialised at -O1 (GCC's manual: sanitizers can cause false positive warnings);
+  # the release build keeps the warning
   target_compile_options(urtrace_warnings INTERFACE -fsanitize=address,undefined
-                                                    -fno-omit-frame-pointer -fno-sanitize-recover=all)
+                                                    -fno-omit-frame-pointer -fno-sanitize-recover=all
+                                                    -Wno-maybe-uninitialized)
   target_link_options(urtrace_warnings INTERFACE -fsanitize=address,undefined)
   # under AddressSanitizer Eigen stops assuming that malloc aligns, and frees with its own scheme
   # memory that libpagmo (built without sanitizers) allocated with plain malloc: keep the two alike
   target_compile_definitions(urtrace_warnings INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
+
+include(cmake/precompiled_headers.cmake)
 
 add_subdirectory(src)
 add_subdirectory(apps)

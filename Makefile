@@ -11,7 +11,7 @@ CMAKE_ARGS ?=
 PACKAGES := cmake make g++ libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev \
             nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev \
             libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev chromium \
-            python3-yaml python3-genpy python3-trajectory-msgs python3-rosbag \
+            python3-yaml python3-numpy python3-genpy python3-trajectory-msgs python3-rosbag \
             librosbag-storage-dev libtrajectory-msgs-dev pluginlib-dev libclass-loader-dev \
             librcpputils-dev libament-index-cpp-dev
 # Node.js and npm (the report's JavaScript in package.json, the export's MCAP client test in
@@ -49,20 +49,19 @@ build: configure
 test-release: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
-# Under the sanitizers four of the release run's long cases are left out: the tuned and the
-# tracked contour plans (the contour field and the arm's clearance along a tool path run sanitized
-# in ContourField's and WholeArm's tests), the bent contour's export (its corner rounding takes
-# minutes unoptimised; the export's arm check runs sanitized in the refusal test) and Ctrl-C during
-# a full tuning (resume runs sanitized in CliTune's other tests), so that `make test` stays within
-# CI's 30 minutes.
-# The release run keeps them all.
-SANITIZE_SKIP ?= CliTune.CtrlCCheckpoints|CliPlan.TheTunedContourField|CliPlan.TheTrackedArmKeeps|CliExport.TheBentContourKeeps
+# The sanitizer build is optimised (-O1, line tables only): Eigen and MuJoCo at -O0 under
+# AddressSanitizer run the suite about 4x slower (13 min against 3 on this 2-core machine), which
+# costs more than -O1's longer compile. It runs every C++ test; the Python and browser clients
+# (labels clients, browser) test other languages and run in the release phase only.
+SANITIZE_FLAGS ?= -O1 -g1
+SANITIZE_SKIP  ?=
 
 test-sanitize: deps
-	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF
+	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF \
+	  "-DCMAKE_CXX_FLAGS_DEBUG=$(SANITIZE_FLAGS)"
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study' -E '$(SANITIZE_SKIP)'
+	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser' $(if $(SANITIZE_SKIP),-E '$(SANITIZE_SKIP)')
 
 # one build at a time, even under make -j
 test:

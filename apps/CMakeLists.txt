@@ -1,5 +1,6 @@
 add_executable(urtrace_cli main.cpp commands.cpp commands_track.cpp commands_tune.cpp commands_plan.cpp
                            commands_export.cpp commands_paper.cpp commands_report.cpp)
+urtrace_precompile(urtrace_cli <CLI/CLI.hpp>)
 set_target_properties(urtrace_cli PROPERTIES OUTPUT_NAME urtrace)
 target_link_libraries(urtrace_cli PRIVATE urtrace CLI11::CLI11 nlohmann_json::nlohmann_json
                                           urtrace_warnings)

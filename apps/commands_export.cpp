@@ -40,6 +40,7 @@ const std::map<std::string, std::string>& export_flags() {
       {"payload_com_m", "--payload-com"},
       {"lookahead_time_s", "--lookahead-time"},
       {"servo_gain", "--gain"},
+      {"knot_tolerance_rad", "--knot-tolerance"},
       {"movej_speed_rad_s", "--movej-speed"},
       {"movej_accel_rad_s2", "--movej-accel"},
       {"start_tolerance_rad", "--start-tolerance"},
@@ -88,7 +89,10 @@ void run_export(const ExportOptions& o) {
         std::cout << source.run_kind << " '" << printable(source.name) << "' " << to_string(choice)
                   << " -> " << to_string(format) << ": " << f.set_points << " set-points at "
                   << r.summary["robot_rate_hz"].get<int>() << " Hz (" << format_number(f.duration_s)
-                  << " s), " << r.content.size()
+                  << " s)"
+                  << (r.knots.size() ? " from " + std::to_string(r.knots.size()) + " knots"
+                                     : std::string())
+                  << ", " << r.content.size()
                   << " bytes, checks passed; contour error at set-points max "
                   << micro(f.contour_error_set_points_max_m) << ", between them max "
                   << micro(f.contour_error_between_max_m) << " (straight joint lines "
@@ -145,6 +149,9 @@ void add_export_commands(CLI::App& app) {
   ex->add_option("--lookahead-time", s.lookahead_time_s, "servoj lookahead_time [s], 0.03-0.2")
       ->capture_default_str();
   ex->add_option("--gain", s.servo_gain, "servoj gain, 100-2000")->capture_default_str();
+  ex->add_option("--knot-tolerance", s.knot_tolerance_rad,
+                 "urscript: the knots' spline within this of the run [rad], 1e-8-0.01")
+      ->capture_default_str();
   ex->add_option("--movej-speed", s.movej_speed_rad_s, "movej speed to the start [rad/s]")
       ->capture_default_str();
   ex->add_option("--movej-accel", s.movej_accel_rad_s2, "movej acceleration [rad/s^2]")

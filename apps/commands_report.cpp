@@ -12,8 +12,11 @@ void add_report_commands(CLI::App& app) {
   CLI::App* r = app.add_subcommand(
       "report",
       "Write DIR/report.html: one offline page with the run's (or study's) tables, "
-      "figures and a 3D replay of the arm");
-  r->add_option("dir", *dir, "a track, tune, plan or step run directory, or a study's")->required();
+      "figures and a 3D replay of the arm; for an export's OUT.summary.json, OUT.report.html");
+  r->add_option("dir", *dir,
+                "a track, tune, plan or step run directory, a study's, or an export's "
+                "OUT.summary.json")
+      ->required();
   r->callback([dir] {
     const report::ReportInfo info = report::write_report(*dir);
     std::printf("%s report: %d tables, %d figures, %.1f MB in %.2f s -> %s\n",

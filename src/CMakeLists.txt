@@ -77,6 +77,7 @@ add_library(urtrace
   study/tuning.cpp
   export/trajectory_export.cpp
   export/formats.cpp
+  export/knots.cpp
   export/run_source.cpp
   export/ros1_bag.cpp
   study/paper.cpp
@@ -89,9 +90,14 @@ add_library(urtrace
   report/run_pages.cpp
   report/study_page.cpp
   report/report.cpp
+  report/export_page.cpp
   ${URTRACE_SCENARIOS_CPP}
   ${URTRACE_ASSETS_CPP})
 add_library(urtrace::urtrace ALIAS urtrace)
+urtrace_precompile(urtrace)
+# the 5 MB of embedded assets need none of them; ros1_bag.cpp is compiled as C++17 (below)
+set_source_files_properties(${URTRACE_ASSETS_CPP} export/ros1_bag.cpp
+                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 # urtrace/version.hpp, generated from project(VERSION) into the build tree
 set(URTRACE_GENERATED_INCLUDE_DIR ${PROJECT_BINARY_DIR}/include)

@@ -9,6 +9,10 @@ function(urtrace_test name)
   target_compile_definitions(${name} PRIVATE
     URTRACE_CLI="$<TARGET_FILE:urtrace_cli>"
     URTRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  urtrace_precompile(${name} <gtest/gtest.h>)
+  # the tests' own code needs no -O3 (the library they call keeps it): -O1 compiles it in about
+  # half the time
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 

@@ -45,18 +45,37 @@ std::string joints_list(const Joints& q, std::string (*number)(double)) {
   return s + "]";
 }
 
-std::string urscript(const SetPoints& p, const ExportSettings& s, const std::string& header) {
-  const std::string t = script_number(s.period_s());
+// a flat list of every knot's six values of `field`, knot by knot (every software version reads
+// flat lists; a list of lists is a matrix from 3.14 / 5.9 on)
+std::string flat_list(const std::vector<Joints>& rows) {
+  std::string s = "[";
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    for (int j = 0; j < 6; ++j) s += (k + j ? ", " : "") + script_number(rows[k][j]);
+  return s + "]";
+}
+
+// The program: the knots as flat lists, and at every control step the quintic between the two
+// knots around t = k·dt evaluated on the robot and sent with servoj (UR's own external_control
+// program interpolates quintic segments on the robot the same way, ecosystem.md §1.1).
+std::string urscript(const Knots& knots, int set_points, const ExportSettings& s,
+                     const std::string& header) {
+  const std::string servo_args =
+      "0, 0, dt, " + script_number(s.lookahead_time_s) + ", " + script_number(s.servo_gain) + ")";
   std::string out;
-  out.reserve(static_cast<std::size_t>(p.size()) * 90 + 2048);
+  out.reserve(static_cast<std::size_t>(knots.size()) * 300 + 4096);
   out += "def " + s.program_name + "():\n";
   out += "  # " + header + "\n";
-  out += "  # servoj(q, 0, 0, t = " + format_number(s.period_s()) +
-         " s, lookahead_time = " + format_number(s.lookahead_time_s) +
-         " s, gain = " + format_number(s.servo_gain) + ") at every control step;\n";
+  out += "  # a quintic spline by " + std::to_string(knots.size()) +
+         " knots (time [s]; positions [rad], velocities [rad/s], accelerations [rad/s^2], six per "
+         "knot):\n";
+  out += "  # at every control step t = k dt the quintic through the two knots around t, sent as\n";
+  out += "  # servoj(q, 0, 0, t = dt, lookahead_time = " + format_number(s.lookahead_time_s) +
+         " s, gain = " + format_number(s.servo_gain) + "), " + std::to_string(set_points) +
+         " steps at " + format_number(s.period_s()) + " s;\n";
   out += "  # the timing holds at 100 % speed slider and outside reduced mode\n";
-  out += "  textmsg(\"urtrace: " + std::to_string(p.size()) + " set-points at " +
-         std::to_string(s.robot_rate_hz) + " Hz\")\n";
+  out += "  textmsg(\"urtrace: " + std::to_string(knots.size()) + " knots, " +
+         std::to_string(set_points) + " set-points at " + std::to_string(s.robot_rate_hz) +
+         " Hz\")\n";
   out += "  if get_steptime() < " + script_number(s.period_s() - 1e-6) + " or get_steptime() > " +
          script_number(s.period_s() + 1e-6) + ":\n";
   out += "    popup(\"urtrace: this program is for a " + std::to_string(s.robot_rate_hz) +
@@ -64,27 +83,59 @@ std::string urscript(const SetPoints& p, const ExportSettings& s, const std::str
          " s)\", \"urtrace\", False, True, True)\n";
   out += "    halt\n";
   out += "  end\n";
-  out += "  traj = [";
-  for (int k = 0; k < p.size(); ++k) out += (k ? ", " : "") + joints_list(p.q[k], script_number);
-  out += "]\n";
-  out += "  n = " + std::to_string(p.size()) + "\n";
-  out += "  movej(traj[0], a=" + script_number(s.movej_accel_rad_s2) +
+  std::string times = "[";
+  for (int k = 0; k < knots.size(); ++k)
+    times += (k ? ", " : "") + script_number(knots.t_s[std::size_t(k)]);
+  out += "  knot_t = " + times + "]\n";
+  out += "  knot_q = " + flat_list(knots.q) + "\n";
+  out += "  knot_dq = " + flat_list(knots.dq) + "\n";
+  out += "  knot_ddq = " + flat_list(knots.ddq) + "\n";
+  out += "  n = " + std::to_string(knots.size()) + "\n";
+  out += "  dt = get_steptime()\n";
+  out += "  steps = ceil(knot_t[n - 1] / dt - 0.000001)\n";
+  out += "  q = [knot_q[0], knot_q[1], knot_q[2], knot_q[3], knot_q[4], knot_q[5]]\n";
+  out += "  movej(q, a=" + script_number(s.movej_accel_rad_s2) +
          ", v=" + script_number(s.movej_speed_rad_s) + ")\n";
-  out += "  i = 0\n";
-  out += "  while i < n:\n";
-  out += "    servoj(traj[i], 0, 0, " + t + ", " + script_number(s.lookahead_time_s) + ", " +
-         script_number(s.servo_gain) + ")\n";
-  out += "    i = i + 1\n";
+  out += "  k = 0\n";
+  out += "  s = 0\n";
+  out += "  while k <= steps:\n";
+  out += "    t = k * dt\n";
+  out += "    while s < n - 2 and t >= knot_t[s + 1]:\n";
+  out += "      s = s + 1\n";
+  out += "    end\n";
+  out += "    h = knot_t[s + 1] - knot_t[s]\n";
+  out += "    x = t - knot_t[s]\n";
+  out += "    if x > h:\n";
+  out += "      x = h\n";
+  out += "    end\n";
+  out += "    j = 0\n";
+  out += "    while j < 6:\n";
+  out += "      b = 6 * s + j\n";
+  out += "      p0 = knot_q[b]\n";
+  out += "      v0 = knot_dq[b]\n";
+  out += "      a0 = knot_ddq[b]\n";
+  out += "      d = knot_q[b + 6] - p0\n";
+  out += "      v1 = knot_dq[b + 6]\n";
+  out += "      a1 = knot_ddq[b + 6]\n";
+  out += "      c3 = (20 * d - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h * h) / (2 * h * h * h)\n";
+  out +=
+      "      c4 = (-30 * d + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h * h) / (2 * h * h * "
+      "h * h)\n";
+  out += "      c5 = (12 * d - 6 * (v1 + v0) * h - (a0 - a1) * h * h) / (2 * h * h * h * h * h)\n";
+  out += "      q[j] = p0 + x * (v0 + x * (0.5 * a0 + x * (c3 + x * (c4 + x * c5))))\n";
+  out += "      j = j + 1\n";
+  out += "    end\n";
+  out += "    servoj(q, " + servo_args + "\n";
+  out += "    k = k + 1\n";
   out += "  end\n";
   // servoj looks ahead: the last set-point held for at least the lookahead time, so the robot
   // reaches it at rest before stopj (ecosystem.md §1.4: a trajectory ending abruptly trips
   // "Invalid setpoints: Sudden stop")
   const int hold = static_cast<int>(std::ceil(s.lookahead_time_s / s.period_s() - 1e-9));
-  out += "  j = 0\n";
-  out += "  while j < " + std::to_string(hold) + ":\n";
-  out += "    servoj(traj[n - 1], 0, 0, " + t + ", " + script_number(s.lookahead_time_s) + ", " +
-         script_number(s.servo_gain) + ")\n";
-  out += "    j = j + 1\n";
+  out += "  k = 0\n";
+  out += "  while k < " + std::to_string(hold) + ":\n";
+  out += "    servoj(q, " + servo_args + "\n";
+  out += "    k = k + 1\n";
   out += "  end\n";
   out += "  stopj(" + script_number(s.accel_max_rad_s2) + ")\n";
   out += "end\n";
@@ -404,13 +455,30 @@ std::string ros1_bag(const SetPoints& p, const ExportSettings& s) {
 
 }  // namespace
 
+const std::vector<std::string>& urscript_program_names() {
+  static const std::vector<std::string> names = {
+      "servoj", "movej",  "stopj",  "textmsg", "popup",    "get_steptime",
+      "ceil",   "knot_t", "knot_q", "knot_dq", "knot_ddq", "n",
+      "dt",     "steps",  "q",      "k",       "s",        "t",
+      "h",      "x",      "j",      "b",       "p0",       "v0",
+      "a0",     "d",      "v1",     "a1",      "c3",       "c4",
+      "c5"};
+  return names;
+}
+
+std::string urscript_program(const Knots& knots, int set_points, const ExportSettings& settings,
+                             const std::string& header_text) {
+  if (knots.size() < 2) throw Error(ErrorKind::Internal, "urscript: fewer than two knots");
+  return urscript(knots, set_points, settings, comment_text(header_text));
+}
+
 std::string format_set_points(const SetPoints& points, ExportFormat format,
                               const ExportSettings& settings, const std::string& header_text) {
   // the header is a one-line comment in every text format: nothing in it may end the line
   const std::string header = comment_text(header_text);
   switch (format) {
     case ExportFormat::UrScript:
-      return urscript(points, settings, header);
+      throw Error(ErrorKind::Internal, "urscript: written from knots (urscript_program)");
     case ExportFormat::RosYaml:
       return ros_yaml(points, settings, header);
     case ExportFormat::Ros1Bag:

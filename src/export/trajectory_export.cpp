@@ -9,6 +9,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "spline.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/plan/potential_field.hpp"
@@ -16,7 +17,42 @@
 #include "urtrace/version.hpp"
 
 namespace urtrace {
+
+namespace export_detail {
+
+std::vector<Joints> source_accelerations(const SampledTrajectory& s) {
+  const int n = static_cast<int>(s.q.size());
+  const double h = s.dt_s;
+  std::vector<Joints> a(n, Joints::Zero());
+  if (n < 3) {
+    if (n == 2) a[0] = a[1] = (s.dq[1] - s.dq[0]) / h;
+    return a;
+  }
+  for (int i = 1; i + 1 < n; ++i) a[i] = (s.dq[i + 1] - s.dq[i - 1]) / (2 * h);
+  a[0] = (-3 * s.dq[0] + 4 * s.dq[1] - s.dq[2]) / (2 * h);
+  a[n - 1] = (3 * s.dq[n - 1] - 4 * s.dq[n - 2] + s.dq[n - 3]) / (2 * h);
+  return a;
+}
+
+long long source_period_ns(const SampledTrajectory& s) {
+  if (!(s.dt_s > 0 && s.dt_s <= 1))
+    throw_bad_input("trajectory: sample period " + format_number(s.dt_s) +
+                    " s is outside (0, 1] s");
+  const double ns = s.dt_s * 1e9;
+  const long long r = std::llround(ns);
+  if (r <= 0 || std::abs(ns - static_cast<double>(r)) > 1e-6)
+    throw_bad_input("trajectory: sample period " + format_number(s.dt_s) +
+                    " s is not a whole number of nanoseconds");
+  return r;
+}
+
+}  // namespace export_detail
+
 namespace {
+
+using export_detail::Quintic;
+using export_detail::source_accelerations;
+using export_detail::source_period_ns;
 
 constexpr const char* kJointNames[6] = {"shoulder_pan_joint", "shoulder_lift_joint",
                                         "elbow_joint",        "wrist_1_joint",
@@ -58,13 +94,11 @@ const char* urscript_reserved(const std::string& name) {
                                               "assert",
                                               "enter_critical",
                                               "exit_critical"};
-  static constexpr const char* kProgramNames[] = {
-      "servoj", "movej", "stopj", "textmsg", "popup", "get_steptime", "traj", "n", "i", "j"};
   std::string lower;
   for (char c : name) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   for (const char* k : kKeywords)
     if (lower == k) return "a URScript keyword";
-  for (const char* k : kProgramNames)
+  for (const std::string& k : urscript_program_names())
     if (lower == k) return "a name the exported program calls or defines";
   return nullptr;
 }
@@ -85,65 +119,6 @@ const char* ros_topic_fault(const std::string& topic) {
       return "only letters, digits, '_' and '/' are allowed";
   }
   return nullptr;
-}
-
-// the quintic through (p0, v0, a0) at τ = 0 and (p1, v1, a1) at τ = h, as coefficients of τ^i
-struct Quintic {
-  double c[6];
-  Quintic(double p0, double v0, double a0, double p1, double v1, double a1, double h) {
-    const double d = p1 - p0, h2 = h * h, h3 = h2 * h;
-    c[0] = p0;
-    c[1] = v0;
-    c[2] = 0.5 * a0;
-    c[3] = (20 * d - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h2) / (2 * h3);
-    c[4] = (-30 * d + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h2) / (2 * h3 * h);
-    c[5] = (12 * d - 6 * (v1 + v0) * h - (a0 - a1) * h2) / (2 * h3 * h2);
-  }
-  double p(double t) const {
-    return c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
-  }
-  double v(double t) const {
-    return c[1] + t * (2 * c[2] + t * (3 * c[3] + t * (4 * c[4] + t * 5 * c[5])));
-  }
-  double a(double t) const { return 2 * c[2] + t * (6 * c[3] + t * (12 * c[4] + t * 20 * c[5])); }
-  double j(double t) const { return 6 * c[3] + t * (24 * c[4] + t * 60 * c[5]); }
-  // the largest |jerk| on [0, h]: a quadratic, so at an end or at its vertex
-  double jerk_max(double h) const {
-    double m = std::max(std::abs(j(0)), std::abs(j(h)));
-    if (c[5] != 0) {
-      const double t = -24 * c[4] / (120 * c[5]);
-      if (t > 0 && t < h) m = std::max(m, std::abs(j(t)));
-    }
-    return m;
-  }
-};
-
-// the source's accelerations: central differences of its velocities, second-order one-sided
-// ones at the ends (a velocity starting as t², a quintic start from rest, gives exactly 0 there)
-std::vector<Joints> source_accelerations(const SampledTrajectory& s) {
-  const int n = static_cast<int>(s.q.size());
-  const double h = s.dt_s;
-  std::vector<Joints> a(n, Joints::Zero());
-  if (n < 3) {
-    if (n == 2) a[0] = a[1] = (s.dq[1] - s.dq[0]) / h;
-    return a;
-  }
-  for (int i = 1; i + 1 < n; ++i) a[i] = (s.dq[i + 1] - s.dq[i - 1]) / (2 * h);
-  a[0] = (-3 * s.dq[0] + 4 * s.dq[1] - s.dq[2]) / (2 * h);
-  a[n - 1] = (3 * s.dq[n - 1] - 4 * s.dq[n - 2] + s.dq[n - 3]) / (2 * h);
-  return a;
-}
-
-long long source_period_ns(const SampledTrajectory& s) {
-  if (!(s.dt_s > 0 && s.dt_s <= 1))
-    throw_bad_input("trajectory: sample period " + format_number(s.dt_s) +
-                    " s is outside (0, 1] s");
-  const double ns = s.dt_s * 1e9;
-  const long long r = std::llround(ns);
-  if (r <= 0 || std::abs(ns - static_cast<double>(r)) > 1e-6)
-    throw_bad_input("trajectory: sample period " + format_number(s.dt_s) +
-                    " s is not a whole number of nanoseconds");
-  return r;
 }
 
 // the source's spline at t_ns: position, velocity and acceleration (the samples' own at a sample
@@ -269,6 +244,7 @@ void ExportSettings::validate() const {
                       "flange");
   check_range("lookahead_time_s", lookahead_time_s, 0.03, 0.2, " s");
   check_range("servo_gain", servo_gain, 100.0, 2000.0, "");
+  check_range("knot_tolerance_rad", knot_tolerance_rad, 1e-8, 1e-2, " rad");
   check_range("movej_speed_rad_s", movej_speed_rad_s, 1e-6, 3.14, " rad/s");
   check_range("movej_accel_rad_s2", movej_accel_rad_s2, 1e-6, accel_max_rad_s2, " rad/s^2");
   check_range("start_tolerance_rad", start_tolerance_rad, 0.0, 0.01, " rad");
@@ -647,14 +623,25 @@ ExportResult export_trajectory(const ExportSource& given, ExportFormat format,
                      " kg");
   ExportResult r;
   r.format = format;
-  r.points = resample(source.trajectory, settings.period_ns());
-  // a last set-point within the rest tolerance is written at exact rest (the trajectory
+  // a last set-point (or knot) within the rest tolerance is written at exact rest (the trajectory
   // controllers require a zero last velocity); one above it is refused by the checks
-  Joints& v_last = r.points.dq.back();
-  if (v_last.cwiseAbs().maxCoeff() <= settings.rest_tolerance_rad_s) {
-    v_last.setZero();
-    r.points.ddq.back().setZero();
+  auto at_rest = [&](Joints& v_last, Joints& a_last) {
+    if (v_last.cwiseAbs().maxCoeff() <= settings.rest_tolerance_rad_s) {
+      v_last.setZero();
+      a_last.setZero();
+    }
+  };
+  const SetPoints grid = resample(source.trajectory, settings.period_ns());
+  if (format == ExportFormat::UrScript) {
+    // the program carries knots and the robot interpolates them: what is checked is the signal
+    // it computes, the knots' spline at every control step
+    r.knots = fit_knots(source.trajectory, settings.knot_tolerance_rad);
+    at_rest(r.knots.dq.back(), r.knots.ddq.back());
+    r.points = sample_knots(r.knots, settings.period_ns());
+  } else {
+    r.points = grid;
   }
+  at_rest(r.points.dq.back(), r.points.ddq.back());
   const MjModelPtr plant = export_plant(robot, settings);
   r.figures = check_set_points(robot, *plant, source, r.points, settings);
 
@@ -665,13 +652,39 @@ ExportResult export_trajectory(const ExportSource& given, ExportFormat format,
   j["run"] = {{"kind", source.run_kind}, {"scenario", source.name}, {"robot", source.robot}};
   j["trajectory"] = to_string(source.choice);
   if (!source.timing.empty()) j["timing"] = source.timing;
-  j["resampling"] =
-      "set-points at k x " + format_number(settings.period_s()) +
-      " s from the quintic Hermite spline through the run's samples (their positions, "
-      "velocities and central-difference accelerations; a set-point at a sample instant is that "
-      "sample); checked on the quintic through the set-points' positions, velocities and "
+  const std::string checked =
+      "; checked on the quintic through the set-points' positions, velocities and "
       "accelerations, at " +
       std::to_string(settings.check_substeps) + " points per period (jerk exactly)";
+  if (format == ExportFormat::UrScript) {
+    j["resampling"] =
+        "set-points computed on the robot at k x " + format_number(settings.period_s()) +
+        " s from the quintic spline through " + std::to_string(r.knots.size()) +
+        " knots, themselves run samples (positions, velocities, central-difference "
+        "accelerations) as few as keep the spline within knots.tolerance_rad of every sample" +
+        checked;
+    double gap_min = INFINITY, gap_max = 0;
+    for (int k = 0; k + 1 < r.knots.size(); ++k) {
+      const double gap = r.knots.t_s[std::size_t(k) + 1] - r.knots.t_s[std::size_t(k)];
+      gap_min = std::min(gap_min, gap);
+      gap_max = std::max(gap_max, gap);
+    }
+    double off_grid = 0;  // the robot's set-points against the ROS exports' (the run's spline)
+    for (int k = 0; k < std::min(grid.size(), r.points.size()); ++k)
+      off_grid = std::max(
+          off_grid, (grid.q[std::size_t(k)] - r.points.q[std::size_t(k)]).cwiseAbs().maxCoeff());
+    j["knots"] = {{"count", r.knots.size()},
+                  {"tolerance_rad", settings.knot_tolerance_rad},
+                  {"spacing_min_s", gap_min},
+                  {"spacing_max_s", gap_max},
+                  {"set_points_vs_run_spline_max_rad", off_grid}};
+  } else {
+    j["resampling"] = "set-points at k x " + format_number(settings.period_s()) +
+                      " s from the quintic Hermite spline through the run's samples (their "
+                      "positions, velocities and central-difference accelerations; a set-point "
+                      "at a sample instant is that sample)" +
+                      checked;
+  }
   j["robot_rate_hz"] = settings.robot_rate_hz;
   j["time_scale"] = settings.time_scale;
   if (source.contour_start_s > 0) {
@@ -738,7 +751,9 @@ ExportResult export_trajectory(const ExportSource& given, ExportFormat format,
                        source.robot + " at " + std::to_string(settings.robot_rate_hz) + " Hz, " +
                        std::to_string(f.set_points) + " set-points, " +
                        format_number(f.duration_s) + " s";
-  r.content = format_set_points(r.points, format, settings, header);
+  r.content = format == ExportFormat::UrScript
+                  ? urscript_program(r.knots, r.points.size(), settings, header)
+                  : format_set_points(r.points, format, settings, header);
   r.inputs = source.inputs;
   j["bytes"] = r.content.size();
   // no limit on a program's size is documented, but users report large ones failing to load

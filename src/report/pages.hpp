@@ -13,6 +13,8 @@ namespace urtrace::report {
 Page track_page(const std::filesystem::path& dir, const nlohmann::json& summary, bool tuned);
 Page plan_page(const std::filesystem::path& dir, const nlohmann::json& summary);
 Page step_page(const std::filesystem::path& dir, const nlohmann::json& summary);
+/// An export's page from its summary (`summary_path`, FILE.summary.json beside the exported file).
+Page export_page(const std::filesystem::path& summary_path, const nlohmann::json& summary);
 /// The study's whole report from study.json (the contract in docs/architecture.md).
 Page study_page(const std::filesystem::path& dir, const nlohmann::json& study);
 

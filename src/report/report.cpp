@@ -22,14 +22,37 @@ const char* to_string(RunKind kind) {
       return "step";
     case RunKind::Study:
       return "study";
+    case RunKind::Export:
+      return "export";
   }
   return "?";
 }
+
+namespace {
+
+const std::string kExportSummary = ".summary.json";
+
+bool ends_with(const std::string& s, const std::string& tail) {
+  return s.size() > tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+}  // namespace
 
 RunKind detect_run_kind(const fs::path& dir) {
   // error_code forms throughout: a symlink loop or an unreadable entry is the input's fault
   std::error_code ec;
   const auto exists = [&](const fs::path& p) { return fs::exists(p, ec); };
+  if (fs::is_regular_file(dir, ec)) {
+    if (!ends_with(dir.filename().string(), kExportSummary))
+      throw_bad_input("report: " + dir.string() +
+                      " is a file, not a run directory; the one file a report is made of is an "
+                      "export's summary, OUT.summary.json");
+    const nlohmann::json s = read_json(dir);
+    if (!s.is_object() || !s.contains("format") || !s.contains("peaks") || !s.contains("run"))
+      throw_bad_input("report: " + dir.string() +
+                      " is not an export's summary: it needs `format`, `run` and `peaks`");
+    return RunKind::Export;
+  }
   if (!fs::is_directory(dir, ec))
     throw_bad_input("report: " + dir.string() + " is not a directory" +
                     (ec ? " (" + ec.message() + ")" : " (" + file_kind(dir) + ")"));
@@ -53,9 +76,15 @@ RunKind detect_run_kind(const fs::path& dir) {
 
 namespace {
 
+fs::path summary_of(const fs::path& dir, RunKind kind) {
+  return kind == RunKind::Study    ? dir / "study.json"
+         : kind == RunKind::Export ? dir
+                                   : dir / "summary.json";
+}
+
 Page page_of(const fs::path& dir, RunKind kind) {
   if (kind == RunKind::Study) return study_page(dir, read_json(dir / "study.json"));
-  const nlohmann::json s = read_json(dir / "summary.json");
+  const nlohmann::json s = read_json(summary_of(dir, kind));
   try {
     switch (kind) {
       case RunKind::Track:
@@ -66,17 +95,25 @@ Page page_of(const fs::path& dir, RunKind kind) {
         return plan_page(dir, s);
       case RunKind::Step:
         return step_page(dir, s);
+      case RunKind::Export:
+        return export_page(dir, s);
       case RunKind::Study:
         break;
     }
   } catch (const nlohmann::json::exception& e) {
     // a summary whose field has another type or is missing
-    throw_bad_input((dir / "summary.json").string() + ": " + e.what());
+    throw_bad_input(summary_of(dir, kind).string() + ": " + e.what());
   }
   throw Error(ErrorKind::Internal, "report: unknown run kind");
 }
 
 }  // namespace
+
+fs::path report_path(const fs::path& dir, RunKind kind) {
+  if (kind != RunKind::Export) return dir / "report.html";
+  const std::string name = dir.string();
+  return name.substr(0, name.size() - kExportSummary.size()) + ".report.html";
+}
 
 std::string report_html(const fs::path& dir) {
   return render_page(page_of(dir, detect_run_kind(dir)));
@@ -90,11 +127,10 @@ ReportInfo write_report(const fs::path& dir) {
   try {
     page = page_of(dir, info.kind);
   } catch (const nlohmann::json::exception& e) {
-    throw_bad_input((dir / (info.kind == RunKind::Study ? "study.json" : "summary.json")).string() +
-                    ": " + e.what());
+    throw_bad_input(summary_of(dir, info.kind).string() + ": " + e.what());
   }
   const std::string html = render_page(page);
-  info.path = dir / "report.html";
+  info.path = report_path(dir, info.kind);
   write_file_atomic(info.path, html);
   info.bytes = html.size();
   info.figures = page.figures();

@@ -265,23 +265,33 @@ TEST(CliExport, ALeadInFromWhereTheRobotIsIsAStraightJointMoveThenTheRun) {
 }
 
 TEST(CliExport, ALargeUrScriptProgramIsWarnedAbout) {
-  // the line taken in 100 s: 12 501 set-points, about 1.1 MB of URScript
-  const fs::path run = linear_variant_run("export_slow", "duration_s = 2.0", "duration_s = 100.0");
-  const fs::path out = scratch_dir() / "slow.script";
-  const CliRun r = run_cli("export " + run.string() + " --format urscript --out " + out.string());
+  // the circle as simulated (the closed loop's 1 kHz corrections) at a knot tolerance of 10 nrad:
+  // thousands of knots, over 1 MB of URScript
+  const fs::path run = fresh_dir("export_circle_simulated");
+  ASSERT_EQ(run_cli("--quiet track paper-circular --out " + run.string()).exit_code, 0);
+  const std::string simulated = "export " + run.string() +
+                                " --format urscript --trajectory simulated --jerk-max 2000 ";
+  const fs::path out = scratch_dir() / "large.script";
+  const CliRun r = run_cli(simulated + "--knot-tolerance 1e-8 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const nlohmann::json s = read_json(out.string() + ".summary.json");
   EXPECT_GT(s["bytes"].get<double>(), 1e6);
+  EXPECT_GT(s["knots"]["count"].get<int>(), 3000);
   EXPECT_EQ(s["bytes"].get<double>(), double(fs::file_size(out)));
   ASSERT_TRUE(s.contains("warning"));
   EXPECT_NE(r.out.find("export: warning: this URScript program is"), std::string::npos) << r.out;
-  // a short one is not
+  // the same trajectory at the default tolerance is not, and neither is the desired one
   const fs::path small = scratch_dir() / "small.script";
-  ASSERT_EQ(
-      run_cli("export " + linear_run().string() + " --format urscript --out " + small.string())
-          .exit_code,
-      0);
+  ASSERT_EQ(run_cli(simulated + "--out " + small.string()).exit_code, 0);
   EXPECT_FALSE(read_json(small.string() + ".summary.json").contains("warning"));
+  ASSERT_EQ(run_cli("export " + run.string() + " --format urscript --out " + small.string())
+                .exit_code,
+            0);
+  const nlohmann::json desired = read_json(small.string() + ".summary.json");
+  EXPECT_FALSE(desired.contains("warning"));
+  // the circle's knots: a few dozen, a hundredth of the set-points' bytes
+  EXPECT_LT(desired["knots"]["count"].get<int>(), 40);
+  EXPECT_LT(desired["bytes"].get<double>(), 20000);
 }
 
 }  // namespace

@@ -6,7 +6,8 @@ ROS 1 YAML and serialise it; Debian's python3-rosbag reads the bag (whose messag
 genpy's serialisation of the YAML); npm's @mcap/core reads the MCAP and
 @foxglove/rosmsg2-serialization deserialises its CDR message (tools/export-check/check_mcap.cjs).
 Every client must give the same names, times and numbers, exactly, as each other and as the CSV
-and (to its 10 printed decimals) the URScript. Runs: track and tune of paper-circular, plan of
+and the URScript's knots, interpolated here as the robot does (numpy, from the file's numbers),
+must give the YAML's set-points within the knot tolerance. Runs: track and tune of paper-circular, plan of
 ur5-whole-arm and paper-pdc-apf; each must export without a violation.
 
 usage: clients_test.py CLI NODE_TOOL_DIR WORK_DIR
@@ -20,6 +21,7 @@ import subprocess
 import sys
 
 import genpy
+import numpy as np
 import rosbag
 import yaml
 from trajectory_msgs.msg import JointTrajectory
@@ -47,6 +49,30 @@ def export(run_dir, fmt, out, *extra):
     run("export", run_dir, "--format", fmt, "--out", out, *extra)
     with open(out + ".summary.json") as f:
         return json.load(f)
+
+
+def robot_set_points(lists, dt):
+    """The URScript program's loop redone with numpy: t = k dt up to the first multiple at or
+    after the last knot, the segment whose start is the last knot at or before t, and that
+    segment's quintic solved from its six end conditions (not the program's closed form)."""
+    t, q, dq, ddq = (lists[n] for n in ("knot_t", "knot_q", "knot_dq", "knot_ddq"))
+    q, dq, ddq = (a.reshape(-1, 6) for a in (q, dq, ddq))
+    n = len(t)
+    steps = int(np.ceil(t[-1] / dt - 1e-6))
+    out, s = [], 0
+    for k in range(steps + 1):
+        tk = k * dt
+        while s < n - 2 and tk >= t[s + 1]:
+            s += 1
+        h = t[s + 1] - t[s]
+        x = min(tk - t[s], h)
+        m = np.array([[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 2, 0, 0, 0],
+                      [1, h, h**2, h**3, h**4, h**5], [0, 1, 2*h, 3*h**2, 4*h**3, 5*h**4],
+                      [0, 0, 2, 6*h, 12*h**2, 20*h**3]])
+        rhs = np.vstack([q[s], dq[s], ddq[s], q[s + 1], dq[s + 1], ddq[s + 1]])
+        c = np.linalg.solve(m, rhs)
+        out.append(np.array([x**i for i in range(6)]) @ c)
+    return np.array(out)
 
 
 def from_yaml(path):
@@ -147,15 +173,24 @@ def compare_export(tag, run_dir, rate, prefix="", every_format=True):
     check([(r[1:7], r[7:13]) for r in rows] == [(p[0], p[1]) for p in ref],
           tag + ": CSV equals the YAML")
 
-    # URScript: the set-points to the 10 printed decimals
+    # URScript: the knots as the robot interpolates them, from the file's own numbers
     s = export(run_dir, "urscript", base + ".script", *extra)
     with open(base + ".script") as f:
         text = f.read()
-    lst = re.search(r"^  traj = (\[.*\])$", text, re.M).group(1)
-    q = json.loads(lst)
-    check(len(q) == len(ref) and all(abs(a - b) <= 5.0001e-11 for qa, p in zip(q, ref)
-                                     for a, b in zip(qa, p[0])), tag + ": URScript set-points")
-    check("servoj(traj[i], 0, 0, %.10f," % (period_ns / 1e9) in text, tag + ": servoj t")
+    lists = {name: np.array(json.loads(re.search(r"^  %s = (\[.*\])$" % name, text,
+                                                     re.M).group(1)))
+             for name in ("knot_t", "knot_q", "knot_dq", "knot_ddq")}
+    robot = robot_set_points(lists, period_ns / 1e9)
+    want = np.array([p[0] for p in ref])
+    check(robot.shape == want.shape, tag + ": URScript steps %s vs %s" % (robot.shape, want.shape))
+    if robot.shape == want.shape:
+        err = float(np.abs(robot - want).max())
+        check(err <= s["knots"]["tolerance_rad"] + 1e-9,
+              tag + ": URScript's on-robot set-points %.3g rad from the YAML's" % err)
+        print("%s: %d knots for %d set-points, %d bytes; on-robot set-points within %.3g rad"
+              % (tag, len(lists["knot_t"]), len(ref), s["bytes"], err))
+    check(re.search(r"^    servoj\(q, 0, 0, dt, ", text, re.M) is not None, tag + ": servoj t")
+    check("[[" not in text, tag + ": no list of lists")
     return summary, s
 
 

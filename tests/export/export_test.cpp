@@ -258,15 +258,151 @@ TEST(Settings, RatesAndServojParametersOutsideTheirRangesAreBadInput) {
   EXPECT_NO_THROW(ExportSettings{}.validate());
 }
 
-// the URScript parsed back: one def ... end, indentation, blocks closed, the set-points at the
-// period, every call's arguments in range
-TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
-  Joints delta = Joints::Zero();
+// q_j = A_j sin(ω_j t + φ_j) sampled at 1 kHz with exact velocities over `seconds`, from kHome
+SampledTrajectory sines(double seconds) {
+  SampledTrajectory t;
+  const Joints A = (Joints() << 0.2, 0.15, 0.2, 0.3, 0.25, 0.4).finished();
+  const Joints w = (Joints() << 1.1, 0.9, 1.7, 2.3, 1.4, 1.0).finished();
+  const int n = static_cast<int>(std::lround(seconds / 0.001));
+  for (int i = 0; i <= n; ++i) {
+    const double time = i * 0.001;
+    Joints q, dq;
+    for (int j = 0; j < 6; ++j) {
+      q[j] = kHome[j] + A[j] * std::sin(w[j] * time + j);
+      dq[j] = A[j] * w[j] * std::cos(w[j] * time + j);
+    }
+    t.q.push_back(q);
+    t.dq.push_back(dq);
+  }
+  return t;
+}
+
+TEST(Knots, AQuinticMoveNeedsOnlyItsEndsWithinTheErrorOfItsEndAccelerations) {
+  // The rest-to-rest quintic is the Hermite quintic through its ends, so two knots carry it; what
+  // they miss is the knots' accelerations, the samples' one-sided differences: for the velocity
+  // c·(t² − 2t³/T + t⁴/T²) (c = 30·δ/T³) the second-order difference at the ends is off by
+  // 4·c·dt²/T, and the Hermite basis of an end acceleration peaks at 0.01728·T² (τ²(1−τ)³/2 at
+  // τ = 0.4), so the spline stays within 2 · 0.01728 · T² · 4·c·dt²/T of the move.
+  Joints delta;
   delta << 0.3, -0.2, 0.25, 0.1, -0.15, 0.4;
+  const double T = 1.5, dt = 0.001;
+  const SampledTrajectory t = quintic_move(kHome, delta, T);
+  const Knots k = fit_knots(t, 1e-6);
+  ASSERT_EQ(k.size(), 2);
+  EXPECT_DOUBLE_EQ(k.t_s.back(), T);
+  Joints q, dq, ddq;
+  for (int j = 0; j < 6; ++j) {
+    const double c = 30 * std::abs(delta[j]) / (T * T * T);
+    const double bound = 2 * 0.01728 * T * T * 4 * c * dt * dt / T + 1e-9;
+    double worst = 0;
+    for (std::size_t i = 0; i < t.q.size(); ++i) {
+      k.at(static_cast<double>(i) * dt, q, dq, ddq);
+      worst = std::max(worst, std::abs(q[j] - t.q[i][j]));
+    }
+    EXPECT_LE(worst, bound) << "joint " << j;
+    EXPECT_GT(worst, bound / 20) << "joint " << j << ": the bound is not what limits the knots";
+  }
+}
+
+TEST(Knots, EverySampleIsWithinTheToleranceAndATighterOneTakesMoreKnots) {
+  const SampledTrajectory t = sines(4.0);
+  int previous = 1;
+  for (double tol : {1e-3, 1e-5, 1e-7}) {
+    const Knots k = fit_knots(t, tol);
+    ASSERT_GE(k.size(), 2);
+    EXPECT_DOUBLE_EQ(k.t_s.front(), 0.0);
+    EXPECT_DOUBLE_EQ(k.t_s.back(), 4.0);
+    double worst = 0;
+    Joints q, dq, ddq;
+    for (std::size_t i = 0; i < t.q.size(); ++i) {
+      k.at(static_cast<double>(i) * 0.001, q, dq, ddq);
+      worst = std::max(worst, (q - t.q[i]).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LE(worst, tol) << tol;
+    EXPECT_GT(worst, tol / 1000) << tol << ": the knots are far denser than they need be";
+    EXPECT_GT(k.size(), previous) << tol;
+    EXPECT_LT(k.size(), static_cast<int>(t.q.size()) / 20) << tol;
+    previous = k.size();
+  }
+}
+
+// the URScript program's lists, read back from its text
+struct ScriptKnots {
+  std::vector<double> t, q, dq, ddq;
+};
+
+std::vector<double> script_list(const std::string& text, const std::string& name) {
+  const std::string head = "\n  " + name + " = [";
+  const std::size_t at = text.find(head);
+  EXPECT_NE(at, std::string::npos) << name;
+  if (at == std::string::npos) return {};
+  const char* p = text.c_str() + at + head.size();
+  std::vector<double> v;
+  while (*p != ']') {
+    char* end = nullptr;
+    v.push_back(std::strtod(p, &end));
+    EXPECT_NE(end, p) << name << " item " << v.size();
+    if (end == p) return v;
+    p = end;
+    if (*p == ',') p += 2;
+  }
+  EXPECT_EQ(p[1], '\n') << name;
+  return v;
+}
+
+// The robot's computation redone from the file's numbers alone, by another method than the
+// writer's closed-form coefficients: each segment's quintic solved from its six end conditions
+// as a linear system; t = k·dt, the segment the program's search finds, clamped after the last.
+std::vector<Joints> evaluate_script(const ScriptKnots& f, double dt, int steps) {
+  const int n = static_cast<int>(f.t.size());
+  std::vector<Joints> out;
+  int s = 0;
+  for (int k = 0; k <= steps; ++k) {
+    const double t = k * dt;
+    while (s < n - 2 && t >= f.t[std::size_t(s) + 1]) ++s;
+    const double h = f.t[std::size_t(s) + 1] - f.t[std::size_t(s)];
+    const double x = std::min(t - f.t[std::size_t(s)], h);
+    Eigen::Matrix<double, 6, 6> M;
+    M << 1, 0, 0, 0, 0, 0,  //
+        0, 1, 0, 0, 0, 0,   //
+        0, 0, 2, 0, 0, 0,   //
+        1, h, h * h, std::pow(h, 3), std::pow(h, 4), std::pow(h, 5), 0, 1, 2 * h, 3 * h * h,
+        4 * std::pow(h, 3), 5 * std::pow(h, 4),  //
+        0, 0, 2, 6 * h, 12 * h * h, 20 * std::pow(h, 3);
+    const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(M);
+    Joints q;
+    for (int j = 0; j < 6; ++j) {
+      const std::size_t b = std::size_t(6 * s + j);
+      Eigen::Matrix<double, 6, 1> rhs;
+      rhs << f.q[b], f.dq[b], f.ddq[b], f.q[b + 6], f.dq[b + 6], f.ddq[b + 6];
+      const Eigen::Matrix<double, 6, 1> c = lu.solve(rhs);
+      double v = 0;
+      for (int i = 5; i >= 0; --i) v = v * x + c[i];
+      q[j] = v;
+    }
+    out.push_back(q);
+  }
+  return out;
+}
+
+// the URScript parsed back: one def ... end, indentation, blocks closed, flat lists of the knots,
+// every call's arguments in range; its on-robot interpolation, evaluated from the file's numbers,
+// gives the set-points a set-point export at 125 Hz and at 500 Hz has (the same file serves
+// both) within the knot tolerance
+TEST(UrScript, TheKnotsOnTheRobotGiveTheSetPointsOfBothRatesWithinTheTolerance) {
   for (int rate : {125, 500}) {
     ExportSettings s;
     s.robot_rate_hz = rate;
-    ExportSource src = source_of(quintic_move(kHome, delta, 1.5));
+    s.knot_tolerance_rad = 1e-6;
+    s.rest_tolerance_rad_s = 0.01;
+    Joints delta;
+    delta << 0.3, -0.2, 0.25, 0.1, -0.15, 0.4;
+    // a move that is not one quintic: two quintic moves, the second held at its end
+    SampledTrajectory traj = quintic_move(kHome, delta, 1.0);
+    const SampledTrajectory back = quintic_move(kHome + delta, -0.5 * delta, 0.7, 0.3);
+    traj.q.insert(traj.q.end(), back.q.begin() + 1, back.q.end());
+    traj.dq.insert(traj.dq.end(), back.dq.begin() + 1, back.dq.end());
+    ExportSource src = source_of(traj);
     src.robot = rate == 500 ? "ur5e" : "ur5";
     const ExportResult r = export_trajectory(src, ExportFormat::UrScript, s);
     std::istringstream in(r.content);
@@ -277,11 +413,9 @@ TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
     EXPECT_TRUE(std::regex_match(lines.front(), std::regex(R"(def urtrace_trajectory\(\):)")));
     EXPECT_EQ(lines.back(), "end");
     int defs = 0, opened = 0, ends = 0, servojs = 0;
-    std::vector<Joints> points;
     std::smatch m;
-    const std::regex n_re(R"(^  n = (\d+)$)");
-    const std::regex servoj_re(R"(servoj\(traj\[i\], 0, 0, ([0-9.]+), ([0-9.]+), ([0-9.]+)\))");
-    const std::regex movej_re(R"(movej\(traj\[0\], a=([0-9.]+), v=([0-9.]+)\))");
+    const std::regex servoj_re(R"(servoj\(q, 0, 0, dt, ([0-9.]+), ([0-9.]+)\))");
+    const std::regex movej_re(R"(movej\(q, a=([0-9.]+), v=([0-9.]+)\))");
     for (std::size_t i = 0; i < lines.size(); ++i) {
       const std::string& l = lines[i];
       EXPECT_TRUE(std::all_of(l.begin(), l.end(), [](char c) { return c >= 32 && c < 127; }))
@@ -289,48 +423,20 @@ TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
       if (i > 0 && i + 1 < lines.size()) {
         EXPECT_EQ(l.rfind("  ", 0), 0u) << l.substr(0, 40);
       }
+      EXPECT_EQ(l.find("[["), std::string::npos) << "a list of lists (a matrix) on line " << i;
       if (l.rfind("def ", 0) == 0) ++defs;
       const std::string body = l.substr(l.find_first_not_of(' '));
       const bool block =
           body.rfind("def ", 0) == 0 || body.rfind("if ", 0) == 0 || body.rfind("while ", 0) == 0;
       if (block && body.back() == ':') ++opened;
       if (body == "end") ++ends;
-      // the set-point list (one long line: parsed by hand, not by std::regex)
-      const std::string list_head = "  traj = [";
-      if (l.rfind(list_head, 0) == 0) {
-        ASSERT_EQ(l.back(), ']');
-        const char* p = l.c_str() + list_head.size();
-        while (*p == '[') {
-          Joints q;
-          ++p;
-          for (int j = 0; j < 6; ++j) {
-            char* end = nullptr;
-            q[j] = std::strtod(p, &end);
-            ASSERT_NE(end, p) << "set-point " << points.size();
-            p = end;
-            if (j < 5) {
-              ASSERT_EQ(std::string(p, 2), ", ");
-              p += 2;
-            }
-          }
-          ASSERT_EQ(*p, ']');
-          ++p;
-          points.push_back(q);
-          if (*p == ',') p += 2;
-        }
-        EXPECT_EQ(std::string(p), "]");
-        continue;
-      }
       if (l.size() > 200) continue;
-      if (std::regex_match(l, m, n_re)) {
-        EXPECT_EQ(std::stoi(m[1]), r.points.size());
-      } else if (std::regex_search(l, m, servoj_re)) {
+      if (std::regex_search(l, m, servoj_re)) {
         ++servojs;
-        EXPECT_DOUBLE_EQ(std::stod(m[1]), rate == 125 ? 0.008 : 0.002);
-        EXPECT_GE(std::stod(m[2]), 0.03);
-        EXPECT_LE(std::stod(m[2]), 0.2);
-        EXPECT_GE(std::stod(m[3]), 100);
-        EXPECT_LE(std::stod(m[3]), 2000);
+        EXPECT_GE(std::stod(m[1]), 0.03);
+        EXPECT_LE(std::stod(m[1]), 0.2);
+        EXPECT_GE(std::stod(m[2]), 100);
+        EXPECT_LE(std::stod(m[2]), 2000);
       } else if (std::regex_search(l, m, movej_re)) {
         EXPECT_GT(std::stod(m[1]), 0);
         EXPECT_LE(std::stod(m[1]), s.accel_max_rad_s2);
@@ -340,30 +446,84 @@ TEST(UrScript, ParsesBackToTheSetPointsWithEveryArgumentInRange) {
     }
     EXPECT_EQ(defs, 1);
     EXPECT_EQ(opened, ends);
-    EXPECT_EQ(servojs, 1);  // one loop
-    // then the last set-point held for at least the lookahead time, before stopj
-    const std::regex hold_re(R"(^  while j < (\d+):$)");
-    const std::string hold_servoj = "    servoj(traj[n - 1], 0, 0, " +
-                                    std::string(rate == 125 ? "0.0080000000" : "0.0020000000") +
-                                    ", 0.1000000000, 300.0000000000)";
+    EXPECT_EQ(servojs, 2);  // the loop and the hold
+    // the hold: the last set-point for at least the lookahead time, then stopj
+    const std::regex hold_re(R"(^  while k < (\d+):$)");
     bool held = false;
     for (std::size_t i = 0; i + 4 < lines.size(); ++i)
       if (std::regex_match(lines[i], m, hold_re)) {
         held = true;
         EXPECT_GE(std::stoi(m[1]) * (rate == 125 ? 0.008 : 0.002), 0.1 - 1e-12);
-        EXPECT_EQ(lines[i + 1], hold_servoj);
+        EXPECT_EQ(lines[i + 1].rfind("    servoj(q, 0, 0, dt, ", 0), 0u);
         EXPECT_EQ(lines[i + 4].rfind("  stopj(", 0), 0u);
       }
     EXPECT_TRUE(held);
-    ASSERT_EQ(static_cast<int>(points.size()), r.points.size());
-    for (int k = 0; k < r.points.size(); ++k)
-      EXPECT_LT((points[k] - r.points.q[k]).cwiseAbs().maxCoeff(), 5.0001e-11) << k;
-    // at the period: the set-points are the move sampled at k x t
-    const SampledTrajectory t = quintic_move(kHome, delta, 1.5);
-    const int step = rate == 125 ? 8 : 2;
-    for (int k = 0; k * step < static_cast<int>(t.q.size()); ++k)
-      EXPECT_LT((points[k] - t.q[k * step]).cwiseAbs().maxCoeff(), 5.0001e-11);
+    ASSERT_NE(r.content.find("\n  steps = ceil(knot_t[n - 1] / dt - 0.000001)\n"),
+              std::string::npos);
+    ASSERT_NE(r.content.find("\n  dt = get_steptime()\n"), std::string::npos);
+
+    ScriptKnots f{script_list(r.content, "knot_t"), script_list(r.content, "knot_q"),
+                  script_list(r.content, "knot_dq"), script_list(r.content, "knot_ddq")};
+    const std::size_t n = f.t.size();
+    ASSERT_GE(n, 3u);
+    ASSERT_EQ(f.q.size(), 6 * n);
+    ASSERT_EQ(f.dq.size(), 6 * n);
+    ASSERT_EQ(f.ddq.size(), 6 * n);
+    EXPECT_EQ(static_cast<int>(n), r.summary["knots"]["count"].get<int>());
+    EXPECT_LT(static_cast<int>(n) * 10, r.points.size()) << "knots are not fewer than set-points";
+    // the same file at either controller's step, against that rate's set-points from the run
+    for (long long period : {8'000'000LL, 2'000'000LL}) {
+      const SetPoints grid = resample(traj, period);
+      const double dt = static_cast<double>(period) / 1e9;
+      const int steps = static_cast<int>(std::ceil(f.t.back() / dt - 1e-6));
+      ASSERT_EQ(steps + 1, grid.size());
+      const std::vector<Joints> robot = evaluate_script(f, dt, steps);
+      double worst = 0;
+      for (int k = 0; k < grid.size(); ++k)
+        worst =
+            std::max(worst, (robot[std::size_t(k)] - grid.q[std::size_t(k)]).cwiseAbs().maxCoeff());
+      EXPECT_LE(worst, 1e-6 + 1e-9) << "rate " << rate << ", evaluated at " << dt << " s";
+      if (period == r.points.period_ns) {
+        // and they are the set-points the export checked
+        for (int k = 0; k < grid.size(); ++k)
+          EXPECT_LT((robot[std::size_t(k)] - r.points.q[std::size_t(k)]).cwiseAbs().maxCoeff(),
+                    1e-12)
+              << k;
+      }
+    }
   }
+}
+
+// The limits are checked on the interpolant the robot computes, not on the knots: the peaks the
+// summary reports are those of the file's spline, evaluated densely from its own numbers.
+TEST(UrScript, ThePeaksAreTheOnRobotSplinesNotTheKnots) {
+  ExportSettings s;
+  s.knot_tolerance_rad = 1e-3;  // coarse: the spline's peaks then differ from the run's
+  Joints delta;
+  delta << 0.3, -0.2, 0.25, 0.1, -0.15, 0.4;
+  SampledTrajectory traj = quintic_move(kHome, delta, 1.0);
+  const SampledTrajectory back = quintic_move(kHome + delta, -0.5 * delta, 0.7, 0.3);
+  traj.q.insert(traj.q.end(), back.q.begin() + 1, back.q.end());
+  traj.dq.insert(traj.dq.end(), back.dq.begin() + 1, back.dq.end());
+  const ExportResult r = export_trajectory(source_of(traj), ExportFormat::UrScript, s);
+  const ScriptKnots f{script_list(r.content, "knot_t"), script_list(r.content, "knot_q"),
+                      script_list(r.content, "knot_dq"), script_list(r.content, "knot_ddq")};
+  // speed by central differences of the file's spline at 0.1 ms
+  const double h = 1e-4;
+  const int steps = static_cast<int>(std::ceil(f.t.back() / h));
+  const std::vector<Joints> q = evaluate_script(f, h, steps);
+  Joints peak = Joints::Zero();
+  for (std::size_t k = 1; k + 1 < q.size(); ++k)
+    peak = peak.cwiseMax(((q[k + 1] - q[k - 1]) / (2 * h)).cwiseAbs());
+  const nlohmann::json& reported = r.summary["peaks"]["speed_rad_s"];
+  Joints run_peak = Joints::Zero();
+  for (const Joints& v : traj.dq) run_peak = run_peak.cwiseMax(v.cwiseAbs());
+  double apart = 0;  // how far the spline's peaks are from the run's: the test must tell them apart
+  for (int j = 0; j < 6; ++j) {
+    EXPECT_NEAR(reported[j].get<double>(), peak[j], 2e-5 * peak[j]) << j;
+    apart = std::max(apart, std::abs(peak[j] - run_peak[j]) / run_peak[j]);
+  }
+  EXPECT_GT(apart, 1e-4);
 }
 
 TEST(Formats, BinaryFilesStartAndEndWithTheirMagic) {

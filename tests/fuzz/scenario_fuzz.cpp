@@ -316,7 +316,7 @@ std::string unescaped(const fs::path& file, const std::string& format) {
   std::vector<std::string> lines;
   std::istringstream in(text);
   for (std::string l; std::getline(in, l) && lines.size() < 3;) lines.push_back(l);
-  const std::string after = format == "urscript"   ? "  # servoj("
+  const std::string after = format == "urscript"   ? "  # a quintic spline by "
                             : format == "ros-yaml" ? "# trajectory_msgs/JointTrajectory"
                                                    : "t_s,";
   const std::size_t line = format == "urscript" ? 2 : 1;

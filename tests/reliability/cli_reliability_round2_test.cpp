@@ -136,7 +136,8 @@ TEST(Issue18, AScenarioNameCannotAddStatementsKeysOrRowsToAnExport) {
 
 TEST(Issue18, AProgramNameThatIsAKeywordOrTheProgramsOwnNameIsRefused) {
   const fs::path run = tracked("program_names");
-  for (const char* name : {"end", "def", "while", "END", "While", "True", "servoj", "traj"}) {
+  for (const char* name :
+       {"end", "def", "while", "END", "While", "True", "servoj", "knot_Q", "Ceil"}) {
     const auto r = run_cli("export " + run.string() + " --format urscript --check-only " +
                            "--program-name " + name);
     EXPECT_EQ(r.exit_code, 2) << name << ": " << r.out;

@@ -139,9 +139,13 @@ async function nonBlankAndHash(page, selector, index) {
   }, [selector, index]);
 }
 
-async function testReport(context, dir, shots) {
-  const name = path.basename(dir);
-  const file = path.join(dir, 'report.html');
+// `target`: a run directory (its report.html) or an export's page (OUT.report.html), whose
+// numbers name files beside it
+async function testReport(context, target, shots) {
+  const page_file = target.endsWith('.html');
+  const dir = page_file ? path.dirname(target) : target;
+  const name = page_file ? path.basename(target, '.report.html') : path.basename(dir);
+  const file = page_file ? target : path.join(dir, 'report.html');
   const page = await context.newPage();
   const errors = [];
   const requests = [];

@@ -268,6 +268,57 @@ TEST(Report, TunePlanAndStepPagesTraceEveryNumber) {
   }
 }
 
+// an export's page: every peak and bound traced to the export's summary, and the figure's shares
+// recomputed here from it
+TEST(Report, AnExportsPageTracesEveryPeakAndBoundToItsSummary) {
+  const fs::path dir = fresh_dir("report_export");
+  ASSERT_EQ(run_cli("--quiet track paper-circular --out " + (dir / "run").string()).exit_code, 0);
+  const fs::path out = dir / "circle.script";
+  ASSERT_EQ(run_cli("--quiet export " + (dir / "run").string() + " --format urscript --out " +
+                    out.string())
+                .exit_code,
+            0);
+  const fs::path summary = out.string() + ".summary.json";
+  EXPECT_EQ(detect_run_kind(summary), RunKind::Export);
+  const auto cli = run_cli("report " + summary.string());
+  ASSERT_EQ(cli.exit_code, 0) << cli.out;
+  const fs::path page = dir / "circle.script.report.html";
+  EXPECT_NE(cli.out.find("export report: 5 tables, 1 figures"), std::string::npos) << cli.out;
+  EXPECT_NE(cli.out.find(page.string()), std::string::npos) << cli.out;
+  const std::string html = read_file(page);
+  expect_self_contained(html);
+  // 4 quantities x 3 rows x 6 joints, the flange table, the contour error, clearance and knots
+  EXPECT_GE(check_cells(dir, html), 4 * 3 * 6 + 6 + 5 + 4);
+  const json s = json::parse(read_file(summary));
+  const json data = page_data(html);
+  const json& f = figure(data, "peaks-share");
+  ASSERT_EQ(f["traces"].size(), 5u);
+  const char* peaks[] = {"speed_rad_s", "accel_rad_s2", "jerk_rad_s3", "torque_Nm"};
+  for (int q = 0; q < 4; ++q)
+    for (int j = 0; j < 6; ++j) {
+      const double limit = q == 0   ? s["limits"]["speed_max_rad_s"][j].get<double>()
+                           : q == 1 ? s["limits"]["accel_max_rad_s2"].get<double>()
+                           : q == 2 ? s["limits"]["jerk_max_rad_s3"].get<double>()
+                                    : s["limits"]["torque_max_Nm"][j].get<double>();
+      EXPECT_NEAR(f["traces"][q]["y"][j].get<double>(),
+                  100 * s["peaks"][peaks[q]][j].get<double>() / limit, 1e-4)
+          << peaks[q] << " " << j;
+    }
+  EXPECT_NEAR(f["traces"][4]["y"][0].get<double>(),
+              100 * s["peaks"]["tool_speed_m_s"].get<double>() /
+                  s["limits"]["tool_speed_max_m_s"].get<double>(),
+              1e-4);
+  // a file that is not an export's summary is refused, naming it
+  const auto other = run_cli("report " + out.string());
+  EXPECT_EQ(other.exit_code, 2) << other.out;
+  EXPECT_NE(other.out.find("is a file, not a run directory"), std::string::npos) << other.out;
+  const fs::path fake = dir / "fake.summary.json";
+  std::ofstream(fake) << "{\"metrics\": {}}";
+  const auto not_export = run_cli("report " + fake.string());
+  EXPECT_EQ(not_export.exit_code, 2) << not_export.out;
+  EXPECT_NE(not_export.out.find("is not an export's summary"), std::string::npos) << not_export.out;
+}
+
 TEST(Report, RefusesWhatItCannotRead) {
   const fs::path empty = fresh_dir("report_empty");
   fs::create_directories(empty);

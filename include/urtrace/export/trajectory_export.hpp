@@ -83,9 +83,12 @@ struct ExportSettings {
   /// move to the run's start, rest to rest, within kPlanBoundFraction of the bounds); none: the
   /// robot must be at the start configuration already
   std::optional<Joints> lead_in_from_q;
-  Vec3 payload_com_m = Vec3::Zero();   ///< its position in the flange frame [m]
-  double lookahead_time_s = 0.1;       ///< servoj lookahead, [0.03, 0.2] (UR's manual default)
-  double servo_gain = 300.0;           ///< servoj gain, [100, 2000] (UR's manual default)
+  Vec3 payload_com_m = Vec3::Zero();  ///< its position in the flange frame [m]
+  double lookahead_time_s = 0.1;      ///< servoj lookahead, [0.03, 0.2] (UR's manual default)
+  double servo_gain = 300.0;          ///< servoj gain, [100, 2000] (UR's manual default)
+  /// URScript: the knots' spline within this of every run sample [rad], [1e-8, 1e-2] (1 µrad is
+  /// about 1 µm at the UR5's reach)
+  double knot_tolerance_rad = 1e-6;
   double movej_speed_rad_s = 0.25;     ///< movej to the first set-point, > 0, ≤ derated limit
   double movej_accel_rad_s2 = 0.5;     ///< its acceleration, > 0, ≤ accel_max_rad_s2
   double start_tolerance_rad = 1e-6;   ///< first set-point vs the declared start configuration
@@ -123,6 +126,30 @@ struct SetPoints {
 /// first multiple of the period at or after the end; the trajectory holds still after its last
 /// sample.
 SetPoints resample(const SampledTrajectory& trajectory, long long period_ns);
+
+/// A quintic spline by knots, as the URScript export carries it: at time t_s[i] the positions,
+/// velocities and accelerations of the six joints; between knots i and i+1 the quintic Hermite
+/// through both (the interpolation of followed_signal()); the first knot's state before it, the
+/// last segment's end after the last knot.
+struct Knots {
+  std::vector<double> t_s;  ///< [s], increasing
+  std::vector<Joints> q, dq, ddq;
+  int size() const { return static_cast<int>(t_s.size()); }
+  /// The spline at time t, in the segment the URScript program finds: the last knot at or before
+  /// t (the second to last at or after it).
+  void at(double t, Joints& q, Joints& dq, Joints& ddq) const;
+};
+
+/// As few knots as keep the spline within `tolerance_rad` of every sample of `trajectory`, on every
+/// joint: knots at sample instants, with the samples' positions, velocities and central-difference
+/// accelerations as a file carries them (`decimals` fixed decimals); each segment as long as it
+/// stays within the tolerance (its length doubled while it does, then bisected). Throws
+/// Error(BadInput) for fewer than two samples or a tolerance that is not positive.
+Knots fit_knots(const SampledTrajectory& trajectory, double tolerance_rad, int decimals = 10);
+
+/// The set-points a robot computes from `knots` at every period, as the URScript program does:
+/// the spline at k·period, to the first multiple at or after the last knot.
+SetPoints sample_knots(const Knots& knots, long long period_ns);
 
 /// The signal a robot follows between set-points k and k+1 at fraction u ∈ [0, 1]: the quintic
 /// Hermite through both ends' q, dq, ddq (joint_trajectory_controller's interpolation when
@@ -176,7 +203,8 @@ struct ExportResult {
   ExportFormat format = ExportFormat::Csv;
   SetPoints points;
   ExportFigures figures;
-  std::string content;                        ///< the file's bytes
+  Knots knots;          ///< URScript: the knots the program carries (points are sampled from them)
+  std::string content;  ///< the file's bytes
   nlohmann::json summary;                     ///< what was exported, the settings, the figures
   double export_s = 0;                        ///< wall time of resampling, checking and formatting
   std::vector<std::filesystem::path> inputs;  ///< the source's files (never written over)
@@ -190,9 +218,20 @@ inline constexpr std::size_t kUrScriptWarnBytes = 1'000'000;
 ExportResult export_trajectory(const ExportSource& source, ExportFormat format,
                                const ExportSettings& settings);
 
-/// The file in `format` from checked set-points (see formats in src/export/).
+/// The file in `format` from checked set-points (see formats in src/export/); every format but
+/// URScript, which is written from knots (urscript_program()).
 std::string format_set_points(const SetPoints& points, ExportFormat format,
                               const ExportSettings& settings, const std::string& header);
+
+/// The URScript program: `knots` as flat lists, interpolated on the robot at every control step
+/// (the quintic between the two knots around t = k·dt, sent with servoj for `set_points` steps),
+/// then the last set-point held for the lookahead time and stopj. `header` becomes a comment.
+std::string urscript_program(const Knots& knots, int set_points, const ExportSettings& settings,
+                             const std::string& header);
+
+/// The names the URScript program calls or defines (lower case): --program-name may be none of
+/// them.
+const std::vector<std::string>& urscript_program_names();
 
 /// The topic a UR driver's trajectory controller subscribes to, for `format`: a ROS 1 bag's is the
 /// ROS 1 ur_robot_driver's `/scaled_pos_joint_traj_controller/command`, an MCAP's the ROS 2

@@ -1,6 +1,7 @@
 #pragma once
 // `urtrace report DIR`: one self-contained HTML page (DIR/report.html) for any run directory —
-// a track, tune, plan or step run, or a study written by `urtrace paper` — with its tables (each
+// a track, tune, plan or step run, or a study written by `urtrace paper` — or for an export
+// (`urtrace report OUT.summary.json` writes OUT.report.html) with its tables (each
 // number traceable to the file it comes from), its figures (plotly) and a 3D replay of the arm
 // (three). The plotting code and the data are inlined, so the page opens offline from file://.
 
@@ -12,21 +13,26 @@
 namespace urtrace::report {
 
 /// What a run directory holds, recognised by its files and its summary.
-enum class RunKind { Track, Tune, Plan, Step, Study };
+enum class RunKind { Track, Tune, Plan, Step, Study, Export };
 const char* to_string(RunKind kind);
 
 /// The kind of run in `dir`: `study.json` makes a study; otherwise `summary.json` with `tuning`
 /// and `history.csv` a tune run, with `mode` a plan run, with `pdc`/`tdc` step results a step run,
-/// with `metrics` and `log.csv` a track run. Throws Error(BadInput) naming the directory and what
-/// is missing when it is none of these.
+/// with `metrics` and `log.csv` a track run. A regular file named *.summary.json holding `format`
+/// and `peaks` is an export's summary. Throws Error(BadInput) naming the directory (or file) and
+/// what is missing when it is none of these.
 RunKind detect_run_kind(const std::filesystem::path& dir);
+
+/// Where the page of `dir` goes: DIR/report.html; for an export's OUT.summary.json,
+/// OUT.report.html beside it.
+std::filesystem::path report_path(const std::filesystem::path& dir, RunKind kind);
 
 /// The page for the run in `dir`, as HTML text (nothing written). Throws Error(BadInput) naming
 /// the file, the field and the value when a file the page needs is missing or malformed.
 std::string report_html(const std::filesystem::path& dir);
 
 struct ReportInfo {
-  std::filesystem::path path;  ///< DIR/report.html
+  std::filesystem::path path;  ///< DIR/report.html (OUT.report.html for an export)
   RunKind kind = RunKind::Track;
   std::size_t bytes = 0;  ///< the page's size
   int figures = 0;        ///< plots and 3D views on it
@@ -34,7 +40,8 @@ struct ReportInfo {
   double seconds = 0;     ///< time to read the run and write the page
 };
 
-/// Writes DIR/report.html (through a temporary and a rename, so a failed run leaves the old page).
+/// Writes DIR/report.html, or an export's OUT.report.html (through a temporary and a rename, so a
+/// failed run leaves the old page).
 ReportInfo write_report(const std::filesystem::path& dir);
 
 /// An asset the page inlines: "plotly.js", "viewer.js" (three and the viewer, bundled at build
