@@ -9,7 +9,7 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/run_directory.hpp"
 #include "urtrace/report/report.hpp"
-#include "urtrace/study/paper.hpp"
+#include "urtrace/paper/study.hpp"
 
 namespace urtrace::cli {
 namespace {

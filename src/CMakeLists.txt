@@ -80,8 +80,10 @@ add_library(urtrace
   export/knots.cpp
   export/run_source.cpp
   export/ros1_bag.cpp
-  study/paper.cpp
-  study/paper_tables.cpp
+  paper/parts.cpp
+  paper/schedule.cpp
+  paper/tables.cpp
+  paper/claims.cpp
   io/format.cpp
   io/json.cpp
   io/run_directory.cpp

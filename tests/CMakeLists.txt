@@ -21,8 +21,8 @@ urtrace_test(test_path path/contour_test.cpp)
 urtrace_test(test_control control/controllers_test.cpp)
 urtrace_test(test_metrics metrics/step_response_test.cpp metrics/statistics_test.cpp)
 urtrace_test(test_sim sim/reference_test.cpp sim/rollout_test.cpp sim/mujoco_guard_test.cpp)
-urtrace_test(test_study study/scenario_test.cpp study/settings_test.cpp study/step_test.cpp study/tuning_test.cpp
-             study/paper_test.cpp)
+urtrace_test(test_study study/scenario_test.cpp study/settings_test.cpp study/step_test.cpp study/tuning_test.cpp)
+urtrace_test(test_paper paper/paper_test.cpp)
 urtrace_test(test_plan plan/obstacles_test.cpp plan/potential_field_test.cpp plan/random_scenes_test.cpp
              plan/planner_conformance_test.cpp)
 urtrace_test(test_io io/format_test.cpp)
@@ -95,8 +95,8 @@ add_test(NAME fuzz_scenarios
                  --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
 set_tests_properties(fuzz_scenarios PROPERTIES TIMEOUT 1500 LABELS fuzz)
 
-# `urtrace paper --quick` end to end: release only (ctest label `study`, left out of the sanitizer
-# phase by `ctest -LE study`, where tests/study/paper_test.cpp runs the same code at tiny budgets)
+# `urtrace paper --quick` end to end (ctest label `study`; tests/paper/paper_test.cpp runs the same
+# code at tiny budgets)
 add_executable(test_cli_paper apps/cli_paper_test.cpp)
 target_link_libraries(test_cli_paper PRIVATE urtrace GTest::gtest_main urtrace_warnings)
 target_include_directories(test_cli_paper PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

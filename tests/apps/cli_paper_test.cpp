@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../study/paper_checks.hpp"
+#include "../paper/paper_checks.hpp"
 #include "../support.hpp"
 
 namespace urtrace {

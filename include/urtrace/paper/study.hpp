@@ -1,7 +1,8 @@
 #pragma once
-// `urtrace paper`: the paper's study in one run. Every part (a gain tuning, a track, a plan, a
-// step response) runs through the file-free library calls (tune_gains, track, plan,
-// run_step_responses) and writes its ordinary run directory under DIR/parts/; the tables, the
+// `urtrace paper`: the paper's study in one run (src/paper/: parts.cpp the parts, schedule.cpp
+// their schedule, tables.cpp and claims.cpp what is written from them). Every part (a gain tuning,
+// a track, a plan, a step response) runs through the file-free library calls (tune_gains, track,
+// plan, run_step_responses) and writes its ordinary run directory under DIR/parts/; the tables, the
 // figures' data, the claims tested over the seeds and the deviations from the paper are written
 // from those run directories into DIR/tables/, DIR/figures/ and DIR/study.json (the contract
 // with `urtrace report`, docs/architecture.md).
@@ -67,12 +68,22 @@ struct ClaimEvidence {
   bool deterministic = false;  ///< a condition, not a test
   bool satisfied = false;      ///< the condition is met
 };
-/// "holds" if every piece supports the claim (a test significant at `alpha` in the claimed
-/// direction, a condition met), "does not hold" if none does and some contradicts it (a test
-/// significant the other way, a condition not met), "partly" if some but not all support it,
-/// else "undetermined"; `reason` lists each piece.
-std::string claim_verdict(const std::vector<ClaimEvidence>& evidence, double alpha,
-                          std::string* reason);
+/// What the evidence says of a claim.
+enum class Verdict {
+  Holds,         ///< every piece supports it
+  DoesNotHold,   ///< none does and some contradicts it
+  Partly,        ///< some but not all support it
+  Undetermined,  ///< nothing supports or contradicts it
+};
+/// "holds", "does not hold", "partly", "undetermined" (study.json's and claims.csv's words).
+const char* to_string(Verdict verdict);
+
+/// Holds if every piece supports the claim (a test significant at `alpha` in the claimed
+/// direction, a condition met), DoesNotHold if none does and some contradicts it (a test
+/// significant the other way, a condition not met), Partly if some but not all support it, else
+/// Undetermined; `reason` lists each piece.
+Verdict claim_verdict(const std::vector<ClaimEvidence>& evidence, double alpha,
+                      std::string* reason);
 
 /// The smallest number of observations at which a one-sided exact rank test can reach `alpha`
 /// after Holm's correction over `tests` tests (the first test of the step-down): Wilcoxon

@@ -1,26 +1,13 @@
-// `urtrace paper`: the parts of the study, their schedule, and the study directory. The tables,
-// figures, claims and deviations are assembled from the parts' run directories in
-// paper_tables.cpp.
-
-#include "urtrace/study/paper.hpp"
+// `urtrace paper`: the parts of the study — every tuning, track, plan and step response the
+// paper's tables and figures need, as ordinary run directories under DIR/parts/ — and the figures
+// a part records beyond its run's summary (clearances, deviations, bending energy).
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <condition_variable>
-#include <fstream>
-#include <map>
-#include <mutex>
 #include <numbers>
-#include <set>
-#include <system_error>
-#include <thread>
-
-#include <sys/resource.h>
-#include <time.h>
 
 #include "../tune/random.hpp"
-#include "paper_internal.hpp"
+#include "internal.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/json.hpp"
@@ -38,33 +25,11 @@ namespace urtrace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using Clock = std::chrono::steady_clock;
 
 const std::vector<std::string>& paper_compared_tuners() {
   // the paper's DE, reference [8]'s PSO and GA (pagmo2's), and urtrace's strongest (README)
   static const std::vector<std::string> names{"de", "pagmo-pso", "pagmo-sga", "lshade"};
   return names;
-}
-
-PaperBudget PaperRequest::budget() const {
-  if (budget_override) return *budget_override;
-  PaperBudget b;
-  if (quick) {
-    b.np = 8, b.generations = 4;
-    b.apf_np = 8, b.apf_generations = 4;
-    b.random_scenes = 4;
-    b.step_duration_s = 2.0;
-  }
-  return b;
-}
-
-void PaperRequest::validate() const {
-  if (seeds < 1 || seeds > 50)
-    throw_bad_setting("seeds", "seeds: between 1 and 50 seeds, got " + std::to_string(seeds));
-  if (cores < 0 || cores > tune::kMaxThreads)
-    throw_bad_setting("cores", "cores: between 1 and " + std::to_string(tune::kMaxThreads) +
-                                   " (0: every core), got " + std::to_string(cores));
-  if (out.empty()) throw_bad_setting("out", "out: the study needs a directory");
 }
 
 namespace paper {
@@ -121,19 +86,21 @@ constexpr double kDeg = std::numbers::pi / 180;
 
 // ---- the parts ------------------------------------------------------------------------------
 
-struct PartRun {
-  const std::atomic<bool>* stop = nullptr;
-  std::function<void(double)> progress;  // the part's own fraction done
-  bool interrupted = false;
-};
-
-struct Part {
-  std::string name, kind;  // kind: tune, track, plan, step, zn
-  std::vector<std::string> deps;
-  double cost = 1;  // estimated single-core cost [control steps]
-  std::string command;
-  std::function<json(const fs::path& dir, const fs::path& root, PartRun& run)> run;
-};
+const char* to_string(PartKind kind) {
+  switch (kind) {
+    case PartKind::Tune:
+      return "tune";
+    case PartKind::Track:
+      return "track";
+    case PartKind::Plan:
+      return "plan";
+    case PartKind::Step:
+      return "step";
+    case PartKind::Zn:
+      return "zn";
+  }
+  return "?";
+}
 
 namespace {
 
@@ -169,7 +136,7 @@ Part tune_part(const std::string& name, const std::string& scenario, const std::
                Fitness fitness, const std::string& algorithm, ControllerKind controller, int seed,
                const PaperBudget& b, double rollout_steps) {
   Part p;
-  p.name = name, p.kind = "tune";
+  p.name = name, p.kind = PartKind::Tune;
   tune::AlgorithmSettings a;
   a.algorithm = algorithm, a.np = b.np, a.generations = b.generations, a.seed = seed;
   p.cost = rollout_steps * double(a.budget());
@@ -252,7 +219,7 @@ Part track_part(const std::string& name, const std::string& scenario, const std:
                 const std::string& gains_of, ControllerKind controller,
                 const std::string& obstacles_of, double rollout_steps) {
   Part p;
-  p.name = name, p.kind = "track";
+  p.name = name, p.kind = PartKind::Track;
   p.cost = rollout_steps;
   if (!file_of.empty()) p.deps.push_back(file_of);
   if (!gains_of.empty()) p.deps.push_back(gains_of);
@@ -289,7 +256,7 @@ Part plan_part(const std::string& name, const std::string& scenario, const std::
                bool tune, const std::string& algorithm, int seed, const PaperBudget& b, double cost,
                const std::string& obstacles_of) {
   Part p;
-  p.name = name, p.kind = "plan";
+  p.name = name, p.kind = PartKind::Plan;
   p.cost = cost;
   const std::string source = text.empty() ? scenario : "parts/" + name + "/scenario.toml";
   p.command = "urtrace plan " + source +
@@ -335,7 +302,7 @@ Part plan_part(const std::string& name, const std::string& scenario, const std::
 Part step_part(const std::string& name, const std::string& scenario, int config,
                const std::string& gains_of, const PaperBudget& b) {
   Part p;
-  p.name = name, p.kind = "step";
+  p.name = name, p.kind = PartKind::Step;
   p.cost = b.step_duration_s * 1000 * (gains_of.empty() ? 2 : 1);
   if (!gains_of.empty()) p.deps.push_back(gains_of);
   const std::string source = gains_of.empty() ? scenario : "parts/" + name + "/scenario.toml";
@@ -428,7 +395,7 @@ ZnJoint ultimate_gain(const Scenario& s, const RobotModel& robot, const mjModel&
 /// tuning box (the box DE searches). Writes gains.toml and summary.json.
 Part zn_part(const std::string& name, const std::string& scenario) {
   Part p;
-  p.name = name, p.kind = "zn";
+  p.name = name, p.kind = PartKind::Zn;
   p.cost = 6 * 25 * 1000;
   p.command =
       "(no single command: the study's closed-loop Ziegler-Nichols search, "
@@ -583,351 +550,5 @@ std::vector<Part> study_parts(int seeds, const PaperBudget& b) {
 }
 
 }  // namespace paper
-
-// ---- the schedule ---------------------------------------------------------------------------
-
-namespace {
-
-using paper::Part;
-using paper::PartRun;
-
-double cpu_seconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-double thread_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-
-// The floor's bare mj_step: the torques of a rollout of the 2.5 s line replayed through a bare
-// mj_step loop (as bench_rollout does), in the thread's CPU time (a core another process holds
-// for a while does not inflate it). Probed at the start and again before every part, on the
-// worker's thread while the other workers run theirs, so the floor sees the machine as the parts
-// saw it (two rollouts at once each run slower than one alone); the floor takes the median.
-class BareStepProbe {
- public:
-  BareStepProbe()
-      : scenario_(load_scenario("paper-linear")),
-        prepared_(prepare_track(scenario_, ControllerKind::Pdc)) {
-    const TrackRun run =
-        run_track(prepared_, scenario_, scenario_gains(scenario_, ControllerKind::Pdc), true);
-    for (int r = 0; r < run.log.rows; ++r) {
-      Joints tau;
-      for (int j = 0; j < 6; ++j) tau[j] = run.log.row(r)[25 + j];
-      torques_.push_back(tau);
-    }
-  }
-
-  /// A worker's own data to probe with (kept, so that a probe finds its memory mapped).
-  MjDataPtr make_probe_data() const { return make_data(*prepared_.model); }
-
-  /// Seconds of one bare mj_step over `steps` replayed steps (at most the rollout's less the
-  /// warm-up), after kWarmUp untimed ones.
-  double measure(mjData& data, int steps) const {
-    const mjModel& m = *prepared_.model;
-    mj_resetData(&m, &data);
-    for (int j = 0; j < 6; ++j) data.qpos[j] = prepared_.reference.q.front()[j];
-    mj_forward(&m, &data);
-    const int n = std::min<int>(steps, int(torques_.size()) - kWarmUp);
-    const auto step = [&](int r) {
-      for (int j = 0; j < 6; ++j) data.ctrl[j] = torques_[std::size_t(r)][j];
-      mj_step(&m, &data);
-    };
-    for (int r = 0; r < kWarmUp; ++r) step(r);
-    const double t0 = thread_cpu_seconds();
-    for (int r = kWarmUp; r < kWarmUp + n; ++r) step(r);
-    return (thread_cpu_seconds() - t0) / n;
-  }
-
-  int steps() const { return int(torques_.size()); }
-
- private:
-  static constexpr int kWarmUp = 100;
-  Scenario scenario_;
-  PreparedTrack prepared_;
-  std::vector<Joints> torques_;
-};
-
-}  // namespace
-
-namespace {
-
-// a file of the study directory that an earlier run wrote, read back on --resume
-json read_study_file(const fs::path& file, const char* what) {
-  try {
-    json j = json::parse(read_file(file));
-    if (!j.is_object()) throw_bad_input(file.string() + ": " + what + " is not a JSON object");
-    return j;
-  } catch (const json::exception& e) {
-    throw_bad_input(file.string() + ": " + what + " is not valid JSON (" + e.what() +
-                    "): remove it, or run the study into another directory");
-  }
-}
-
-}  // namespace
-
-PaperResult run_paper_study(const PaperRequest& request) {
-  request.validate();
-  const PaperBudget budget = request.budget();
-  const fs::path root = request.out;
-  const fs::path parts_dir = root / "parts";
-  if (!request.resume && fs::exists(parts_dir) && !fs::is_empty(parts_dir))
-    throw_bad_setting("out", "out: " + root.string() +
-                                 " holds a study's parts already: continue it with --resume or "
-                                 "choose another directory");
-  // the budgets a directory's parts were run with: a resume must use the same
-  const json budget_json = {{"np", budget.np},
-                            {"generations", budget.generations},
-                            {"apf_np", budget.apf_np},
-                            {"apf_generations", budget.apf_generations},
-                            {"random_scenes", budget.random_scenes},
-                            {"step_duration_s", budget.step_duration_s}};
-  const fs::path settings_file = root / "study-settings.json";
-  if (request.resume && fs::exists(settings_file)) {
-    const json old = read_study_file(settings_file, "the study's settings");
-    if (old.value("budgets", json()) != budget_json)
-      throw_bad_setting("resume", "resume: " + root.string() + " was run with the budgets " +
-                                      old.value("budgets", json()).dump() + ", not " +
-                                      budget_json.dump() + " (--quick or not must match)");
-  }
-  // the earlier runs into DIR, read before anything runs: this run's figures join them
-  const fs::path runs_file = root / "study-runs.json";
-  json runs = json::array();
-  if (request.resume && fs::exists(runs_file)) {
-    const json old = read_study_file(runs_file, "the study's runs");
-    if (!old.contains("runs") || !old["runs"].is_array())
-      throw_bad_input(runs_file.string() +
-                      ": the study's runs lack their 'runs' array: remove the file, or run the "
-                      "study into another directory");
-    runs = old["runs"];
-  }
-  ensure_directory(root);
-  write_file_atomic(settings_file, json{{"budgets", budget_json}}.dump(2) + "\n");
-  std::vector<Part> parts = paper::study_parts(request.seeds, budget);
-  const int cores =
-      request.cores > 0 ? request.cores : std::max(1, int(std::thread::hardware_concurrency()));
-
-  // finished parts (their part.json) are skipped
-  std::map<std::string, json> records;
-  PaperResult result;
-  result.parts_total = int(parts.size());
-  for (const Part& p : parts) {
-    const fs::path marker = parts_dir / p.name / "part.json";
-    if (request.resume && fs::exists(marker)) {
-      records[p.name] = read_study_file(marker, "a finished part's record");
-      ++result.parts_skipped;
-    }
-  }
-  const BareStepProbe probe;
-  std::vector<double> bare_probes;  // under the mutex once the workers run
-  {
-    const MjDataPtr data = probe.make_probe_data();
-    for (int rep = 0; rep < 5; ++rep) bare_probes.push_back(probe.measure(*data, probe.steps()));
-  }
-  const double bare_at_start_s = median(bare_probes);  // alone: no part runs yet
-  const long long steps_before = rollout_steps_done();
-  const double cpu_before = cpu_seconds();
-  const auto t0 = Clock::now();
-
-  // longest first among the ready parts; `cores` workers
-  std::mutex mutex;
-  std::condition_variable changed;
-  std::set<std::string> done, started;
-  for (const auto& [name, r] : records) done.insert(name), started.insert(name);
-  std::map<std::string, double> running;  // part → fraction done
-  double total_cost = 0, done_cost = 0;
-  for (const Part& p : parts) {
-    total_cost += p.cost;
-    if (done.count(p.name)) done_cost += p.cost;
-  }
-  const double skipped_cost = done_cost;
-  bool interrupted = false;
-  std::exception_ptr failure;
-  const auto report = [&](const std::string& part) {  // under the mutex
-    if (!request.on_progress) return;
-    double now = done_cost;
-    for (const auto& [name, f] : running)
-      for (const Part& p : parts)
-        if (p.name == name) now += p.cost * std::clamp(f, 0.0, 1.0);
-    const double fraction = total_cost > 0 ? now / total_cost : 1;
-    const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-    const double progress_here = now - skipped_cost;
-    const double left = progress_here > 0 ? elapsed * (total_cost - now) / progress_here : NAN;
-    request.on_progress(part, fraction, left);
-  };
-  const auto stopped = [&] { return request.stop && request.stop->load(); };
-  const auto worker = [&] {
-    const MjDataPtr probe_data = probe.make_probe_data();
-    std::unique_lock<std::mutex> lock(mutex);
-    for (;;) {
-      const Part* next = nullptr;
-      bool pending = false;
-      for (const Part& p : parts) {
-        if (started.count(p.name)) continue;
-        pending = true;
-        const bool ready = std::all_of(p.deps.begin(), p.deps.end(),
-                                       [&](const std::string& d) { return done.count(d) > 0; });
-        if (ready && (!next || p.cost > next->cost)) next = &p;
-      }
-      if (!pending || stopped() || failure || interrupted) return;
-      if (!next) {
-        // waiting for a dependency; give up if nothing runs that could satisfy it
-        if (running.empty()) return;
-        changed.wait(lock);
-        continue;
-      }
-      const Part& p = *next;
-      started.insert(p.name);
-      running[p.name] = 0;
-      report(p.name);
-      lock.unlock();
-      {
-        // 1 000 bare steps (2 ms) before each part: the floor's bare mj_step over the run
-        const double bare = probe.measure(*probe_data, 1000);
-        const std::lock_guard<std::mutex> g(mutex);
-        bare_probes.push_back(bare);
-      }
-      PartRun pr;
-      pr.stop = request.stop;
-      pr.progress = [&, name = p.name](double f) {
-        const std::lock_guard<std::mutex> g(mutex);
-        running[name] = f;
-        report(name);
-      };
-      json record;
-      std::exception_ptr error;
-      const auto start = Clock::now();
-      // a part runs on this thread alone (its tuning with one thread), so the thread's CPU time
-      // and rollout steps are the part's
-      const double cpu_start = thread_cpu_seconds();
-      const long long steps_start = rollout_steps_done_on_this_thread();
-      try {
-        const fs::path dir = parts_dir / p.name;
-        ensure_directory(dir);
-        // what interrupted attempts at this part spent (a tuning resumed from its checkpoint
-        // counts them too); a SIGKILLed attempt leaves none
-        const fs::path progress = dir / "part-progress.json";
-        json spent = {{"seconds", 0.0}, {"cpu_s", 0.0}, {"rollout_steps", 0}, {"attempts", 0}};
-        if (request.resume && fs::exists(progress))
-          spent = read_study_file(progress, "an interrupted part's progress");
-        json extra = p.run(dir, root, pr);
-        const auto total = [&](const char* key, auto now) {
-          return json(spent.value(key, decltype(now)(0)) + now);
-        };
-        const json attempt = {
-            {"seconds",
-             total("seconds", std::chrono::duration<double>(Clock::now() - start).count())},
-            {"cpu_s", total("cpu_s", thread_cpu_seconds() - cpu_start)},
-            {"rollout_steps",
-             total("rollout_steps", rollout_steps_done_on_this_thread() - steps_start)},
-            {"attempts", total("attempts", 1)}};
-        if (!pr.interrupted) {
-          record = {{"name", p.name},
-                    {"kind", p.kind},
-                    {"dir", "parts/" + p.name},
-                    {"command", p.command},
-                    {"seconds", attempt["seconds"]},
-                    {"cpu_s", attempt["cpu_s"]},
-                    {"rollout_steps", attempt["rollout_steps"]},
-                    {"attempts", attempt["attempts"]},
-                    {"depends_on", p.deps},
-                    {"extra", extra}};
-          write_file_atomic(dir / "part.json", record.dump(2) + "\n");
-          std::error_code ec;
-          fs::remove(progress, ec);
-        } else {
-          write_file_atomic(progress, attempt.dump(2) + "\n");
-        }
-      } catch (...) {
-        error = std::current_exception();
-      }
-      lock.lock();
-      running.erase(p.name);
-      if (error) {
-        failure = error;
-      } else if (pr.interrupted) {
-        interrupted = true;
-      } else {
-        done.insert(p.name);
-        done_cost += p.cost;
-        records[p.name] = record;
-        ++result.parts_run;
-        report(p.name);
-      }
-      changed.notify_all();
-    }
-  };
-  {
-    // no more workers than parts to run; a worker the system refuses ends the study cleanly
-    const int workers = std::max(1, std::min(cores, int(parts.size() - done.size())));
-    std::vector<std::thread> pool;
-    try {
-      for (int i = 0; i < workers; ++i) pool.emplace_back(worker);
-    } catch (const std::system_error& e) {
-      {
-        const std::lock_guard<std::mutex> g(mutex);
-        failure = std::make_exception_ptr(
-            Error(ErrorKind::BadInput,
-                  "cores: the system started only " + std::to_string(pool.size()) + " of " +
-                      std::to_string(workers) + " workers (" + e.what() + "): ask for fewer",
-                  "cores"));
-      }
-      changed.notify_all();
-    }
-    for (auto& t : pool) t.join();
-  }
-  // this run's figures join those of the earlier runs into DIR (a resumed study is timed whole)
-  const bool complete = !failure && !interrupted && !stopped() && done.size() == parts.size();
-  const json this_run = {
-      {"wall_s", std::chrono::duration<double>(Clock::now() - t0).count()},
-      {"rollout_steps", rollout_steps_done() - steps_before},
-      {"bare_step_s", median(bare_probes)},
-      {"bare_step_probes", bare_probes.size()},
-      {"bare_step_alone_s", bare_at_start_s},
-      {"bare_step_min_s", *std::min_element(bare_probes.begin(), bare_probes.end())},
-      {"bare_step_max_s", *std::max_element(bare_probes.begin(), bare_probes.end())},
-      {"cpu_s", cpu_seconds() - cpu_before},
-      {"cores", cores},
-      {"parts_run", result.parts_run},
-      {"parts_skipped", result.parts_skipped},
-      {"complete", complete}};
-  runs.push_back(this_run);
-  write_file_atomic(runs_file, json{{"runs", runs}}.dump(2) + "\n");
-  if (failure) std::rethrow_exception(failure);
-  if (!complete) {
-    result.interrupted = true;
-    return result;
-  }
-  paper::StudyTiming timing;
-  for (const json& r : runs) {
-    const double steps = r.value("rollout_steps", 0.0), bare = r.value("bare_step_s", 0.0);
-    timing.wall_s += r.value("wall_s", 0.0);
-    timing.cpu_s += r.value("cpu_s", 0.0);
-    timing.rollout_steps += r.value("rollout_steps", 0LL);
-    timing.floor_s += steps * bare / std::max(1, r.value("cores", 1));
-    timing.bare_cpu_s += steps * bare;
-    timing.core_seconds += r.value("wall_s", 0.0) * std::max(1, r.value("cores", 1));
-  }
-  timing.runs = int(runs.size());
-  timing.this_run_wall_s = this_run["wall_s"].get<double>();
-  timing.bare_step_s = this_run["bare_step_s"].get<double>();
-  timing.bare_step_min_s = this_run["bare_step_min_s"].get<double>();
-  timing.bare_step_max_s = this_run["bare_step_max_s"].get<double>();
-  timing.bare_step_probes = int(bare_probes.size());
-  timing.bare_step_alone_s = bare_at_start_s;
-  timing.cores = cores;
-  timing.parts_run = result.parts_run;
-  timing.parts_skipped = result.parts_skipped;
-
-  std::vector<json> ordered;
-  for (const Part& p : parts) ordered.push_back(records.at(p.name));
-  result.study = paper::write_study(root, request, budget, ordered, timing);
-  return result;
-}
 
 }  // namespace urtrace

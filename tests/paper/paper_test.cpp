@@ -2,7 +2,7 @@
 // tables equal the parts they come from, a resume skips the finished parts and gives the same
 // tables; the claims' verdict logic on constructed evidence.
 
-#include "urtrace/study/paper.hpp"
+#include "urtrace/paper/study.hpp"
 
 #include <filesystem>
 #include <map>
@@ -145,28 +145,28 @@ TEST(ClaimVerdict, FourOutcomesOnConstructedEvidence) {
   std::string reason;
   EXPECT_EQ(
       claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.04, 1)}, 0.05, &reason),
-      "holds");
+      Verdict::Holds);
   EXPECT_NE(reason.find("a: p_holm 0.01, significant"), std::string::npos) << reason;
   EXPECT_EQ(
       claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.2, 0.7)}, 0.05, nullptr),
-      "partly");
+      Verdict::Partly);
   EXPECT_EQ(
       claim_verdict({test_evidence("a", 0.9, 0.01), test_evidence("b", 0.3, 0.5)}, 0.05, &reason),
-      "does not hold");
+      Verdict::DoesNotHold);
   EXPECT_NE(reason.find("the opposite significant"), std::string::npos) << reason;
   EXPECT_EQ(
       claim_verdict({test_evidence("a", 0.3, 0.6), test_evidence("b", 0.07, 0.9)}, 0.05, nullptr),
-      "undetermined");
+      Verdict::Undetermined);
   // conditions: met counts for, unmet against
-  EXPECT_EQ(claim_verdict({condition("no overshoot", true)}, 0.05, nullptr), "holds");
+  EXPECT_EQ(claim_verdict({condition("no overshoot", true)}, 0.05, nullptr), Verdict::Holds);
   EXPECT_EQ(
       claim_verdict({condition("no overshoot", false), condition("tuned", false)}, 0.05, &reason),
-      "does not hold");
+      Verdict::DoesNotHold);
   EXPECT_EQ(reason, "no overshoot: no; tuned: no");
   EXPECT_EQ(
       claim_verdict({condition("clear", true), test_evidence("closer", 0.5, 0.5)}, 0.05, nullptr),
-      "partly");
-  EXPECT_EQ(claim_verdict({}, 0.05, nullptr), "undetermined");
+      Verdict::Partly);
+  EXPECT_EQ(claim_verdict({}, 0.05, nullptr), Verdict::Undetermined);
 }
 
 TEST(ClaimVerdict, FromRankTestsOnConstructedSamplesWithHolm) {
@@ -178,14 +178,16 @@ TEST(ClaimVerdict, FromRankTestsOnConstructedSamplesWithHolm) {
   const std::vector<double> r = holm({mann_whitney_u(better, worse, Alternative::Greater).p,
                                       mann_whitney_u(better, mixed, Alternative::Greater).p, 0.5});
   EXPECT_NEAR(p[0], 3.0 / 924, 1e-12);  // exact: 1 / C(12, 6), times 3 tests
-  EXPECT_EQ(claim_verdict({test_evidence("vs worse", p[0], r[0], 6)}, 0.05, nullptr), "holds");
+  EXPECT_EQ(claim_verdict({test_evidence("vs worse", p[0], r[0], 6)}, 0.05, nullptr),
+            Verdict::Holds);
   EXPECT_EQ(claim_verdict({test_evidence("vs worse", p[0], r[0], 6),
                            test_evidence("vs mixed", p[1], r[1], 6)},
                           0.05, nullptr),
-            "partly");
+            Verdict::Partly);
   // the same better method with only two seeds cannot be told apart: undetermined
   const double p2 = holm({mann_whitney_u({1.0, 1.1}, {2.0, 2.1}, Alternative::Less).p, 0.5})[0];
-  EXPECT_EQ(claim_verdict({test_evidence("two seeds", p2, 1, 2)}, 0.05, nullptr), "undetermined");
+  EXPECT_EQ(claim_verdict({test_evidence("two seeds", p2, 1, 2)}, 0.05, nullptr),
+            Verdict::Undetermined);
 }
 
 TEST(ClaimVerdict, ObservationsNeededMatchTheExactMinima) {

@@ -1,16 +1,47 @@
 #pragma once
-// Private to `urtrace paper`: what paper.cpp (the parts and their schedule) hands to
-// paper_tables.cpp (the tables, figures, claims and study.json).
+// Private to `urtrace paper`: the parts (parts.cpp), which the schedule (schedule.cpp) runs and
+// whose run directories the tables (tables.cpp) and the claims (claims.cpp) are read from.
 
+#include <atomic>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "urtrace/study/paper.hpp"
+#include "urtrace/paper/study.hpp"
 
 namespace urtrace::paper {
+
+/// What a part runs: a gain tuning, a track, a plan, a step response, Ziegler-Nichols.
+enum class PartKind { Tune, Track, Plan, Step, Zn };
+const char* to_string(PartKind kind);  ///< "tune", "track", "plan", "step", "zn"
+
+/// What a running part is told and tells: stop (checkpoint and return), its fraction done, and
+/// whether it stopped before its end.
+struct PartRun {
+  const std::atomic<bool>* stop = nullptr;
+  std::function<void(double)> progress;  ///< the part's own fraction done
+  bool interrupted = false;
+};
+
+/// One part of the study: its run directory's name, what it depends on, its estimated cost and
+/// the command that reproduces it; `run` writes the run directory and returns the part record's
+/// `extra` (figures the tables need beyond the run's summary).
+struct Part {
+  std::string name;
+  PartKind kind = PartKind::Track;
+  std::vector<std::string> deps;
+  double cost = 1;  ///< estimated single-core cost [control steps]
+  std::string command;
+  std::function<nlohmann::json(const std::filesystem::path& dir, const std::filesystem::path& root,
+                               PartRun& run)>
+      run;
+};
+
+/// Every part of a study of `seeds` seeds at budgets `b`, in the study's order.
+std::vector<Part> study_parts(int seeds, const PaperBudget& b);
 
 /// The study's time over every run into its directory (a resumed study sums its runs).
 struct StudyTiming {
