@@ -49,19 +49,22 @@ build: configure
 test-release: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
-# The sanitizer build is optimised (-O1, line tables only): Eigen and MuJoCo at -O0 under
-# AddressSanitizer run the suite about 4x slower (13 min against 3 on this 2-core machine), which
-# costs more than -O1's longer compile. It runs every C++ test; the Python and browser clients
-# (labels clients, browser) test other languages and run in the release phase only.
+# The sanitizer build is optimised (-O1, line tables only; the tests' and the CLI's own code -O0):
+# Eigen and MuJoCo at -O0 under AddressSanitizer run the suite about 4x slower (13 min against
+# 3.3 on this 2-core machine), which costs more than -O1's longer compile. It leaves out the
+# Python and browser clients (labels clients, browser: other languages), `paper --quick` end to
+# end (label study: 135 s sanitized; tests/paper/ runs the same code at tiny budgets) and the bent
+# contour's export (91 s: its corner rounding; the export's arm check runs sanitized in the
+# refusal test), so that `make test` stays within CI's 30 minutes. The release run keeps them.
 SANITIZE_FLAGS ?= -O1 -g1
-SANITIZE_SKIP  ?=
+SANITIZE_SKIP  ?= CliExport.TheBentContourKeeps
 
 test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF \
 	  "-DCMAKE_CXX_FLAGS_DEBUG=$(SANITIZE_FLAGS)"
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser' $(if $(SANITIZE_SKIP),-E '$(SANITIZE_SKIP)')
+	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study' $(if $(SANITIZE_SKIP),-E '$(SANITIZE_SKIP)')
 
 # one build at a time, even under make -j
 test:

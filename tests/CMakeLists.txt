@@ -1,6 +1,15 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The tests' own code needs no optimisation of its own (the library it calls keeps its flags):
+# -O1 in Release compiles it in about half the time of -O3; in the sanitizer build (-O1) -O0
+# takes about a third less than -O1.
+if(URTRACE_SANITIZE)
+  set(URTRACE_TEST_OPTIMISATION -O0)
+else()
+  set(URTRACE_TEST_OPTIMISATION $<$<CONFIG:Release>:-O1>)
+endif()
+
 # one test executable per module, mirroring src/
 function(urtrace_test name)
   add_executable(${name} ${ARGN})
@@ -10,9 +19,7 @@ function(urtrace_test name)
     URTRACE_CLI="$<TARGET_FILE:urtrace_cli>"
     URTRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   urtrace_precompile(${name} <gtest/gtest.h>)
-  # the tests' own code needs no -O3 (the library they call keeps it): -O1 compiles it in about
-  # half the time
-  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
+  target_compile_options(${name} PRIVATE ${URTRACE_TEST_OPTIMISATION})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
@@ -78,6 +85,7 @@ set_tests_properties(cmake_export PROPERTIES FIXTURES_REQUIRED urtrace_installed
 # Under the sanitizers every case runs an instrumented CLI, so the suite runs fewer cases there.
 add_executable(urtrace_fuzz fuzz/scenario_fuzz.cpp)
 target_link_libraries(urtrace_fuzz PRIVATE urtrace urtrace_warnings)
+target_compile_options(urtrace_fuzz PRIVATE ${URTRACE_TEST_OPTIMISATION})
 add_dependencies(urtrace_fuzz urtrace_cli)
 if(URTRACE_SANITIZE)
   target_compile_definitions(urtrace_fuzz PRIVATE URTRACE_FUZZ_SANITIZED)
@@ -95,10 +103,11 @@ add_test(NAME fuzz_scenarios
                  --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
 set_tests_properties(fuzz_scenarios PROPERTIES TIMEOUT 1500 LABELS fuzz)
 
-# `urtrace paper --quick` end to end (ctest label `study`; tests/paper/paper_test.cpp runs the same
-# code at tiny budgets)
+# `urtrace paper --quick` end to end: release only (ctest label `study`, left out of the sanitizer
+# phase, where tests/paper/paper_test.cpp runs the same code at tiny budgets)
 add_executable(test_cli_paper apps/cli_paper_test.cpp)
 target_link_libraries(test_cli_paper PRIVATE urtrace GTest::gtest_main urtrace_warnings)
+target_compile_options(test_cli_paper PRIVATE ${URTRACE_TEST_OPTIMISATION})
 target_include_directories(test_cli_paper PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_cli_paper PRIVATE URTRACE_CLI="$<TARGET_FILE:urtrace_cli>")
 gtest_discover_tests(test_cli_paper DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS study)
