@@ -53,14 +53,19 @@ test-release: build
 # Eigen and MuJoCo at -O0 under AddressSanitizer run the suite about 4x slower (13 min against
 # 3.3 on this 2-core machine), which costs more than -O1's longer compile. It leaves out the
 # Python and browser clients (labels clients, browser: other languages), `paper --quick` end to
-# end (label study: 135 s sanitized; tests/paper/ runs the same code at tiny budgets) and the bent
-# contour's export (91 s: its corner rounding; the export's arm check runs sanitized in the
-# refusal test), so that `make test` stays within CI's 30 minutes. The release run keeps them.
+# end (label study: 135 s sanitized; tests/paper/ runs the same code at tiny budgets) and four long
+# cases, so that `make test` stays within CI's 30 minutes: the bent contour's export (91 s: its
+# corner rounding; the export's arm check runs sanitized in the refusal test), the tuned and the
+# tracked contour plans (30-40 s; the contour field and the arm's clearance along a tool path run
+# sanitized in ContourField's and WholeArm's tests) and Ctrl-C during a full tuning (32 s; resume
+# runs sanitized in CliTune's other tests); the examples are not built. The release run keeps
+# them all.
 SANITIZE_FLAGS ?= -O1 -g1
-SANITIZE_SKIP  ?= CliExport.TheBentContourKeeps
+SANITIZE_SKIP  ?= CliExport.TheBentContourKeeps|CliPlan.TheTunedContourField|CliPlan.TheTrackedArmKeeps|CliTune.CtrlCCheckpoints
 
 test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF \
+	  -DURTRACE_EXAMPLES=OFF \
 	  "-DCMAKE_CXX_FLAGS_DEBUG=$(SANITIZE_FLAGS)"
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \

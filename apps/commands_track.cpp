@@ -101,7 +101,7 @@ void add_track_commands(CLI::App& app) {
     TrackRequest request;
     if (!t->controller.empty()) request.controller = controller_from(t->controller);
     // feasibility first: an unreachable contour is the error a user needs, gains or not
-    const PreparedTrack prepared = prepare_track(s, request.controller.value_or(s.controller));
+    const TrackingModel prepared = prepare_track(s, request.controller.value_or(s.controller));
     if (!t->gains.empty()) {
       request.gains = load_gains_file(t->gains, request.controller.value_or(s.controller));
       request.gains_source = t->gains;

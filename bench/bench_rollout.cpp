@@ -14,7 +14,7 @@ using namespace urtrace;
 using Clock = std::chrono::steady_clock;
 
 // replays the logged torques through mj_step alone, from the same start: the baseline
-double bare_step_us(const PreparedTrack& p, const RolloutLog& log) {
+double bare_step_us(const TrackingModel& p, const RolloutLog& log) {
   const MjDataPtr d = make_data(*p.model);
   mj_resetData(p.model.get(), d.get());
   for (int j = 0; j < 6; ++j) d->qpos[j] = p.reference.q.front()[j];
@@ -32,7 +32,7 @@ double bare_step_us(const PreparedTrack& p, const RolloutLog& log) {
 void rollout_benchmark(benchmark::State& state, const char* scenario, ControllerKind kind,
                        bool with_log) {
   const Scenario s = load_scenario(scenario);
-  const PreparedTrack p = prepare_track(s, kind);
+  const TrackingModel p = prepare_track(s, kind);
   const Gains g = scenario_gains(s, kind);
   const TrackRun reference_run = run_track(p, s, g, true);  // the torques to replay
   const MjDataPtr d = make_data(*p.model);

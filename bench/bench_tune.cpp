@@ -68,7 +68,7 @@ BENCHMARK(BM_OptimiserOverheadPerEvaluation)->Unit(benchmark::kMillisecond);
 void BM_TuningThroughput(benchmark::State& state) {
   const int threads = int(state.range(0));
   const Scenario s = load_scenario("paper-linear");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
   GainSpace space;
   space.bounds = s.tune.bounds_for(ControllerKind::Pdc);
   GainTuningProblem problem(s, p, Fitness::Iae, space);
@@ -114,10 +114,10 @@ BENCHMARK(BM_TuningThroughput)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->U
 void BM_ParallelEfficiencyBreakdown(benchmark::State& state) {
   const bool late = state.range(0) == 1;
   const Scenario s = load_scenario("paper-linear");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
   GainSpace space;
   space.bounds = s.tune.bounds_for(ControllerKind::Pdc);
-  space.base = s.gains.at("pdc");
+  space.base = s.gains.at(ControllerKind::Pdc);
   GainTuningProblem problem(s, p, Fitness::Iae, space);
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(0, 1);

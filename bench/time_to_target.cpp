@@ -112,10 +112,10 @@ int main(int argc, char** argv) {
       "seconds_to_target\n";
   for (const std::string& name : contours) {
     const Scenario s = load_scenario(name);
-    const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+    const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
     GainSpace space;
     space.bounds = s.tune.bounds_for(ControllerKind::Pdc);
-    space.base = s.gains.at("pdc");
+    space.base = s.gains.at(ControllerKind::Pdc);
     GainTuningProblem problem(s, p, Fitness::Iae, space);
     std::map<std::string, std::vector<Run>> runs;
     for (const std::string& algorithm : algorithms)

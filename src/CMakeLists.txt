@@ -96,6 +96,8 @@ add_library(urtrace
   ${URTRACE_SCENARIOS_CPP}
   ${URTRACE_ASSETS_CPP})
 add_library(urtrace::urtrace ALIAS urtrace)
+# its public headers are C++20: a consumer gets the standard with the target
+target_compile_features(urtrace PUBLIC cxx_std_20)
 urtrace_precompile(urtrace)
 # the 5 MB of embedded assets need none of them; ros1_bag.cpp is compiled as C++17 (below)
 set_source_files_properties(${URTRACE_ASSETS_CPP} export/ros1_bag.cpp

@@ -52,7 +52,7 @@ add_test(NAME export_clients
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export/clients_test.py
                  $<TARGET_FILE:urtrace_cli> ${PROJECT_SOURCE_DIR}/tools/export-check
                  ${CMAKE_CURRENT_BINARY_DIR}/export_clients)
-set_tests_properties(export_clients PROPERTIES LABELS clients TIMEOUT 900)
+set_tests_properties(export_clients PROPERTIES LABELS clients TIMEOUT 900 COST 60)
 # tools/send_trajectory.py (the FollowJointTrajectory client for the ROS YAML): its dry run against
 # an independent read of real exports, the ROS 1 trajectory built with Debian's message classes and
 # round-tripped through genpy, its refusals of malformed files; it never sends (label `clients`)
@@ -60,7 +60,7 @@ add_test(NAME export_send_trajectory
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export/send_trajectory_test.py
                  $<TARGET_FILE:urtrace_cli> ${PROJECT_SOURCE_DIR}/tools/send_trajectory.py
                  ${CMAKE_CURRENT_BINARY_DIR}/export_send_trajectory)
-set_tests_properties(export_send_trajectory PROPERTIES LABELS clients TIMEOUT 600)
+set_tests_properties(export_send_trajectory PROPERTIES LABELS clients TIMEOUT 600 COST 25)
 
 urtrace_test(test_report report/report_test.cpp)
 add_dependencies(test_report urtrace_cli)
@@ -101,7 +101,7 @@ add_test(NAME fuzz_scenarios
          COMMAND urtrace_fuzz $<TARGET_FILE:urtrace_cli> --cases ${URTRACE_FUZZ_CASES} --seed 1
                  --time-limit-s ${URTRACE_FUZZ_TIME_LIMIT_S} --memory-mb ${URTRACE_FUZZ_MEMORY_MB}
                  --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
-set_tests_properties(fuzz_scenarios PROPERTIES TIMEOUT 1500 LABELS fuzz)
+set_tests_properties(fuzz_scenarios PROPERTIES TIMEOUT 1500 LABELS fuzz COST 40)
 
 # `urtrace paper --quick` end to end: release only (ctest label `study`, left out of the sanitizer
 # phase, where tests/paper/paper_test.cpp runs the same code at tiny budgets)
@@ -122,4 +122,10 @@ add_test(NAME report_browser
                  -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cjs
                  -DHOSTILE=${CMAKE_CURRENT_SOURCE_DIR}/report/hostile.toml
                  -DSTUDY=ON -P ${CMAKE_CURRENT_SOURCE_DIR}/report/browser_test.cmake)
-set_tests_properties(report_browser PROPERTIES LABELS browser TIMEOUT 600)
+set_tests_properties(report_browser PROPERTIES LABELS browser TIMEOUT 600 COST 160)
+
+# A fresh build has no timings of earlier runs, so ctest would start the longest tests last and
+# end on one core: COST starts them first (the discovered ones in long_tests.cmake, read by ctest
+# after the discovery files, so it comes last here).
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+             ${CMAKE_CURRENT_SOURCE_DIR}/long_tests.cmake)

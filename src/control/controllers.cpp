@@ -182,7 +182,23 @@ void require_position_domain(const Reference& reference) {
 }
 
 const char* to_string(ControllerKind kind) {
-  return kind == ControllerKind::Tdc ? "tdc" : "pdc";
+  switch (kind) {
+    case ControllerKind::Tdc:
+      return "tdc";
+    case ControllerKind::Pdc:
+      return "pdc";
+  }
+  return "?";
+}
+
+const char* display_name(ControllerKind kind) {
+  switch (kind) {
+    case ControllerKind::Tdc:
+      return "TDC-PID";
+    case ControllerKind::Pdc:
+      return "PDC-PID";
+  }
+  return "?";
 }
 
 const char* to_string(Gain g) {
@@ -204,10 +220,13 @@ const Joints& gain_row(const Gains& g, Gain gain) {
 }
 
 ControllerKind parse_controller_kind(const std::string& name) {
-  if (name == "pdc") return ControllerKind::Pdc;
-  if (name == "tdc") return ControllerKind::Tdc;
+  std::string known;
+  for (ControllerKind k : kControllerKinds) {
+    if (name == to_string(k)) return k;
+    known += (known.empty() ? "" : ", ") + std::string(to_string(k));
+  }
   throw_bad_setting("controller",
-                    "controller: unknown controller '" + name + "' (known: pdc, tdc)");
+                    "controller: unknown controller '" + name + "' (known: " + known + ")");
 }
 
 void ControllerOptions::validate() const {

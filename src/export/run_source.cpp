@@ -344,7 +344,7 @@ SampledTrajectory rounded_contour_motion(const Scenario& bent, const ExportSetti
   double W = 0.008, stretch = 1;
   for (int attempt = 0; attempt < 12 && stretch <= 20; ++attempt) {
     s.contour.duration_s = bent.contour.duration_s * stretch;
-    const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
+    const TrackingModel prepared = prepare_track(s, ControllerKind::Tdc);
     const Reference& ref = prepared.reference;
     double next = stretch;
     for (W = std::max(0.008, W / stretch);; W *= 1.25) {
@@ -446,7 +446,7 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
       src.run_kind = "plan contour";
       const std::string text = read_run_file(dir, summary, "contour.toml", src);
       const Scenario bent = parse_scenario(text, (dir / "contour.toml").string());
-      const PreparedTrack prepared = prepare_track(bent, ControllerKind::Tdc);
+      const TrackingModel prepared = prepare_track(bent, ControllerKind::Tdc);
       src.robot = bent.robot;
       settings = requested.for_robot(robot_model(src.robot));
       src.trajectory = rounded_contour_motion(bent, settings, src.timing);
@@ -482,7 +482,7 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
   src.robot = s.robot;
   (void)requested.for_robot(robot_model(src.robot));  // a rate that is not the robot's: refused
   src.obstacles = s.plan.obstacles;
-  const PreparedTrack prepared = prepare_track(s, ControllerKind::Tdc);
+  const TrackingModel prepared = prepare_track(s, ControllerKind::Tdc);
   src.start_q = joints_from(summary, "/reference/start_q_rad", file);
   const long long samples = json_integer(summary, "/reference/samples", file, 2, kMaxSamples);
   if (samples != prepared.reference.samples() ||

@@ -15,8 +15,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
-#include "urtrace/robot/kinematics.hpp"
-#include "urtrace/robot/robot_model.hpp"
+#include "urtrace/types.hpp"
 
 namespace urtrace {
 

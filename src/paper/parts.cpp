@@ -402,7 +402,7 @@ Part zn_part(const std::string& name, const std::string& scenario) {
       "src/study/paper.cpp ultimate_gain)";
   p.run = [=](const fs::path& dir, const fs::path&, PartRun&) -> json {
     const Scenario s = load_scenario(scenario);
-    const PreparedTrack prepared = prepare_track(s, ControllerKind::Pdc);
+    const TrackingModel prepared = prepare_track(s, ControllerKind::Pdc);
     const RobotModel& robot = robot_model(s.robot);
     const Gains hand = scenario_gains(s, ControllerKind::Tdc);
     const Joints start = prepared.reference.q.front();

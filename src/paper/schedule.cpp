@@ -114,7 +114,7 @@ class BareStepProbe {
  private:
   static constexpr int kWarmUp = 100;
   Scenario scenario_;
-  PreparedTrack prepared_;
+  TrackingModel prepared_;
   std::vector<Joints> torques_;
 };
 

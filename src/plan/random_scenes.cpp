@@ -38,10 +38,7 @@ std::vector<ArmScene> random_arm_scenes(const RobotModel& robot, std::uint64_t s
     ArmScene sc;
     const Vec3 a = tool_point(), b = tool_point();
     if ((a - b).norm() < 0.2) continue;
-    Joints home;
-    home << std::atan2(a.y(), a.x()) + std::numbers::pi, -std::numbers::pi / 2,
-        std::numbers::pi / 2, -std::numbers::pi / 2, -std::numbers::pi / 2, 0;
-    if (!solve(a, home, sc.q_start) || !solve(b, sc.q_start, sc.q_goal)) continue;
+    if (!solve(a, default_seed(a), sc.q_start) || !solve(b, sc.q_start, sc.q_goal)) continue;
     const int n = 1 + int(tune::uniform_index(rng, 3));
     for (int i = 0; i < n; ++i) {
       Obstacle o;

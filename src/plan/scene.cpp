@@ -5,7 +5,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
-#include "urtrace/sim/reference.hpp"
+#include "urtrace/robot/kinematics.hpp"
 
 namespace urtrace {
 namespace {

@@ -23,6 +23,11 @@ std::string str(const json& j, const char* key, const std::string& fallback = ""
   return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : fallback;
 }
 
+// a summary's controller name as pages show it; a name urtrace does not know is refused, naming it
+std::string controller_label(const std::string& name) {
+  return display_name(parse_controller_kind(name));
+}
+
 std::string status_html(const std::string& status) {
   const bool good = status == "completed" || status == "reached";
   return "<span class=\"" + std::string(good ? "status-completed" : "status-bad") + "\">" +
@@ -223,7 +228,7 @@ Page track_page(const fs::path& dir, const json& s, bool tuned) {
 
   Page page;
   page.title = std::string(tuned ? "tune" : "track") + ": " + str(sc, "name") + ", " +
-               (controller == "pdc" ? "PDC-PID" : "TDC-PID");
+               controller_label(controller);
   page.lead.push_back("status " + status_html(str(s, "status")) +
                       (s.contains("detail") ? " — " + html_escape(str(s, "detail")) : ""));
   page.lead.push_back(html_escape(str(sc, "description")));
@@ -702,8 +707,8 @@ Page step_page(const fs::path& dir, const json& s) {
     start += (j ? "," : "") + format_double(s.at("start_deg")[j].get<double>());
   }
   std::vector<std::string> controllers;
-  for (const char* c : {"pdc", "tdc"})
-    if (s.contains(c)) controllers.push_back(c);
+  for (ControllerKind k : kControllerKinds)
+    if (s.contains(to_string(k))) controllers.push_back(to_string(k));
   const std::string command = "urtrace step --scenario " + shell_word(str(s, "scenario")) +
                               " --start " + start + " --target " + target + " --shape " +
                               str(s, "shape") + " --controller " +
@@ -719,8 +724,7 @@ Page step_page(const fs::path& dir, const json& s) {
   for (const std::string& c : controllers) {
     Table t;
     t.id = "step-" + c;
-    t.title = (c == "pdc" ? "PDC-PID" : "TDC-PID") + std::string(" step figures, status ") +
-              str(s[c], "status");
+    t.title = controller_label(c) + " step figures, status " + str(s[c], "status");
     t.caption =
         "Per joint: the step, the largest excursion past the target, the largest "
         "reference-minus-joint error on the way, settling (2 % band) after the "
@@ -753,7 +757,7 @@ Page step_page(const fs::path& dir, const json& s) {
     json traces = json::array();
     for (std::size_t k = 0; k < logs.size(); ++k) {
       const auto t = col(logs[k], "t_s");
-      json q = line_trace(controllers[k] == "pdc" ? "PDC-PID" : "TDC-PID", t,
+      json q = line_trace(controller_label(controllers[k]), t,
                           col(logs[k], "q" + std::to_string(j) + "_rad"), kDeg);
       q["line"] = {{"color", palette(int(k))}};
       traces.push_back(q);
@@ -777,8 +781,7 @@ Page step_page(const fs::path& dir, const json& s) {
   for (std::size_t k = 0; k < logs.size(); ++k) {
     Figure f;
     f.id = "step-errors-" + controllers[k];
-    f.title =
-        "Joint tracking errors, " + std::string(controllers[k] == "pdc" ? "PDC-PID" : "TDC-PID");
+    f.title = "Joint tracking errors, " + controller_label(controllers[k]);
     f.caption = "Reference minus measured angle of every joint, in mrad.";
     f.command = command;
     f.csv = "step_" + controllers[k] + ".csv";
@@ -789,8 +792,8 @@ Page step_page(const fs::path& dir, const json& s) {
     const RobotModel& robot = robot_model(str(s, "robot", "ur5"));
     json runs = json::array();
     for (std::size_t k = 0; k < logs.size(); ++k)
-      runs.push_back(replay_run(robot, controllers[k] == "pdc" ? "PDC-PID" : "TDC-PID",
-                                palette(int(k) + 3), col(logs[k], "t_s"), joint_rows(logs[k])));
+      runs.push_back(replay_run(robot, controller_label(controllers[k]), palette(int(k) + 3),
+                                col(logs[k], "t_s"), joint_rows(logs[k])));
     Figure f;
     f.id = "replay";
     f.title = "The arm's step (3D replay)";

@@ -180,6 +180,13 @@ std::string IkBranch::label() const {
          (elbow_up ? "up" : "down") + "/wrist-" + (wrist_flip ? "flip" : "noflip");
 }
 
+Joints default_seed(const Vec3& first_point) {
+  Joints q;
+  q << std::atan2(first_point.y(), first_point.x()) + std::numbers::pi, -std::numbers::pi / 2,
+      std::numbers::pi / 2, -std::numbers::pi / 2, -std::numbers::pi / 2, 0.0;
+  return q;
+}
+
 IkResult inverse_kinematics(const RobotModel& m, const Pose& pose, const IkOptions& options) {
   if (!pose.p.allFinite() || !pose.R.allFinite())
     throw_bad_setting("pose", "pose: every entry must be finite");

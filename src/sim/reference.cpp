@@ -29,13 +29,6 @@ std::string num(double v) {
 
 }  // namespace
 
-Joints default_seed(const Vec3& first_point) {
-  Joints q;
-  q << std::atan2(first_point.y(), first_point.x()) + std::numbers::pi, -std::numbers::pi / 2,
-      std::numbers::pi / 2, -std::numbers::pi / 2, -std::numbers::pi / 2, 0.0;
-  return q;
-}
-
 Joints gravity_torque(const mjModel& plant, mjData& d, const Joints& q) {
   for (int j = 0; j < 6; ++j) d.qpos[j] = q[j], d.qvel[j] = 0, d.ctrl[j] = 0;
   mj_forward(&plant, &d);

@@ -214,9 +214,9 @@ void read_gain_tables(const TomlReader& r, const toml::table& doc, Scenario& s) 
   if (const toml::table* t = r.table(doc, "gains", "the scenario", false)) {
     for (auto&& [key, node] : *t) {
       const std::string name(key.str());
-      (void)controller_from(r, &node, name);
+      const ControllerKind kind = controller_from(r, &node, name);
       if (!node.is_table()) r.fail(&node, "[gains." + name + "] must be a table");
-      s.gains[name] = read_gains(r, *node.as_table(), "[gains." + name + "]");
+      s.gains[kind] = read_gains(r, *node.as_table(), "[gains." + name + "]");
     }
   }
 }
@@ -294,8 +294,8 @@ void read_tune(const TomlReader& r, const toml::table& doc, Scenario& s) {
       for (Joints* g : {&d.bounds.upper.kp, &d.bounds.upper.kd, &d.bounds.upper.ki})
         g->setConstant(v[1]);
     }
-    for (const char* kind : {"pdc", "tdc"}) {
-      const std::string key = std::string("bounds_") + kind;
+    for (ControllerKind k : kControllerKinds) {
+      const std::string key = std::string("bounds_") + to_string(k);
       const toml::table* bt = r.table(*t, key, ctx, false);
       if (!bt) continue;
       const std::string bctx = "[tune." + key + "]";
@@ -321,7 +321,7 @@ void read_tune(const TomlReader& r, const toml::table& doc, Scenario& s) {
           hi[g]->setConstant(v[1]);
         }
       }
-      d.controller_bounds[kind] = gb;
+      d.controller_bounds[k] = gb;
     }
     if (const toml::node* p = t->get("params")) {
       const toml::array* a = p->as_array();
@@ -360,7 +360,7 @@ tune::Sizing TuneDefaults::sizing(const std::string& used) const {
 }
 
 const GainBounds& TuneDefaults::bounds_for(ControllerKind kind) const {
-  const auto it = controller_bounds.find(to_string(kind));
+  const auto it = controller_bounds.find(kind);
   return it == controller_bounds.end() ? bounds : it->second;
 }
 

@@ -58,7 +58,7 @@ TrackResult track(const Scenario& s, const TrackRequest& request) {
   return track(s, prepare_track(s, request.controller.value_or(s.controller)), request);
 }
 
-TrackResult track(const Scenario& s, const PreparedTrack& prepared, const TrackRequest& request) {
+TrackResult track(const Scenario& s, const TrackingModel& prepared, const TrackRequest& request) {
   const ControllerKind kind = prepared.controller;
   TrackResult r;
   r.gains = request.gains ? *request.gains : scenario_gains(s, kind);
@@ -88,10 +88,10 @@ nlohmann::json masters_json(const Reference& ref) {
   return list;
 }
 
-PreparedTrack prepare_track(const Scenario& scenario, ControllerKind controller) {
+TrackingModel prepare_track(const Scenario& scenario, ControllerKind controller) {
   if (!scenario.has_contour)
     throw_bad_input("scenario '" + scenario.name + "' has no [contour] table to track");
-  PreparedTrack p;
+  TrackingModel p;
   p.robot = &robot_model(scenario.robot);
   p.model = load_robot(*p.robot, scenario.plant);
   p.contour = scenario.contour.build();
@@ -109,14 +109,14 @@ PreparedTrack prepare_track(const Scenario& scenario, ControllerKind controller)
 }
 
 Gains scenario_gains(const Scenario& scenario, ControllerKind controller, const char* remedy) {
-  const auto it = scenario.gains.find(to_string(controller));
+  const auto it = scenario.gains.find(controller);
   if (it == scenario.gains.end())
     throw_bad_input("scenario '" + scenario.name + "' has no [gains." + to_string(controller) +
                     "] table: " + remedy);
   return it->second;
 }
 
-TrackRun run_track(const PreparedTrack& p, const Scenario& scenario, const Gains& gains,
+TrackRun run_track(const TrackingModel& p, const Scenario& scenario, const Gains& gains,
                    bool with_log) {
   TrackRun run;
   const MjDataPtr data = make_data(*p.model);
@@ -146,7 +146,7 @@ nlohmann::json metrics_json(const Metrics& m) {
           {"steps", m.steps}};
 }
 
-nlohmann::json track_summary(const Scenario& s, const PreparedTrack& p, const Gains& gains,
+nlohmann::json track_summary(const Scenario& s, const TrackingModel& p, const Gains& gains,
                              const std::string& gains_source, const TrackRun& run) {
   nlohmann::json j;
   j["status"] = to_string(run.result.status);

@@ -86,7 +86,7 @@ void GainSpace::validate() const {
   }
 }
 
-GainTuningProblem::GainTuningProblem(const Scenario& scenario, const PreparedTrack& prepared,
+GainTuningProblem::GainTuningProblem(const Scenario& scenario, const TrackingModel& prepared,
                                      Fitness fitness, GainSpace space)
     : scenario_(scenario), prepared_(prepared), fitness_(fitness), space_(std::move(space)) {
   space_.validate();
@@ -143,9 +143,9 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
   req.tuning.validate();
   req.space.validate();
 
-  const PreparedTrack prepared = prepare_track(scenario, req.controller);
+  const TrackingModel prepared = prepare_track(scenario, req.controller);
   GainSpace space = req.space;
-  const auto it = scenario.gains.find(to_string(req.controller));
+  const auto it = scenario.gains.find(req.controller);
   if (it != scenario.gains.end()) space.base = it->second;
   if (space.include_base && it == scenario.gains.end())
     throw_bad_setting("include_scenario_gains",

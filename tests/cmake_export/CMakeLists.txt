@@ -6,6 +6,6 @@ project(urtrace_consumer LANGUAGES CXX)
 find_package(urtrace CONFIG REQUIRED)
 message(STATUS "urtrace ${urtrace_VERSION} from ${urtrace_DIR}")
 
+# no standard asked for here: urtrace::urtrace carries C++20 (its headers need it)
 add_executable(urtrace_consumer main.cpp)
-target_compile_features(urtrace_consumer PRIVATE cxx_std_20)
 target_link_libraries(urtrace_consumer PRIVATE urtrace::urtrace)

@@ -27,7 +27,7 @@ TEST(ContourReference, ForwardKinematicsOfEverySampleLiesOnTheContour) {
   const testing::MujocoWarningGuard guard;
   for (const char* name : {"paper-linear", "paper-circular"}) {
     const Scenario s = load_scenario(name);
-    const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+    const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
     const RobotModel& robot = *p.robot;
     double worst = 0, worst_rot = 0;
     for (int k = 0; k < p.reference.samples(); ++k) {
@@ -47,7 +47,7 @@ TEST(ContourReference, ForwardKinematicsOfEverySampleLiesOnTheContour) {
 TEST(ContourReference, VelocitiesAreTheDerivativeOfThePositions) {
   const testing::MujocoWarningGuard guard;
   const Scenario s = load_scenario("paper-circular");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Tdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
   const Reference& r = p.reference;
   double worst = 0;
   for (int k = 1; k + 1 < r.samples(); ++k) {
@@ -61,7 +61,7 @@ TEST(ContourReference, VelocitiesAreTheDerivativeOfThePositions) {
 TEST(ContourReference, CircleKeepsTheBaseMonotonicAndInsideItsLimits) {
   const testing::MujocoWarningGuard guard;
   // DESIGN.md decision 4: for this circle the base runs from about -3.36 to 2.92 rad
-  const PreparedTrack p = prepare_track(load_scenario("paper-circular"), ControllerKind::Pdc);
+  const TrackingModel p = prepare_track(load_scenario("paper-circular"), ControllerKind::Pdc);
   EXPECT_NEAR(p.reference.q.front()[0], -3.36, 0.01);
   EXPECT_NEAR(p.reference.q.back()[0], 2.92, 0.01);
   ASSERT_EQ(p.reference.segments.size(), 1u);
@@ -136,7 +136,7 @@ TEST(MasterSegments, AutoKeepsTheBaseOnThePaperCircle) {
   // to the base, the paper's master
   Scenario s = load_scenario("paper-circular");
   s.master_joint = kAutoMaster;
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
   ASSERT_EQ(p.reference.segments.size(), 1u);
   EXPECT_EQ(p.reference.segments[0].master, 0);
   const Joints travel = p.reference.q.back() - p.reference.q.front();
@@ -152,7 +152,7 @@ TEST(MasterSegments, AutoTakesTheLargestMonotonicTravel) {
   s.contour.type = ContourType::Line;
   s.contour.points_m = {Vec3(0.45, 0, 0.2), Vec3(0.45, 0, 0.45)};
   s.contour.duration_s = 3;
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
   const auto& q = p.reference.q;
   int expected = -1;
   double best = 0;
@@ -173,7 +173,7 @@ TEST(MasterSegments, AutoTakesTheLargestMonotonicTravel) {
 TEST(MasterSegments, ASmallCircleIsSplitBetweenMastersThatEachMoveOneWay) {
   const testing::MujocoWarningGuard guard;
   const Scenario s = load_scenario("ur5-small-circle");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
   const Reference& r = p.reference;
   ASSERT_GT(r.segments.size(), 1u);
   EXPECT_EQ(r.segments.front().first, 0);

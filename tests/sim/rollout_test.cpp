@@ -21,7 +21,7 @@ class BuiltInGains : public ::testing::TestWithParam<Case> {};
 TEST_P(BuiltInGains, CompleteTheContourWellBelowOneMillimetre) {
   const testing::MujocoWarningGuard guard;
   const Scenario s = load_scenario(GetParam().scenario);
-  const PreparedTrack p = prepare_track(s, GetParam().controller);
+  const TrackingModel p = prepare_track(s, GetParam().controller);
   const TrackRun run = run_track(p, s, scenario_gains(s, GetParam().controller), true);
   const Metrics& m = run.result.metrics;
   ASSERT_EQ(run.result.status, RolloutStatus::Completed) << run.result.detail;
@@ -65,7 +65,7 @@ INSTANTIATE_TEST_SUITE_P(PaperContours, BuiltInGains,
                          });
 
 double ec_max(const Scenario& s, ControllerKind kind) {
-  const PreparedTrack p = prepare_track(s, kind);
+  const TrackingModel p = prepare_track(s, kind);
   const TrackRun run = run_track(p, s, scenario_gains(s, kind), false);
   EXPECT_EQ(run.result.status, RolloutStatus::Completed) << s.name << " " << run.result.detail;
   return run.result.metrics.ec_max_m;
@@ -149,12 +149,12 @@ TEST(PositionDomain, AnOutAndBackLineHandsTheLeadOverAtItsCusp) {
   s.contour.type = ContourType::Polyline;
   s.contour.points_m = {Vec3(0.45, -0.138, 0.3), Vec3(0.45, 0.138, 0.3), Vec3(0.45, 0.0, 0.3)};
   s.contour.duration_s = 4;
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
   ASSERT_EQ(p.reference.segments.size(), 2u);
   EXPECT_EQ(p.reference.segments[0].master, p.reference.segments[1].master);
   EXPECT_EQ(p.reference.segments[0].direction, -p.reference.segments[1].direction);
   const TrackRun pdc = run_track(p, s, scenario_gains(s, ControllerKind::Pdc), false);
-  const PreparedTrack t = prepare_track(s, ControllerKind::Tdc);
+  const TrackingModel t = prepare_track(s, ControllerKind::Tdc);
   const TrackRun tdc = run_track(t, s, scenario_gains(s, ControllerKind::Tdc), false);
   ASSERT_EQ(pdc.result.status, RolloutStatus::Completed) << pdc.result.detail;
   ASSERT_EQ(tdc.result.status, RolloutStatus::Completed) << tdc.result.detail;
@@ -166,7 +166,7 @@ TEST(PositionDomain, AnOutAndBackLineHandsTheLeadOverAtItsCusp) {
 TEST(Rollout, IsBitForBitDeterministic) {
   const testing::MujocoWarningGuard guard;
   const Scenario s = load_scenario("paper-linear");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Pdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Pdc);
   const Gains g = scenario_gains(s, ControllerKind::Pdc);
   const TrackRun a = run_track(p, s, g, true);
   const TrackRun b = run_track(p, s, g, true);
@@ -182,7 +182,7 @@ TEST(Rollout, AbsurdGainsChatterAtTheTorqueLimitsButStayFiniteAndScoreWorse) {
   // torque saturation bounds even absurd gains: the arm chatters near the reference
   for (ControllerKind kind : {ControllerKind::Pdc, ControllerKind::Tdc}) {
     const Scenario s = load_scenario("paper-circular");
-    const PreparedTrack p = prepare_track(s, kind);
+    const TrackingModel p = prepare_track(s, kind);
     Gains g;
     g.kp.setConstant(1e9);
     g.kd.setConstant(1e7);
@@ -203,7 +203,7 @@ TEST(Rollout, GainsThatCannotHoldTheContourDivergeWithFiniteWorstMetrics) {
     for (bool feedforward : {false, true}) {
       Scenario s = load_scenario("paper-circular");
       s.controller_options.gravity_feedforward = feedforward;
-      const PreparedTrack p = prepare_track(s, kind);
+      const TrackingModel p = prepare_track(s, kind);
       const TrackRun run = run_track(p, s, Gains{}, false);  // all gains zero
       EXPECT_NE(run.result.status, RolloutStatus::Completed) << to_string(kind);
       const Metrics& m = run.result.metrics;
@@ -220,7 +220,7 @@ TEST(Rollout, GainsThatCannotHoldTheContourDivergeWithFiniteWorstMetrics) {
 TEST(Rollout, EarlierFailuresScoreWorse) {
   const testing::MujocoWarningGuard guard;
   Scenario s = load_scenario("paper-circular");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Tdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
   // zero gains: without feed-forward the arm falls at once; with it, it holds until the
   // reference has moved away
   s.controller_options.gravity_feedforward = false;

@@ -39,8 +39,8 @@ TEST(Scenario, BuiltInsParseAndCarryGainsForBothControllers) {
   // a scenario that names no master leaves it to urtrace
   EXPECT_EQ(load_scenario("ur5-small-circle").master_joint, kAutoMaster);
   EXPECT_EQ(parse_scenario(kLine, "t.toml").master_joint, kAutoMaster);
-  EXPECT_EQ(c.gains.count("pdc"), 1u);
-  EXPECT_EQ(c.gains.count("tdc"), 1u);
+  EXPECT_EQ(c.gains.count(ControllerKind::Pdc), 1u);
+  EXPECT_EQ(c.gains.count(ControllerKind::Tdc), 1u);
   EXPECT_DOUBLE_EQ(c.plant.armature_kgm2, 0.1);
 }
 

@@ -106,7 +106,7 @@ TEST(Settings, AContourTooLongToHoldIsRefusedNotWrapped) {
 TEST(Settings, ANonFiniteTorqueEndsTheRunAsDiverged) {
   // NaN gains once became zero torque silently
   const Scenario s = load_scenario("paper-linear");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Tdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
   Gains g = scenario_gains(s, ControllerKind::Tdc);
   g.kd[2] = std::numeric_limits<double>::quiet_NaN();
   const TrackRun run = run_track(p, s, g, false);

@@ -70,7 +70,7 @@ TEST(StepResponses, ATrueStepIsTheResponseOfTheLinearisedArm) {
   g.kp[0] = kp;
   g.kd[0] = 2 * zeta * std::sqrt(kp * M(0, 0));
   g.ki.setZero();
-  s.gains["tdc"] = g;
+  s.gains[ControllerKind::Tdc] = g;
   Joints target = start;
   target[0] += 0.5;  // cut to what the robot can take
   const auto runs =

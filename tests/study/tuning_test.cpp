@@ -105,7 +105,7 @@ TEST(GainSpace, BadBoundsAndParamsAreNamed) {
 
 TEST(GainTuningProblem, FitnessIsTheRolloutsAndPureAcrossWorkers) {
   const Scenario s = load_scenario("paper-linear");
-  const PreparedTrack p = prepare_track(s, ControllerKind::Tdc);
+  const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
   GainSpace space;
   space.bounds = s.tune.bounds_for(ControllerKind::Tdc);
   GainTuningProblem problem(s, p, Fitness::Ise, space);

@@ -27,8 +27,12 @@ Joints& gain_row(Gains& gains, Gain gain);
 const Joints& gain_row(const Gains& gains, Gain gain);
 
 enum class ControllerKind { Tdc, Pdc };
-const char* to_string(ControllerKind kind);  ///< "tdc", "pdc"
-/// The controller named `name` (as to_string gives it); else Error(BadInput) naming the value.
+/// Every controller, in the order they are listed to users: the one list a new controller joins.
+inline constexpr ControllerKind kControllerKinds[] = {ControllerKind::Pdc, ControllerKind::Tdc};
+const char* to_string(ControllerKind kind);     ///< "tdc", "pdc"
+const char* display_name(ControllerKind kind);  ///< "TDC-PID", "PDC-PID" (tables, figures, pages)
+/// The controller named `name` (as to_string gives it); else Error(BadInput) naming the value and
+/// every known name.
 ControllerKind parse_controller_kind(const std::string& name);
 
 /// Settings shared by both controllers.

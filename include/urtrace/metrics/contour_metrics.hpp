@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "urtrace/robot/robot_model.hpp"
+#include "urtrace/types.hpp"
 
 namespace urtrace {
 

@@ -4,11 +4,9 @@
 
 #include <vector>
 
-#include <Eigen/Core>
+#include "urtrace/types.hpp"
 
 namespace urtrace {
-
-using Vec3 = Eigen::Vector3d;
 
 enum class ContourType { Line, Circle, Polyline };
 const char* to_string(ContourType type);

@@ -5,11 +5,9 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
+#include "urtrace/types.hpp"
 
 namespace urtrace {
-
-using Vec3 = Eigen::Vector3d;
 
 enum class ObstacleType { Sphere, Capsule, Box };
 const char* to_string(ObstacleType type);

@@ -13,7 +13,6 @@
 
 namespace urtrace {
 
-using Mat3 = Eigen::Matrix3d;
 using Jacobian = Eigen::Matrix<double, 6, 6>;
 
 /// A rigid transform: position [m] and rotation matrix.
@@ -88,6 +87,10 @@ struct IkResult {
   const IkSolution* end() const { return solutions.data() + count; }
 };
 
+/// The configuration the default branch is chosen near: the base turned to face `first_point`
+/// (the arm reaches along -x of DH frame 1 at q1 = 0), upper arm up, elbow up, wrist down.
+Joints default_seed(const Vec3& first_point);
+
 /// Options of inverse_kinematics().
 struct IkOptions {
   /// Joint values to stay near: each solution joint is moved to its 2π-equivalent nearest the
@@ -98,13 +101,6 @@ struct IkOptions {
   bool equivalents_inside_limits = true;
   double singular_tolerance = 1e-9;  ///< |sin q5| below which the wrist counts as singular
 };
-
-/// The largest angle urtrace reads [rad] (rotation vectors, roll-pitch-yaw, joint seeds): beyond
-/// it a double holds an angle no better than about 1e-10 rad, and 2π-equivalents lose meaning.
-constexpr double kMaxAngleRad = 1e6;
-/// The largest coordinate or length urtrace reads [m]: no arm reaches a thousandth of it, and
-/// every product of two stays finite.
-constexpr double kMaxLengthM = 1e3;
 
 /// Every closed-form solution (up to 8, distinct) placing the flange at `pose` (DH frame 0).
 /// Throws Error(BadInput) for a pose with a non-finite entry (field "pose") or a seed with a

@@ -9,10 +9,9 @@
 
 #include <Eigen/Core>
 
-namespace urtrace {
+#include "urtrace/types.hpp"
 
-using Vec3 = Eigen::Vector3d;
-using Joints = Eigen::Matrix<double, 6, 1>;
+namespace urtrace {
 
 /// Mass properties of one link; the inertia is a solid-cylinder approximation (no official
 /// inertia tensors are published for the UR5, reference/ur5.md §1.2).

@@ -30,9 +30,6 @@ struct ContourReferenceSpec {
   void validate() const;
 };
 
-/// The configuration the default branch is chosen near: the base turned to face `first_point`
-/// (the arm reaches along -x of DH frame 1 at q1 = 0), upper arm up, elbow up, wrist down.
-Joints default_seed(const Vec3& first_point);
 
 /// Samples the contour at dt with the quintic timing law and solves IK at every sample, staying on
 /// one branch; fills q, dq (J⁻¹ times the Cartesian velocity), x, the gravity torque from `plant`

@@ -50,7 +50,7 @@ struct TuneDefaults {
   std::uint64_t seed = 1;
   GainBounds bounds;  ///< default: the paper's box [0, 10000] (Tables 4-5)
   /// Per-controller boxes ([tune.bounds_pdc], [tune.bounds_tdc]), over `bounds`.
-  std::map<std::string, GainBounds> controller_bounds;
+  std::map<ControllerKind, GainBounds> controller_bounds;
   std::vector<Gain> params{Gain::Kp, Gain::Kd, Gain::Ki};
   const GainBounds& bounds_for(ControllerKind kind) const;
 };
@@ -67,7 +67,7 @@ struct Scenario {
   ControllerKind controller = ControllerKind::Pdc;
   int master_joint = kAutoMaster;  ///< 0-based (the file counts from 1), or kAutoMaster
   ControllerOptions controller_options;
-  std::map<std::string, Gains> gains;  ///< by controller name: "pdc", "tdc"
+  std::map<ControllerKind, Gains> gains;  ///< [gains.pdc], [gains.tdc]
   PlantOptions plant;
   RolloutSettings rollout;
   TuneDefaults tune;

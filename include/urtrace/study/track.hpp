@@ -13,12 +13,10 @@
 
 namespace urtrace {
 
-/// A scenario's tracking model (sim/rollout.hpp), as prepare_track() builds it.
-using PreparedTrack = TrackingModel;
-
-/// Builds the plant and the reference of `scenario` for `controller`; throws Error(Infeasible)
-/// when the contour is out of reach, too fast, or (for PDC) no master can follow it.
-PreparedTrack prepare_track(const Scenario& scenario, ControllerKind controller);
+/// Builds the tracking model (sim/rollout.hpp: the plant and the reference) of `scenario` for
+/// `controller`; throws Error(Infeasible) when the contour is out of reach, too fast, or (for PDC)
+/// no master can follow it.
+TrackingModel prepare_track(const Scenario& scenario, ControllerKind controller);
 
 /// The scenario's gains for `controller`; throws Error(BadInput) if it has none.
 Gains scenario_gains(const Scenario& scenario, ControllerKind controller,
@@ -31,11 +29,11 @@ struct TrackRun {
 };
 
 /// One rollout with `gains` on a fresh mjData; logs every step if `with_log`.
-TrackRun run_track(const PreparedTrack& prepared, const Scenario& scenario, const Gains& gains,
+TrackRun run_track(const TrackingModel& prepared, const Scenario& scenario, const Gains& gains,
                    bool with_log);
 
 /// summary.json of a run: status, controller, gains, metrics, scenario and settings.
-nlohmann::json track_summary(const Scenario& scenario, const PreparedTrack& prepared,
+nlohmann::json track_summary(const Scenario& scenario, const TrackingModel& prepared,
                              const Gains& gains, const std::string& gains_source,
                              const TrackRun& run);
 
@@ -57,7 +55,7 @@ struct TrackResult {
 /// Tracks the scenario's contour once: nothing written, nothing printed.
 TrackResult track(const Scenario& scenario, const TrackRequest& request = {});
 /// The same on a track prepared already (its controller is the one run).
-TrackResult track(const Scenario& scenario, const PreparedTrack& prepared,
+TrackResult track(const Scenario& scenario, const TrackingModel& prepared,
                   const TrackRequest& request);
 
 /// Writes a track's run directory (log.csv, summary.json), each atomically.

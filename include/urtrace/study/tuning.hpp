@@ -38,7 +38,7 @@ struct GainSpace {
 /// The tuning problem: decision vector → gains → one rollout → the named fitness.
 class GainTuningProblem final : public tune::Problem {
  public:
-  GainTuningProblem(const Scenario& scenario, const PreparedTrack& prepared, Fitness fitness,
+  GainTuningProblem(const Scenario& scenario, const TrackingModel& prepared, Fitness fitness,
                     GainSpace space);
   std::size_t dimension() const override { return space_.dimension(); }
   tune::Bounds bounds() const override;
@@ -50,7 +50,7 @@ class GainTuningProblem final : public tune::Problem {
 
  private:
   const Scenario& scenario_;
-  const PreparedTrack& prepared_;
+  const TrackingModel& prepared_;
   Fitness fitness_;
   GainSpace space_;
 };
