@@ -8,8 +8,8 @@
 #include "commands.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/run_directory.hpp"
-#include "urtrace/report/report.hpp"
 #include "urtrace/paper/study.hpp"
+#include "urtrace/report/report.hpp"
 
 namespace urtrace::cli {
 namespace {

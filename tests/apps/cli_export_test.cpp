@@ -269,8 +269,8 @@ TEST(CliExport, ALargeUrScriptProgramIsWarnedAbout) {
   // thousands of knots, over 1 MB of URScript
   const fs::path run = fresh_dir("export_circle_simulated");
   ASSERT_EQ(run_cli("--quiet track paper-circular --out " + run.string()).exit_code, 0);
-  const std::string simulated = "export " + run.string() +
-                                " --format urscript --trajectory simulated --jerk-max 2000 ";
+  const std::string simulated =
+      "export " + run.string() + " --format urscript --trajectory simulated --jerk-max 2000 ";
   const fs::path out = scratch_dir() / "large.script";
   const CliRun r = run_cli(simulated + "--knot-tolerance 1e-8 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -284,9 +284,9 @@ TEST(CliExport, ALargeUrScriptProgramIsWarnedAbout) {
   const fs::path small = scratch_dir() / "small.script";
   ASSERT_EQ(run_cli(simulated + "--out " + small.string()).exit_code, 0);
   EXPECT_FALSE(read_json(small.string() + ".summary.json").contains("warning"));
-  ASSERT_EQ(run_cli("export " + run.string() + " --format urscript --out " + small.string())
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      run_cli("export " + run.string() + " --format urscript --out " + small.string()).exit_code,
+      0);
   const nlohmann::json desired = read_json(small.string() + ".summary.json");
   EXPECT_FALSE(desired.contains("warning"));
   // the circle's knots: a few dozen, a hundredth of the set-points' bytes

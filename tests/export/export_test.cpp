@@ -326,6 +326,17 @@ TEST(Knots, EverySampleIsWithinTheToleranceAndATighterOneTakesMoreKnots) {
   }
 }
 
+// a move that is not one quintic: a quintic move out, then one half the way back, held 0.3 s
+SampledTrajectory out_and_back() {
+  Joints delta;
+  delta << 0.3, -0.2, 0.25, 0.1, -0.15, 0.4;
+  SampledTrajectory traj = quintic_move(kHome, delta, 1.0);
+  const SampledTrajectory back = quintic_move(kHome + delta, -0.5 * delta, 0.7, 0.3);
+  traj.q.insert(traj.q.end(), back.q.begin() + 1, back.q.end());
+  traj.dq.insert(traj.dq.end(), back.dq.begin() + 1, back.dq.end());
+  return traj;
+}
+
 // the URScript program's lists, read back from its text
 struct ScriptKnots {
   std::vector<double> t, q, dq, ddq;
@@ -395,13 +406,7 @@ TEST(UrScript, TheKnotsOnTheRobotGiveTheSetPointsOfBothRatesWithinTheTolerance) 
     s.robot_rate_hz = rate;
     s.knot_tolerance_rad = 1e-6;
     s.rest_tolerance_rad_s = 0.01;
-    Joints delta;
-    delta << 0.3, -0.2, 0.25, 0.1, -0.15, 0.4;
-    // a move that is not one quintic: two quintic moves, the second held at its end
-    SampledTrajectory traj = quintic_move(kHome, delta, 1.0);
-    const SampledTrajectory back = quintic_move(kHome + delta, -0.5 * delta, 0.7, 0.3);
-    traj.q.insert(traj.q.end(), back.q.begin() + 1, back.q.end());
-    traj.dq.insert(traj.dq.end(), back.dq.begin() + 1, back.dq.end());
+    const SampledTrajectory traj = out_and_back();
     ExportSource src = source_of(traj);
     src.robot = rate == 500 ? "ur5e" : "ur5";
     const ExportResult r = export_trajectory(src, ExportFormat::UrScript, s);
@@ -499,12 +504,7 @@ TEST(UrScript, TheKnotsOnTheRobotGiveTheSetPointsOfBothRatesWithinTheTolerance) 
 TEST(UrScript, ThePeaksAreTheOnRobotSplinesNotTheKnots) {
   ExportSettings s;
   s.knot_tolerance_rad = 1e-3;  // coarse: the spline's peaks then differ from the run's
-  Joints delta;
-  delta << 0.3, -0.2, 0.25, 0.1, -0.15, 0.4;
-  SampledTrajectory traj = quintic_move(kHome, delta, 1.0);
-  const SampledTrajectory back = quintic_move(kHome + delta, -0.5 * delta, 0.7, 0.3);
-  traj.q.insert(traj.q.end(), back.q.begin() + 1, back.q.end());
-  traj.dq.insert(traj.dq.end(), back.dq.begin() + 1, back.dq.end());
+  const SampledTrajectory traj = out_and_back();
   const ExportResult r = export_trajectory(source_of(traj), ExportFormat::UrScript, s);
   const ScriptKnots f{script_list(r.content, "knot_t"), script_list(r.content, "knot_q"),
                       script_list(r.content, "knot_dq"), script_list(r.content, "knot_ddq")};

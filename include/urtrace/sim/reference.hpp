@@ -30,7 +30,6 @@ struct ContourReferenceSpec {
   void validate() const;
 };
 
-
 /// Samples the contour at dt with the quintic timing law and solves IK at every sample, staying on
 /// one branch; fills q, dq (J⁻¹ times the Cartesian velocity), x, the gravity torque from `plant`
 /// and the master segments (choose_master_segments()). Throws Error(Infeasible) naming the point
