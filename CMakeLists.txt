@@ -5,6 +5,9 @@ option(URTRACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(URTRACE_BENCH "Build the benchmarks in bench/" ON)
 option(URTRACE_TESTS "Build the tests in tests/" ON)
 option(URTRACE_EXAMPLES "Build the examples in examples/ and run them as tests" ON)
+# the report needs node_modules/ (make deps); without it the library is built without
+# urtrace::report, and without the CLI and the tests, which use it
+option(URTRACE_REPORT "Build the report (needs the npm packages of package.json)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -42,12 +45,16 @@ endif()
 include(cmake/precompiled_headers.cmake)
 
 add_subdirectory(src)
-add_subdirectory(apps)
+if(URTRACE_REPORT)
+  add_subdirectory(apps)
+else()
+  message(STATUS "urtrace: URTRACE_REPORT=OFF: the library without urtrace::report; no CLI, no tests")
+endif()
 
 if(URTRACE_TESTS OR URTRACE_EXAMPLES)
   enable_testing()
 endif()
-if(URTRACE_TESTS)
+if(URTRACE_TESTS AND URTRACE_REPORT)
   add_subdirectory(tests)
 endif()
 if(URTRACE_EXAMPLES)

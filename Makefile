@@ -69,7 +69,7 @@ test-sanitize: deps
 	  "-DCMAKE_CXX_FLAGS_DEBUG=$(SANITIZE_FLAGS)"
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study' $(if $(SANITIZE_SKIP),-E '$(SANITIZE_SKIP)')
+	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study|package' $(if $(SANITIZE_SKIP),-E '$(SANITIZE_SKIP)')
 
 # one build at a time, even under make -j
 test:

@@ -19,9 +19,9 @@ void add_report_commands(CLI::App& app) {
       ->required();
   r->callback([dir] {
     const report::ReportInfo info = report::write_report(*dir);
-    std::printf("%s report: %d tables, %d figures, %.1f MB in %.2f s -> %s\n",
-                report::to_string(info.kind), info.tables, info.figures, double(info.bytes) / 1e6,
-                info.seconds, info.path.string().c_str());
+    std::printf("%s report: %d tables, %d figures, %.1f MB in %.2f s -> %s\n", to_string(info.kind),
+                info.tables, info.figures, double(info.bytes) / 1e6, info.seconds,
+                info.path.string().c_str());
   });
 }
 

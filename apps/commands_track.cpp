@@ -167,13 +167,7 @@ void add_track_commands(CLI::App& app) {
     }();
     const std::filesystem::path out(st->out);
     RunDirectory dir(out, "step");
-    // summary.json marks a complete run: removed first, written last
-    begin_run_outputs(out);
-    for (const auto& r : runs)
-      write_file_atomic(out / ("step_" + std::string(to_string(r.controller)) + ".csv"),
-                        log_csv(r.log));
-    const auto summary = step_summary(s, start, runs);
-    write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
+    write_step(out, s, start, runs);
     dir.commit();
     for (const auto& r : runs)
       for (int j = 0; j < 6; ++j) {

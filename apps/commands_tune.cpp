@@ -68,23 +68,19 @@ void add_tune_commands(CLI::App& app) {
       ->required();
   t->callback([o] {
     const Scenario s = load_scenario(o->scenario);
-    GainTuningRequest r;
-    const TuneDefaults& d = s.tune;
+    if (!o->algorithm.empty()) naming_flags([&] { return tune::parse_algorithm(o->algorithm); });
+    std::optional<ControllerKind> controller;
+    if (!o->controller.empty())
+      controller = naming_flags([&] { return parse_controller_kind(o->controller); });
+    GainTuningRequest r = gain_tuning_request(s, o->algorithm, controller);
     tune::AlgorithmSettings& a = r.tuning.settings;
-    a.algorithm = o->algorithm.empty() ? d.algorithm : o->algorithm;
-    const tune::Sizing size = d.sizing(a.algorithm);
-    a.np = o->np_opt->count() ? o->np : size.np;
-    a.generations = o->generations_opt->count() ? o->generations : size.generations;
-    a.cr = o->cr_opt->count() ? o->cr : d.cr;
-    a.f = o->f_opt->count() ? o->f : d.f;
+    if (o->np_opt->count()) a.np = o->np;
+    if (o->generations_opt->count()) a.generations = o->generations;
+    if (o->cr_opt->count()) a.cr = o->cr;
+    if (o->f_opt->count()) a.f = o->f;
     if (o->seed < 0) throw_bad_input("--seed must not be negative, got " + std::to_string(o->seed));
-    a.seed = o->seed_opt->count() ? std::uint64_t(o->seed) : d.seed;
-    r.fitness =
-        o->fitness.empty() ? d.fitness : naming_flags([&] { return parse_fitness(o->fitness); });
-    r.controller = o->controller.empty()
-                       ? s.controller
-                       : naming_flags([&] { return parse_controller_kind(o->controller); });
-    r.space.bounds = d.bounds_for(r.controller);
+    if (o->seed_opt->count()) a.seed = std::uint64_t(o->seed);
+    if (!o->fitness.empty()) r.fitness = naming_flags([&] { return parse_fitness(o->fitness); });
     if (!o->bounds.empty()) {
       const auto b = parse_number_list("--bounds", o->bounds, 2);
       for (Gains* g : {&r.space.bounds.lower, &r.space.bounds.upper}) {
@@ -92,7 +88,6 @@ void add_tune_commands(CLI::App& app) {
         g->kp.setConstant(v), g->kd.setConstant(v), g->ki.setConstant(v);
       }
     }
-    r.space.params = d.params;
     if (!o->params.empty()) {
       r.space.params.clear();
       std::size_t start = 0;
@@ -116,6 +111,10 @@ void add_tune_commands(CLI::App& app) {
     r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";
     r.tuning.on_progress = [](const tune::Progress& p) { print_progress("tune", p); };
 
+    if (!o->np_opt->count() && !o->generations_opt->count()) {
+      const std::string note = s.tune.sizing_note(a.algorithm);
+      if (!note.empty()) print_note("tune", note);
+    }
     RunDirectory dir(o->out, "tune");
     const GainTuningResult out = [&] {
       const SigintFlag sigint;
@@ -134,14 +133,10 @@ void add_tune_commands(CLI::App& app) {
     if (run.stop_reason != tune::StopReason::Budget)
       print_note("tune", "stopped: " + run.stop_detail);
     if (!out.warning.empty()) print_note("tune", "warning: " + out.warning);
-    const auto& m = out.summary["metrics"];
     std::printf("%s %s tuned by %s: best %s %.6g (hand gains %.6g), ec_max %.3g um -> %s\n",
                 printable(s.name).c_str(), to_string(r.controller), a.algorithm.c_str(),
-                to_string(r.fitness), out.tuning.run.best_f,
-                out.summary["tuning"]["hand_gains"].is_null()
-                    ? NAN
-                    : out.summary["tuning"]["hand_gains"]["fitness"].get<double>(),
-                m["ec_max_m"].get<double>() * 1e6, printable(o->out).c_str());
+                to_string(r.fitness), out.tuning.run.best_f, out.hand_fitness.value_or(NAN),
+                out.best.result.metrics.ec_max_m * 1e6, printable(o->out).c_str());
   });
 }
 

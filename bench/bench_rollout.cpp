@@ -21,8 +21,7 @@ double bare_step_us(const TrackingModel& p, const RolloutLog& log) {
   mj_forward(p.model.get(), d.get());
   const auto start = Clock::now();
   for (int r = 0; r < log.rows; ++r) {
-    const double* row = log.row(r);
-    for (int j = 0; j < 6; ++j) d->ctrl[j] = row[25 + j];
+    for (int j = 0; j < 6; ++j) d->ctrl[j] = log.at(r, LogColumn::Tau, j);
     mj_step(p.model.get(), d.get());
   }
   benchmark::DoNotOptimize(d->qpos[0]);

@@ -13,11 +13,9 @@ using namespace urtrace;
 int main() {
   const Scenario scenario = load_scenario("paper-linear");
 
-  GainTuningRequest request;
+  // the scenario's [tune] table (fitness, box, cr, f), then a smaller budget
+  GainTuningRequest request = gain_tuning_request(scenario, "de", ControllerKind::Pdc);
   request.fitness = Fitness::Iae;
-  request.controller = ControllerKind::Pdc;
-  request.space.bounds = scenario.tune.bounds_for(request.controller);  // the scenario's box
-  request.tuning.settings.algorithm = "de";
   request.tuning.settings.np = 12;
   request.tuning.settings.generations = 5;
   request.tuning.settings.seed = 7;
@@ -29,7 +27,7 @@ int main() {
   };
 
   const GainTuningResult result = tune_gains(scenario, request);
-  const double hand = result.summary["tuning"]["hand_gains"]["fitness"].get<double>();
+  const double hand = result.hand_fitness.value();  // paper-linear has PDC gains
   std::printf("best IAE %.4g m s against the hand gains' %.4g; kp of joint 2 %.0f\n",
               result.tuning.run.best_f, hand, result.gains.kp[1]);
   // a seed gives one result: the budget was spent, and the best is finite

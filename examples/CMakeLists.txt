@@ -1,15 +1,22 @@
 # Numbered examples: each examples/NN_name.cpp uses only urtrace's public headers, builds against
 # the library and runs as the ctest test example_NN_name (it checks its own result and exits 0).
-# To add one, add its file stem here.
+# To add one, add its file stem here, and to URTRACE_CORE_EXAMPLES if it needs only the core.
 set(URTRACE_EXAMPLE_NAMES
     01_kinematics
     02_track_circle
     03_tune_gains
-    04_plan_whole_arm)
+    04_plan_whole_arm
+    05_rollout_in_code)
+# linked with urtrace::core alone (the installed core is tested with 05 too: tests/cmake_export)
+set(URTRACE_CORE_EXAMPLES 01_kinematics 05_rollout_in_code)
 
 foreach(name IN LISTS URTRACE_EXAMPLE_NAMES)
   add_executable(example_${name} ${name}.cpp)
-  target_link_libraries(example_${name} PRIVATE urtrace urtrace_warnings)
+  if(name IN_LIST URTRACE_CORE_EXAMPLES)
+    target_link_libraries(example_${name} PRIVATE urtrace::core urtrace_warnings)
+  else()
+    target_link_libraries(example_${name} PRIVATE urtrace urtrace_warnings)
+  endif()
   add_test(NAME example_${name} COMMAND example_${name})
   set_tests_properties(example_${name} PROPERTIES TIMEOUT 120)
 endforeach()

@@ -80,6 +80,27 @@ add_test(NAME cmake_export
                  "-DEXTRA_PREFIX_PATH=${URTRACE_EXPORT_PREFIX_PATH}" -P ${URTRACE_EXPORT_SCRIPT})
 set_tests_properties(cmake_export_install PROPERTIES FIXTURES_SETUP urtrace_installed TIMEOUT 600)
 set_tests_properties(cmake_export PROPERTIES FIXTURES_REQUIRED urtrace_installed TIMEOUT 600)
+# the core alone, configured from a copy of the sources without node_modules/ (-DURTRACE_REPORT=OFF),
+# installed as its own component and linked by a consumer that asks for it alone (label package:
+# it builds its own unoptimised, uninstrumented core, so the sanitizer phase leaves it out)
+set(URTRACE_CORE_WORK_DIR ${CMAKE_CURRENT_BINARY_DIR}/cmake_export_core)
+add_test(NAME cmake_export_core_install
+         COMMAND ${CMAKE_COMMAND} -DSTEP=core -DPROJECT_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${URTRACE_CORE_WORK_DIR} "-DGENERATOR=${CMAKE_GENERATOR}"
+                 -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+                 "-DEXTRA_PREFIX_PATH=${URTRACE_EXPORT_PREFIX_PATH}" -P ${URTRACE_EXPORT_SCRIPT})
+add_test(NAME cmake_export_core
+         COMMAND ${CMAKE_COMMAND} -DSTEP=consumer
+                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/cmake_export_core
+                 -DWORK_DIR=${URTRACE_CORE_WORK_DIR} -DCONFIG=
+                 "-DGENERATOR=${CMAKE_GENERATOR}" -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+                 "-DEXTRA_PREFIX_PATH=${URTRACE_EXPORT_PREFIX_PATH}"
+                 -DEXAMPLE=${PROJECT_SOURCE_DIR}/examples/05_rollout_in_code.cpp
+                 -P ${URTRACE_EXPORT_SCRIPT})
+set_tests_properties(cmake_export_core_install PROPERTIES FIXTURES_SETUP urtrace_core_installed
+                     TIMEOUT 900 LABELS package COST 60)
+set_tests_properties(cmake_export_core PROPERTIES FIXTURES_REQUIRED urtrace_core_installed
+                     TIMEOUT 600 LABELS package)
 
 # the seeded mutation fuzzer (tests/fuzz): a bounded run in every ctest, a long one in `make fuzz`.
 # Under the sanitizers every case runs an instrumented CLI, so the suite runs fewer cases there.

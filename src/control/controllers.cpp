@@ -5,6 +5,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
 
 namespace urtrace {
 namespace {
@@ -248,6 +249,16 @@ std::unique_ptr<Controller> make_controller(ControllerKind kind, const RobotMode
     c = std::make_unique<PositionDomainPid>(robot, reference, gains, options);
   c->reset();
   return c;
+}
+
+void to_json(nlohmann::json& j, const Gains& g) {
+  j = {{"kp", json_array(g.kp)}, {"kd", json_array(g.kd)}, {"ki", json_array(g.ki)}};
+}
+
+void to_json(nlohmann::json& j, const ControllerOptions& o) {
+  j = {{"gravity_feedforward", o.gravity_feedforward},
+       {"integrator_starts_at_gravity", o.integrator_starts_at_gravity},
+       {"master_speed_floor_rad_s", o.master_speed_floor_rad_s}};
 }
 
 }  // namespace urtrace

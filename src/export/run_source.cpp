@@ -431,8 +431,12 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
   ExportSource src;
   src.choice = choice;
   src.inputs.push_back(dir / "summary.json");
+  const RunKind kind = recorded_run_kind(summary, file);
+  if (kind != RunKind::Track && kind != RunKind::Tune && kind != RunKind::Plan)
+    throw_bad_input(dir.string() + ": a " + to_string(kind) +
+                    " run holds no contour or path to export (export a track, tune or plan run)");
   src.name = json_string(summary, "/scenario/name", file);
-  if (summary.contains("mode")) {
+  if (kind == RunKind::Plan) {
     const std::string mode = json_string(summary, "/mode", file);
     if (choice == TrajectoryChoice::Simulated)
       throw_bad_input(
@@ -477,7 +481,7 @@ ExportSource load_run(const fs::path& dir, TrajectoryChoice choice,
     return src;
   }
   // track or tune: the reference rebuilt from the scenario, checked against the summary
-  src.run_kind = summary.contains("tuning") ? "tune" : "track";
+  src.run_kind = to_string(kind);
   const Scenario s = scenario_of(summary, dir, src);
   src.robot = s.robot;
   (void)requested.for_robot(robot_model(src.robot));  // a rate that is not the robot's: refused

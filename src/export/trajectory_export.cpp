@@ -12,6 +12,7 @@
 #include "spline.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/plan/potential_field.hpp"
 #include "urtrace/robot/kinematics.hpp"
 #include "urtrace/version.hpp"
@@ -648,6 +649,7 @@ ExportResult export_trajectory(const ExportSource& given, ExportFormat format,
   const ExportFigures& f = r.figures;
   nlohmann::json& j = r.summary;
   j["urtrace_version"] = URTRACE_VERSION;
+  j["kind"] = to_string(RunKind::Export);
   j["format"] = to_string(format);
   j["run"] = {{"kind", source.run_kind}, {"scenario", source.name}, {"robot", source.robot}};
   j["trajectory"] = to_string(source.choice);

@@ -115,9 +115,44 @@ void RunDirectory::release() {
   if (created_ && !committed_) std::filesystem::remove(dir_, ec);  // only if it is empty
 }
 
-void write_run_files(const std::filesystem::path& dir, const std::vector<RunFile>& files,
-                     nlohmann::json summary) {
+const char* to_string(RunKind kind) {
+  switch (kind) {
+    case RunKind::Track:
+      return "track";
+    case RunKind::Tune:
+      return "tune";
+    case RunKind::Plan:
+      return "plan";
+    case RunKind::Step:
+      return "step";
+    case RunKind::Study:
+      return "paper-study";
+    case RunKind::Export:
+      return "export";
+  }
+  return "?";
+}
+
+RunKind recorded_run_kind(const nlohmann::json& summary, const std::string& file) {
+  const auto it = summary.find("kind");
+  if (!summary.is_object() || it == summary.end())
+    throw_bad_input(file +
+                    ": records no run kind (`kind`): written before urtrace recorded run kinds, "
+                    "or not by urtrace; re-run the command that wrote it");
+  if (it->is_string())
+    for (RunKind k : kRunKinds)
+      if (it->get<std::string>() == to_string(k)) return k;
+  std::string known;
+  for (RunKind k : kRunKinds) known += std::string(known.empty() ? "" : ", ") + to_string(k);
+  throw_bad_input(
+      file + ": /kind: expected one of " + known + ", got " +
+      (it->is_string() ? "'" + printable(it->get<std::string>()) + "'" : printable(it->dump())));
+}
+
+void write_run_files(const std::filesystem::path& dir, RunKind kind,
+                     const std::vector<RunFile>& files, nlohmann::json summary) {
   begin_run_outputs(dir);
+  summary["kind"] = to_string(kind);
   nlohmann::json hashes = nlohmann::json::object();
   for (const RunFile& f : files) {
     write_file_atomic(dir / f.name, f.text);

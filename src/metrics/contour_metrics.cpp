@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "urtrace/error.hpp"
+#include "urtrace/io/json.hpp"
 
 namespace urtrace {
 
@@ -49,6 +50,19 @@ Metrics MetricsAccumulator::finish(bool completed, int steps, int planned, doubl
     mt.iae = mt.ise = mt.msdae = penalty;
   }
   return mt;
+}
+
+void to_json(nlohmann::json& j, const Metrics& m) {
+  j = {{"iae", m.iae},
+       {"ise", m.ise},
+       {"msdae", m.msdae},
+       {"ec_max_m", m.ec_max_m},
+       {"ec_mean_m", m.ec_mean_m},
+       {"ec_std_m", m.ec_std_m},
+       {"tau_mean_abs_Nm", json_array(m.tau_mean_abs_Nm)},
+       {"joint_speed_max_rad_s", json_array(m.joint_speed_max_rad_s)},
+       {"tracking_error_max_rad", json_array(m.tracking_error_max_rad)},
+       {"steps", m.steps}};
 }
 
 }  // namespace urtrace

@@ -107,8 +107,9 @@ namespace {
 // rollout steps of one evaluation of the paper contours (2 s or 9 s, +0.5 s settle, 1 kHz)
 constexpr double kLinearSteps = 2500, kCircularSteps = 9500;
 
-tune::TuningRequest tuning_request(const tune::AlgorithmSettings& a, const fs::path& dir,
-                                   PartRun& pr) {
+// a part's tuning: on one thread, checkpointed in its directory, resumed from it
+tune::TuningRequest part_tuning(const tune::AlgorithmSettings& a, const fs::path& dir,
+                                PartRun& pr) {
   tune::TuningRequest t;
   t.settings = a;
   t.threads = 1;  // parts run side by side, one core each
@@ -147,14 +148,11 @@ Part tune_part(const std::string& name, const std::string& scenario, const std::
               to_string(controller) + " --threads 1 --out parts/" + name;
   p.run = [=](const fs::path& dir, const fs::path&, PartRun& pr) -> json {
     const Scenario s = scenario_in(dir, scenario, text);
-    GainTuningRequest r;
-    tune::AlgorithmSettings settings = a;
-    settings.cr = s.tune.cr, settings.f = s.tune.f;
-    r.tuning = tuning_request(settings, dir, pr);
+    GainTuningRequest r = gain_tuning_request(s, algorithm, controller);
     r.fitness = fitness;
-    r.controller = controller;
-    r.space.bounds = s.tune.bounds_for(controller);
-    r.space.params = s.tune.params;
+    tune::AlgorithmSettings settings = r.tuning.settings;  // the scenario's cr and f
+    settings.np = a.np, settings.generations = a.generations, settings.seed = a.seed;
+    r.tuning = part_tuning(settings, dir, pr);
     const GainTuningResult out = tune_gains(s, r);
     write_tuning(dir, out, controller);
     if (out.interrupted()) pr.interrupted = true;
@@ -169,10 +167,8 @@ json whole_arm_clearance(const RobotModel& robot, const RolloutLog& log,
                          const std::vector<Obstacle>& obstacles) {
   double c = INFINITY, t_at = 0;
   for (int r = 0; r < log.rows; ++r) {
-    Joints q;
-    for (int j = 0; j < 6; ++j) q[j] = log.row(r)[7 + j];
-    const double d = arm_clearance(robot, q, obstacles);
-    if (d < c) c = d, t_at = log.row(r)[0];
+    const double d = arm_clearance(robot, log.joints(r, LogColumn::Q), obstacles);
+    if (d < c) c = d, t_at = log.at(r, LogColumn::Time);
   }
   return {{"min_clearance_m", c}, {"at_s", t_at}};
 }
@@ -199,7 +195,7 @@ json deviation_from(const Contour& contour, const Vec3& center, double arc_end_r
 
 std::vector<Vec3> flange_points(const RolloutLog& log) {
   std::vector<Vec3> p;
-  for (int r = 0; r < log.rows; ++r) p.emplace_back(log.row(r)[34], log.row(r)[35], log.row(r)[36]);
+  for (int r = 0; r < log.rows; ++r) p.push_back(log.point(r, LogColumn::Tool));
   return p;
 }
 
@@ -271,7 +267,7 @@ Part plan_part(const std::string& name, const std::string& scenario, const std::
     r.tune = tune;
     tune::AlgorithmSettings a;
     a.algorithm = algorithm, a.np = b.apf_np, a.generations = b.apf_generations, a.seed = seed;
-    r.tuning = tuning_request(a, dir, pr);
+    r.tuning = part_tuning(a, dir, pr);
     if (!tune) r.tuning.checkpoint.clear(), r.tuning.resume = false;
     const PlanOutput out = plan(s, r);
     write_plan(dir, out);
@@ -322,11 +318,7 @@ Part step_part(const std::string& name, const std::string& scenario, int config,
     if (gains_of.empty()) kinds.push_back(ControllerKind::Tdc);
     const auto runs =
         run_step_responses(s, start, target, StepShape::Ramp, b.step_duration_s, kinds);
-    ensure_directory(dir);
-    for (const auto& r : runs)
-      write_file_atomic(dir / ("step_" + std::string(to_string(r.controller)) + ".csv"),
-                        log_csv(r.log));
-    write_file_atomic(dir / "summary.json", step_summary(s, start, runs).dump(2) + "\n");
+    write_step(dir, s, start, runs);
     return json::object();
   };
   return p;
@@ -370,12 +362,12 @@ ZnJoint ultimate_gain(const Scenario& s, const RobotModel& robot, const mjModel&
     const int third = (n - skip) / 3;
     double a1 = 0, a3 = 0;
     std::vector<double> crossings;
-    double prev = log.row(skip)[7 + j] - target[j];
+    double prev = log.at(skip, LogColumn::Q, j) - target[j];
     for (int i = skip; i < n; ++i) {
-      const double e = log.row(i)[7 + j] - target[j];
+      const double e = log.at(i, LogColumn::Q, j) - target[j];
       if (i < skip + third) a1 = std::max(a1, std::abs(e));
       if (i >= n - third) a3 = std::max(a3, std::abs(e));
-      if ((e > 0) != (prev > 0)) crossings.push_back(log.row(i)[0]);
+      if ((e > 0) != (prev > 0)) crossings.push_back(log.at(i, LogColumn::Time));
       prev = e;
     }
     if (crossings.size() >= 4 && a1 > 0 && a3 >= 0.9 * a1) {
@@ -434,8 +426,8 @@ Part zn_part(const std::string& name, const std::string& scenario) {
          "to the scenario's PDC tuning box"},
         {"scenario", s.name},
         {"joints", joints},
-        {"gains_unclipped", gains_json(raw)},
-        {"gains", gains_json(zn)},
+        {"gains_unclipped", raw},
+        {"gains", zn},
         {"gains_paper_layout",
          {{"kp", paper_layout(zn.kp)}, {"kd", paper_layout(zn.kd)}, {"ki", paper_layout(zn.ki)}}}};
     write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");

@@ -81,11 +81,7 @@ class BareStepProbe {
         prepared_(prepare_track(scenario_, ControllerKind::Pdc)) {
     const TrackRun run =
         run_track(prepared_, scenario_, scenario_gains(scenario_, ControllerKind::Pdc), true);
-    for (int r = 0; r < run.log.rows; ++r) {
-      Joints tau;
-      for (int j = 0; j < 6; ++j) tau[j] = run.log.row(r)[25 + j];
-      torques_.push_back(tau);
-    }
+    for (int r = 0; r < run.log.rows; ++r) torques_.push_back(run.log.joints(r, LogColumn::Tau));
   }
 
   /// A worker's own data to probe with (kept, so that a probe finds its memory mapped).

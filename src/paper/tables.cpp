@@ -14,6 +14,7 @@
 #include <pagmo/config.hpp>
 
 #include "study_writer.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/version.hpp"
 
 namespace urtrace::paper {
@@ -781,7 +782,7 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
 
   const double floor_s = timing.floor_s;
   json study = {
-      {"kind", "paper-study"},
+      {"kind", to_string(RunKind::Study)},
       {"urtrace_version", URTRACE_VERSION},
       {"settings",
        {{"seeds", S},

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "urtrace/error.hpp"
+#include "urtrace/io/json.hpp"
 
 namespace urtrace {
 namespace {
@@ -149,6 +150,20 @@ SegmentDistance distance_to_segment(const Obstacle& o, const Vec3& a, const Vec3
   out.d = d.d;
   out.direction = d.direction;
   return out;
+}
+
+void to_json(nlohmann::json& j, const Obstacle& o) {
+  j = {{"name", o.name}, {"type", to_string(o.type)}};
+  if (o.type == ObstacleType::Capsule) {
+    j["from_m"] = json_array(o.from_m), j["to_m"] = json_array(o.to_m), j["radius_m"] = o.radius_m;
+  } else if (o.type == ObstacleType::Box) {
+    j["center_m"] = json_array(o.center_m), j["half_extents_m"] = json_array(o.half_extents_m);
+    nlohmann::json rows = nlohmann::json::array();
+    for (int r = 0; r < 3; ++r) rows.push_back(json_array(o.rotation.row(r).transpose()));
+    j["rotation"] = rows;  // row-major, box frame to base frame
+  } else {
+    j["center_m"] = json_array(o.center_m), j["radius_m"] = o.radius_m;
+  }
 }
 
 }  // namespace urtrace

@@ -12,6 +12,7 @@
 #include "../tune/random.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
 
 namespace urtrace {
 namespace {
@@ -676,6 +677,25 @@ ContourFollowResult follow_contour(const FieldParameters& field, const DescentSe
   r.final_error_m = (r.points.back() - contour.point_at(contour.length_m())).norm();
   r.planning_s = std::chrono::duration<double>(Clock::now() - t0).count();
   return out;
+}
+
+void to_json(nlohmann::json& j, const FieldParameters& f) {
+  j = {{"kind", to_string(f.kind)},    {"k_r", f.k_r},        {"k_a", f.k_a}, {"k_o", f.k_o},
+       {"influence_m", f.influence_m}, {"gnron_n", f.gnron_n}};
+}
+
+void to_json(nlohmann::json& j, const DescentSettings& d) {
+  j = {{"step_m", d.step_m},
+       {"tolerance_m", d.tolerance_m},
+       {"max_iterations", d.max_iterations},
+       {"margin_m", d.margin_m},
+       {"stall_window", d.stall_window},
+       {"escapes", d.escapes},
+       {"escape_steps", d.escape_steps},
+       {"lift_only", d.lift_only},
+       {"equilibrium_tolerance_m", d.equilibrium_tolerance_m},
+       {"equilibrium_max_iterations", d.equilibrium_max_iterations},
+       {"seed", d.seed}};
 }
 
 }  // namespace urtrace

@@ -5,6 +5,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
 #include "urtrace/robot/kinematics.hpp"
 
 namespace urtrace {
@@ -184,6 +185,20 @@ FieldParameters FieldTuningProblem::field_from(const double* x) const {
     f.k_r = x[0], f.k_a = x[1], f.k_o = x[2];
   }
   return f;
+}
+
+void to_json(nlohmann::json& j, const PlanSpec& p) {
+  const auto point = [](const std::optional<Vec3>& v) {
+    return v ? json_array(*v) : nlohmann::json(nullptr);
+  };
+  j = {{"mode", to_string(p.mode)},
+       {"start_m", point(p.start_m)},
+       {"goal_m", point(p.goal_m)},
+       {"field", p.field},
+       {"descent", p.descent},
+       {"obstacles", p.obstacles},
+       {"contour_samples", p.contour_samples},
+       {"grid_points", p.grid_points}};
 }
 
 }  // namespace urtrace

@@ -10,24 +10,6 @@ namespace urtrace::report {
 
 namespace fs = std::filesystem;
 
-const char* to_string(RunKind kind) {
-  switch (kind) {
-    case RunKind::Track:
-      return "track";
-    case RunKind::Tune:
-      return "tune";
-    case RunKind::Plan:
-      return "plan";
-    case RunKind::Step:
-      return "step";
-    case RunKind::Study:
-      return "study";
-    case RunKind::Export:
-      return "export";
-  }
-  return "?";
-}
-
 namespace {
 
 const std::string kExportSummary = ".summary.json";
@@ -41,37 +23,35 @@ bool ends_with(const std::string& s, const std::string& tail) {
 RunKind detect_run_kind(const fs::path& dir) {
   // error_code forms throughout: a symlink loop or an unreadable entry is the input's fault
   std::error_code ec;
-  const auto exists = [&](const fs::path& p) { return fs::exists(p, ec); };
+  const auto kind_in = [](const fs::path& file, std::initializer_list<RunKind> allowed,
+                          const char* what) {
+    const nlohmann::json s = read_json(file);
+    if (!s.is_object()) throw_bad_input(file.string() + ": not a JSON object");
+    const RunKind kind = recorded_run_kind(s, file.string());
+    for (RunKind k : allowed)
+      if (k == kind) return kind;
+    throw_bad_input("report: " + file.string() + " records a run of kind '" + to_string(kind) +
+                    "', which is not " + what);
+  };
   if (fs::is_regular_file(dir, ec)) {
     if (!ends_with(dir.filename().string(), kExportSummary))
       throw_bad_input("report: " + dir.string() +
                       " is a file, not a run directory; the one file a report is made of is an "
                       "export's summary, OUT.summary.json");
-    const nlohmann::json s = read_json(dir);
-    if (!s.is_object() || !s.contains("format") || !s.contains("peaks") || !s.contains("run"))
-      throw_bad_input("report: " + dir.string() +
-                      " is not an export's summary: it needs `format`, `run` and `peaks`");
-    return RunKind::Export;
+    return kind_in(dir, {RunKind::Export}, "an export's");
   }
   if (!fs::is_directory(dir, ec))
     throw_bad_input("report: " + dir.string() + " is not a directory" +
                     (ec ? " (" + ec.message() + ")" : " (" + file_kind(dir) + ")"));
-  if (exists(dir / "study.json")) return RunKind::Study;
-  if (!exists(dir / "summary.json"))
+  if (fs::exists(dir / "study.json", ec))
+    return kind_in(dir / "study.json", {RunKind::Study}, "a study's");
+  if (!fs::exists(dir / "summary.json", ec))
     throw_bad_input("report: " + dir.string() +
                     " holds neither study.json (a study) nor summary.json (a track, tune, plan "
                     "or step run)");
-  const nlohmann::json s = read_json(dir / "summary.json");
-  if (!s.is_object()) throw_bad_input((dir / "summary.json").string() + ": not a JSON object");
-  if (s.contains("mode") && exists(dir / "path.csv")) return RunKind::Plan;
-  if (s.contains("pdc") || s.contains("tdc")) return RunKind::Step;
-  if (s.contains("tuning") && s.contains("metrics") && exists(dir / "history.csv") &&
-      exists(dir / "log.csv"))
-    return RunKind::Tune;
-  if (s.contains("metrics") && exists(dir / "log.csv")) return RunKind::Track;
-  throw_bad_input("report: " + (dir / "summary.json").string() +
-                  " is no run urtrace knows: it needs `mode` and path.csv (plan), `pdc`/`tdc` "
-                  "(step), or `metrics` and log.csv (track; with `tuning` and history.csv, tune)");
+  return kind_in(dir / "summary.json",
+                 {RunKind::Track, RunKind::Tune, RunKind::Plan, RunKind::Step},
+                 "a run directory's (track, tune, plan or step)");
 }
 
 namespace {

@@ -105,30 +105,40 @@ Table per_joint_table(const json& s, const std::string& id, const std::string& t
   return t;
 }
 
-Table metrics_table(const json& s, const std::string& command) {
+// rows of a quantity/value/unit table: label, pointer into summary.json, scale, unit
+using QuantityRows = std::vector<std::tuple<std::string, std::string, double, std::string>>;
+
+Table quantity_table(const json& s, const std::string& id, const std::string& title,
+                     const std::string& caption, const std::string& command,
+                     const QuantityRows& rows) {
   Table t;
-  t.id = "metrics";
-  t.title = "Contour error and the paper's indices";
-  t.caption =
-      "e_c is the exact distance of the flange from the contour; IAE = Σ|e_c|·dt, ISE = "
-      "Σe_c²·dt (paper eqs. 6–7), MSDAE = mean + std + max of |e_c| (eq. 8), over the "
-      "contour's duration plus the settling time.";
+  t.id = id;
+  t.title = title;
+  t.caption = caption;
   t.command = command;
   t.csv = kSummary;
   t.head = {"quantity", "value", "unit"};
-  const std::vector<std::tuple<std::string, std::string, double, std::string>> rows = {
-      {"max contour error e_c,max", "/metrics/ec_max_m", 1e6, "µm"},
-      {"mean contour error e_c,mean", "/metrics/ec_mean_m", 1e6, "µm"},
-      {"std of the contour error", "/metrics/ec_std_m", 1e6, "µm"},
-      {"IAE", "/metrics/iae", 1, "m·s"},
-      {"ISE", "/metrics/ise", 1, "m²·s"},
-      {"MSDAE", "/metrics/msdae", 1, "m"},
-      {"simulated time", "/end_time_s", 1, "s"},
-      {"wall time of the rollout", "/timing/wall_s", 1, "s"},
-      {"wall time per control step", "/timing/us_per_step", 1, "µs"}};
   for (const auto& [label, pointer, scale, unit] : rows)
     t.rows.push_back({text_cell(label), json_cell(s, kSummary, pointer, scale), text_cell(unit)});
   return t;
+}
+
+Table metrics_table(const json& s, const std::string& command) {
+  return quantity_table(
+      s, "metrics", "Contour error and the paper's indices",
+      "e_c is the exact distance of the flange from the contour; IAE = Σ|e_c|·dt, ISE = "
+      "Σe_c²·dt (paper eqs. 6–7), MSDAE = mean + std + max of |e_c| (eq. 8), over the "
+      "contour's duration plus the settling time.",
+      command,
+      {{"max contour error e_c,max", "/metrics/ec_max_m", 1e6, "µm"},
+       {"mean contour error e_c,mean", "/metrics/ec_mean_m", 1e6, "µm"},
+       {"std of the contour error", "/metrics/ec_std_m", 1e6, "µm"},
+       {"IAE", "/metrics/iae", 1, "m·s"},
+       {"ISE", "/metrics/ise", 1, "m²·s"},
+       {"MSDAE", "/metrics/msdae", 1, "m"},
+       {"simulated time", "/end_time_s", 1, "s"},
+       {"wall time of the rollout", "/timing/wall_s", 1, "s"},
+       {"wall time per control step", "/timing/us_per_step", 1, "µs"}});
 }
 
 // key/value rows of a flat JSON object (numbers as sourced cells, the rest as text)
@@ -181,149 +191,134 @@ json obstacles_of(const json& s) {
   return s.contains("obstacles") ? s["obstacles"] : json::array();
 }
 
-}  // namespace
-
-std::string shell_word(const std::string& w) {
-  if (!w.empty() && w.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                                        "0123456789-_./,=:+") == std::string::npos)
-    return w;
-  std::string out = "'";
-  for (char ch : w) out += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return out + "'";
+// the lead's first line of a track, tune or plan page
+std::string status_line(const json& s) {
+  return "status " + status_html(str(s, "status")) +
+         (s.contains("detail") ? " — " + html_escape(str(s, "detail")) : "");
 }
 
-json read_json(const fs::path& path) {
-  return read_json_file(path.string());
+// the optimiser's arguments of the command that repeats a tuning (tune, plan --tune)
+std::string algorithm_args(const json& tu) {
+  const json& a = tu.value("algorithm", json::object());
+  return " --algorithm " + str(a, "name", "de") + " --np " + std::to_string(a.value("np", 0)) +
+         " --generations " + std::to_string(a.value("generations", 0)) + " --seed " +
+         std::to_string(tu.value("seed", 0));
 }
 
-std::vector<Joints> joint_rows(const Csv& csv) {
-  std::vector<std::vector<double>> cols;
-  for (int j = 1; j <= 6; ++j) cols.push_back(csv.numbers("q" + std::to_string(j) + "_rad"));
-  std::vector<Joints> q(csv.rows());
-  for (std::size_t i = 0; i < q.size(); ++i)
-    for (int j = 0; j < 6; ++j) q[i][j] = cols[std::size_t(j)][i];
-  return q;
-}
-
-Page track_page(const fs::path& dir, const json& s, bool tuned) {
-  const Csv log = read_csv(dir / "log.csv", 2);
+std::string track_command(const fs::path& dir, const json& s, bool tuned) {
   const json& sc = s.at("scenario");
   const std::string controller = str(s, "controller");
   std::string command;
   if (tuned) {
     const json& tu = s.at("tuning");
-    const json& a = tu.value("algorithm", json::object());
     command = "urtrace tune " + scenario_arg(sc) + " --controller " + controller + " --fitness " +
-              str(tu, "fitness") + " --algorithm " + str(a, "name", "de") + " --np " +
-              std::to_string(a.value("np", 0)) + " --generations " +
-              std::to_string(a.value("generations", 0)) + " --seed " +
-              std::to_string(tu.value("seed", 0));
+              str(tu, "fitness") + algorithm_args(tu);
   } else {
     command = "urtrace track " + scenario_arg(sc) + " --controller " + controller;
     const std::string gains = str(s, "gains_source");
     if (!gains.empty() && gains.rfind("scenario ", 0) != 0)
       command += " --gains " + shell_word(gains);
   }
-  command += " --out " + dir_arg(dir) + " && urtrace report " + dir_arg(dir);
+  return command + " --out " + dir_arg(dir) + " && urtrace report " + dir_arg(dir);
+}
 
-  Page page;
-  page.title = std::string(tuned ? "tune" : "track") + ": " + str(sc, "name") + ", " +
-               controller_label(controller);
-  page.lead.push_back("status " + status_html(str(s, "status")) +
-                      (s.contains("detail") ? " — " + html_escape(str(s, "detail")) : ""));
-  page.lead.push_back(html_escape(str(sc, "description")));
-  page.lead.push_back("robot " + html_escape(str(sc, "robot")) + ", contour " +
-                      html_escape(sc.value("contour", json::object()).value("type", "")) + " of " +
-                      format_sig(sc.value("contour_length_m", NAN), 4) +
-                      " m, gains: " + html_escape(str(s, "gains_source")) + "; urtrace " +
-                      html_escape(str(s, "urtrace_version")) + ", MuJoCo " +
-                      html_escape(s.value("mujoco_version", json()).dump()));
+Table masters_table(const json& s, const std::string& command) {
+  Table m;
+  m.id = "masters";
+  m.title = "Position-domain masters";
+  m.caption =
+      "The master joint of each segment of the contour, its direction and where it "
+      "leads (PDC-PID; the slaves track their references at the master's measured "
+      "position).";
+  m.command = command;
+  m.csv = kSummary;
+  m.head = {"segment", "master joint", "direction", "from [s]", "to [s]", "from [rad]", "to [rad]"};
+  for (std::size_t i = 0; i < s["masters"].size(); ++i) {
+    const std::string p = "/masters/" + std::to_string(i);
+    m.rows.push_back(
+        {text_cell(std::to_string(i + 1)), json_cell(s, kSummary, p + "/joint"),
+         text_cell(str(s["masters"][i], "direction")), json_cell(s, kSummary, p + "/from_t_s"),
+         json_cell(s, kSummary, p + "/to_t_s"), json_cell(s, kSummary, p + "/from_q_rad"),
+         json_cell(s, kSummary, p + "/to_q_rad")});
+  }
+  return m;
+}
 
+Section track_results(const json& s, const std::string& command) {
   Section results{"results", "Results", {}};
   results.items.push_back(metrics_table(s, command));
   results.items.push_back(per_joint_table(s, "joints", "Per joint", command));
-  if (s.contains("masters") && s["masters"].is_array()) {
-    Table m;
-    m.id = "masters";
-    m.title = "Position-domain masters";
-    m.caption =
-        "The master joint of each segment of the contour, its direction and where it "
-        "leads (PDC-PID; the slaves track their references at the master's measured "
-        "position).";
-    m.command = command;
-    m.csv = kSummary;
-    m.head = {"segment", "master joint", "direction", "from [s]",
-              "to [s]",  "from [rad]",   "to [rad]"};
-    for (std::size_t i = 0; i < s["masters"].size(); ++i) {
-      const std::string p = "/masters/" + std::to_string(i);
-      m.rows.push_back(
-          {text_cell(std::to_string(i + 1)), json_cell(s, kSummary, p + "/joint"),
-           text_cell(str(s["masters"][i], "direction")), json_cell(s, kSummary, p + "/from_t_s"),
-           json_cell(s, kSummary, p + "/to_t_s"), json_cell(s, kSummary, p + "/from_q_rad"),
-           json_cell(s, kSummary, p + "/to_q_rad")});
-    }
-    results.items.push_back(m);
-  }
-  page.sections.push_back(results);
+  if (s.contains("masters") && s["masters"].is_array())
+    results.items.push_back(masters_table(s, command));
+  return results;
+}
 
-  if (tuned) {
-    Section tuning{"tuning", "Tuning", {}};
-    const json& tu = s.at("tuning");
-    Table t;
-    t.id = "tuning-settings";
-    t.title = "Tuning run";
-    t.caption =
-        "The optimiser, its budget and its result; the hand gains' fitness is the "
-        "scenario's own gains on the same rollout.";
-    t.command = command;
-    t.csv = kSummary;
-    t.head = {"quantity", "value"};
-    t.rows.push_back({text_cell("algorithm"),
-                      text_cell(tu.value("algorithm", json::object()).value("name", "") + " (" +
-                                tu.value("algorithm", json::object()).value("variant", "") + ")")});
-    t.rows.push_back({text_cell("fitness"), text_cell(str(tu, "fitness"))});
+Table tuning_table(const json& s, const std::string& command) {
+  const json& tu = s.at("tuning");
+  Table t;
+  t.id = "tuning-settings";
+  t.title = "Tuning run";
+  t.caption =
+      "The optimiser, its budget and its result; the hand gains' fitness is the "
+      "scenario's own gains on the same rollout.";
+  t.command = command;
+  t.csv = kSummary;
+  t.head = {"quantity", "value"};
+  t.rows.push_back({text_cell("algorithm"),
+                    text_cell(tu.value("algorithm", json::object()).value("name", "") + " (" +
+                              tu.value("algorithm", json::object()).value("variant", "") + ")")});
+  t.rows.push_back({text_cell("fitness"), text_cell(str(tu, "fitness"))});
+  for (const auto& [label, p] : std::vector<std::pair<std::string, std::string>>{
+           {"population NP", "/tuning/algorithm/np"},
+           {"generations", "/tuning/algorithm/generations"},
+           {"crossover CR", "/tuning/algorithm/cr"},
+           {"scale factor F", "/tuning/algorithm/f"},
+           {"seed", "/tuning/seed"},
+           {"evaluations", "/tuning/evaluations"},
+           {"threads", "/tuning/threads"},
+           {"wall time [s]", "/tuning/elapsed_s"},
+           {"evaluations per second", "/tuning/evaluations_per_s"},
+           {"best fitness", "/tuning/best_fitness"},
+           {"hand gains' fitness", "/tuning/hand_gains/fitness"}})
+    t.rows.push_back({text_cell(label), json_cell(s, kSummary, p, 1, 6)});
+  return t;
+}
+
+Table gains_table(const json& s, const std::string& command) {
+  Table g;
+  g.id = "gains";
+  g.title = "Tuned gains against the hand gains and the bounds";
+  g.caption =
+      "The best gains found (the paper's Tables 4–5 show only diagonal entries), the "
+      "scenario's hand gains and the search box.";
+  g.command = command;
+  g.csv = kSummary;
+  g.head = {"gain", "joint 1", "joint 2", "joint 3", "joint 4", "joint 5", "joint 6"};
+  for (const char* k : {"kp", "kd", "ki"}) {
     for (const auto& [label, p] : std::vector<std::pair<std::string, std::string>>{
-             {"population NP", "/tuning/algorithm/np"},
-             {"generations", "/tuning/algorithm/generations"},
-             {"crossover CR", "/tuning/algorithm/cr"},
-             {"scale factor F", "/tuning/algorithm/f"},
-             {"seed", "/tuning/seed"},
-             {"evaluations", "/tuning/evaluations"},
-             {"threads", "/tuning/threads"},
-             {"wall time [s]", "/tuning/elapsed_s"},
-             {"evaluations per second", "/tuning/evaluations_per_s"},
-             {"best fitness", "/tuning/best_fitness"},
-             {"hand gains' fitness", "/tuning/hand_gains/fitness"}})
-      t.rows.push_back({text_cell(label), json_cell(s, kSummary, p, 1, 6)});
-    tuning.items.push_back(t);
-    Table g;
-    g.id = "gains";
-    g.title = "Tuned gains against the hand gains and the bounds";
-    g.caption =
-        "The best gains found (the paper's Tables 4–5 show only diagonal entries), the "
-        "scenario's hand gains and the search box.";
-    g.command = command;
-    g.csv = kSummary;
-    g.head = {"gain", "joint 1", "joint 2", "joint 3", "joint 4", "joint 5", "joint 6"};
-    for (const char* k : {"kp", "kd", "ki"}) {
-      for (const auto& [label, p] : std::vector<std::pair<std::string, std::string>>{
-               {std::string(k) + " tuned", "/gains/" + std::string(k) + "/"},
-               {std::string(k) + " hand", "/tuning/hand_gains/gains/" + std::string(k) + "/"},
-               {std::string(k) + " lower bound", "/tuning/bounds/lower/" + std::string(k) + "/"},
-               {std::string(k) + " upper bound", "/tuning/bounds/upper/" + std::string(k) + "/"}}) {
-        std::vector<Cell> r{text_cell(label)};
-        for (int j = 0; j < 6; ++j)
-          r.push_back(json_cell(s, kSummary, p + std::to_string(j), 1, 6));
-        g.rows.push_back(r);
-      }
+             {std::string(k) + " tuned", "/gains/" + std::string(k) + "/"},
+             {std::string(k) + " hand", "/tuning/hand_gains/gains/" + std::string(k) + "/"},
+             {std::string(k) + " lower bound", "/tuning/bounds/lower/" + std::string(k) + "/"},
+             {std::string(k) + " upper bound", "/tuning/bounds/upper/" + std::string(k) + "/"}}) {
+      std::vector<Cell> r{text_cell(label)};
+      for (int j = 0; j < 6; ++j) r.push_back(json_cell(s, kSummary, p + std::to_string(j), 1, 6));
+      g.rows.push_back(r);
     }
-    tuning.items.push_back(g);
-    tuning.items.push_back(convergence_figure(dir, command, true));
-    page.sections.push_back(tuning);
   }
+  return g;
+}
 
-  Section figs{"figures", "Figures", {}};
-  const auto t = col(log, "t_s");
+Section tuning_section(const fs::path& dir, const json& s, const std::string& command) {
+  Section tuning{"tuning", "Tuning", {}};
+  tuning.items.push_back(tuning_table(s, command));
+  tuning.items.push_back(gains_table(s, command));
+  tuning.items.push_back(convergence_figure(dir, command, true));
+  return tuning;
+}
+
+// the flange's path against the desired contour, and the distance between the two
+void add_contour_figures(Section& figs, const Csv& log, const std::vector<double>& t,
+                         const std::string& command) {
   {
     const auto idx = stride_indices(log.rows(), 1500);
     json desired =
@@ -357,6 +352,10 @@ Page track_page(const fs::path& dir, const json& s, bool tuned) {
     f.data = plotly({ec}, layout2d("t [s]", "e_c [µm]"));
     figs.items.push_back(f);
   }
+}
+
+// per joint: the angles against their references, the tracking errors and the torques
+void add_joint_figures(Section& figs, const Csv& log, const std::string& command) {
   {
     json traces = joint_traces(log, "q", "_rad", kDeg, "joint ");
     json ref = joint_traces(log, "qd", "_rad", kDeg, "reference ",
@@ -393,29 +392,41 @@ Page track_page(const fs::path& dir, const json& s, bool tuned) {
     f.data = plotly(joint_traces(log, "tau", "_Nm", 1, "joint "), layout2d("t [s]", "τ [N·m]"));
     figs.items.push_back(f);
   }
-  {
-    const RobotModel& robot = robot_model(str(sc, "robot", "ur5"));
-    json lines = json::array();
-    lines.push_back(replay_line("desired contour", "#555555", col(log, "xd_m"), col(log, "yd_m"),
-                                col(log, "zd_m")));
-    json runs = json::array();
-    runs.push_back(replay_run(robot, controller, palette(3), t, joint_rows(log)));
-    Figure f;
-    f.id = "replay";
-    f.title = "The arm along the contour (3D replay)";
-    f.caption =
-        "The arm's link capsules at the measured joint angles, from urtrace's forward "
-        "kinematics on the " +
-        robot.description +
-        " table; the coloured trail is the "
-        "flange, the grey line the desired contour. Press play, drag to rotate.";
-    f.command = command;
-    f.csv = "log.csv";
-    f.data = replay_figure(robot, runs, lines, json::array());
-    figs.items.push_back(f);
-  }
-  page.sections.push_back(figs);
+}
 
+Figure track_replay(const Csv& log, const std::vector<double>& t, const json& s,
+                    const std::string& command) {
+  const RobotModel& robot = robot_model(str(s.at("scenario"), "robot", "ur5"));
+  json lines = json::array();
+  lines.push_back(replay_line("desired contour", "#555555", col(log, "xd_m"), col(log, "yd_m"),
+                              col(log, "zd_m")));
+  json runs = json::array();
+  runs.push_back(replay_run(robot, str(s, "controller"), palette(3), t, joint_rows(log)));
+  Figure f;
+  f.id = "replay";
+  f.title = "The arm along the contour (3D replay)";
+  f.caption =
+      "The arm's link capsules at the measured joint angles, from urtrace's forward "
+      "kinematics on the " +
+      robot.description +
+      " table; the coloured trail is the "
+      "flange, the grey line the desired contour. Press play, drag to rotate.";
+  f.command = command;
+  f.csv = "log.csv";
+  f.data = replay_figure(robot, runs, lines, json::array());
+  return f;
+}
+
+Section track_figures(const Csv& log, const json& s, const std::string& command) {
+  Section figs{"figures", "Figures", {}};
+  const auto t = col(log, "t_s");
+  add_contour_figures(figs, log, t, command);
+  add_joint_figures(figs, log, command);
+  figs.items.push_back(track_replay(log, t, s, command));
+  return figs;
+}
+
+Section track_settings(const json& s, const std::string& command) {
   Section settings{"settings", "Settings", {}};
   Table st = settings_table(s.value("settings", json::object()), "/settings", "settings",
                             "Plant and controller settings",
@@ -428,64 +439,40 @@ Page track_page(const fs::path& dir, const json& s, bool tuned) {
                      "sample on one branch, timed by a quintic law.");
   ref.command = command;
   settings.items.push_back(ref);
-  page.sections.push_back(settings);
-  return page;
+  return settings;
 }
 
-Page plan_page(const fs::path& dir, const json& s) {
-  const std::string mode = str(s, "mode");
-  const json& sc = s.value("scenario", json::object());
+std::string plan_command(const fs::path& dir, const json& s, const json& sc,
+                         const std::string& mode) {
   std::string command = "urtrace plan " + scenario_arg(sc) + " --mode " + mode;
-  const bool tuned = s.contains("tuning");
-  if (tuned) {
-    const json& tu = s["tuning"];
-    const json& a = tu.value("algorithm", json::object());
-    command += " --tune --algorithm " + str(a, "name", "de") + " --np " +
-               std::to_string(a.value("np", 0)) + " --generations " +
-               std::to_string(a.value("generations", 0)) + " --seed " +
-               std::to_string(tu.value("seed", 0));
-  }
-  command += " --out " + dir_arg(dir) + " && urtrace report " + dir_arg(dir);
-  const Csv path = read_csv(dir / "path.csv", 1);
-  const json obstacles = obstacles_of(s);
+  if (s.contains("tuning")) command += " --tune" + algorithm_args(s["tuning"]);
+  return command + " --out " + dir_arg(dir) + " && urtrace report " + dir_arg(dir);
+}
 
-  Page page;
-  page.title = "plan: " + str(sc, "name") + ", " + mode + " mode";
-  page.lead.push_back("status " + status_html(str(s, "status")) +
-                      (s.contains("detail") ? " — " + html_escape(str(s, "detail")) : ""));
-  page.lead.push_back(html_escape(str(sc, "description")));
-  page.lead.push_back("fitness: " + html_escape(str(s, "fitness_definition")));
-
-  Section results{"results", "Results", {}};
-  Table t;
-  t.id = "plan-metrics";
-  t.title = "The path";
-  t.caption =
-      "Length, clearance (of the tool, or of the whole arm's capsules in whole-arm "
-      "mode) against the margin, final error, turning and the planner's effort.";
-  t.command = command;
-  t.csv = kSummary;
-  t.head = {"quantity", "value", "unit"};
-  std::vector<std::tuple<std::string, std::string, double, std::string>> rows = {
-      {"path length", "/path_length_m", 1, "m"},
-      {"smallest clearance", "/min_clearance_m", 1e3, "mm"},
-      {"margin", "/margin_m", 1e3, "mm"},
-      {"final error", "/final_error_m", 1e3, "mm"},
-      {"summed turning", "/turning_rad", 1, "rad"},
-      {"iterations", "/iterations", 1, ""},
-      {"escapes used", "/escapes_used", 1, ""},
-      {"planning time", "/planning_s", 1e3, "ms"},
-      {"fitness", "/fitness", 1, ""}};
+Table plan_metrics_table(const json& s, const std::string& mode, const std::string& command) {
+  QuantityRows rows = {{"path length", "/path_length_m", 1, "m"},
+                       {"smallest clearance", "/min_clearance_m", 1e3, "mm"},
+                       {"margin", "/margin_m", 1e3, "mm"},
+                       {"final error", "/final_error_m", 1e3, "mm"},
+                       {"summed turning", "/turning_rad", 1, "rad"},
+                       {"iterations", "/iterations", 1, ""},
+                       {"escapes used", "/escapes_used", 1, ""},
+                       {"planning time", "/planning_s", 1e3, "ms"},
+                       {"fitness", "/fitness", 1, ""}};
   if (mode == "contour") {
     rows.push_back({"largest deviation from the contour", "/deviation_max_m", 1e3, "mm"});
     rows.push_back({"mean deviation from the contour", "/deviation_mean_m", 1e3, "mm"});
     rows.push_back({"worst equilibrium residual", "/equilibrium_residual_max_m", 1, "m"});
     rows.push_back({"stations", "/stations", 1, ""});
   }
-  for (const auto& [label, pointer, scale, unit] : rows)
-    t.rows.push_back({text_cell(label), json_cell(s, kSummary, pointer, scale), text_cell(unit)});
-  results.items.push_back(t);
+  return quantity_table(s, "plan-metrics", "The path",
+                        "Length, clearance (of the tool, or of the whole arm's capsules in "
+                        "whole-arm mode) against the margin, final error, turning and the "
+                        "planner's effort.",
+                        command, rows);
+}
 
+Table field_table(const json& s, const std::string& command) {
   Table f;
   f.id = "field";
   f.title = "Field intensities";
@@ -507,196 +494,292 @@ Page plan_page(const fs::path& dir, const json& s) {
                       std::string(kSummary) + "#/field/" + k + " / " + kSummary + "#/field/k_a");
       f.rows.push_back({text_cell(std::string(k) + " : k_a"), c});
     }
-  results.items.push_back(f);
-  if (tuned) {
+  return f;
+}
+
+Section plan_results(const json& s, const std::string& mode, const std::string& command) {
+  Section results{"results", "Results", {}};
+  results.items.push_back(plan_metrics_table(s, mode, command));
+  results.items.push_back(field_table(s, command));
+  if (s.contains("tuning")) {
     Table tt = settings_table(s["tuning"], "/tuning", "tuning", "Tuning run",
                               "The optimiser that chose the intensities, its budget and the "
                               "fitness of the tuned and the default intensities.");
     tt.command = command;
     results.items.push_back(tt);
   }
-  page.sections.push_back(results);
+  return results;
+}
 
+// point mode: the path in the scene's plane, obstacles as circles
+Figure plane_path_figure(const json& s, const std::vector<double>& x, const std::vector<double>& y,
+                         const json& obstacles, const std::string& command) {
+  json line = line_trace("path", x, y, 1, 100000);
+  line["line"] = {{"color", palette(0)}, {"width", 2}};
+  json ends = {{"type", "scatter"},
+               {"mode", "markers+text"},
+               {"name", "start, goal"},
+               {"x", {s["start_m"][0], s["goal_m"][0]}},
+               {"y", {s["start_m"][1], s["goal_m"][1]}},
+               {"text", {"start", "goal"}},
+               {"textposition", "top center"},
+               {"marker", {{"size", 10}, {"color", "#222222"}}}};
+  json layout = layout2d("x [m]", "y [m]");
+  layout["yaxis"]["scaleanchor"] = "x";
+  json shapes = json::array();
+  for (const auto& o : obstacles)
+    if (o.value("type", "") == "sphere") {
+      const double cx = o["center_m"][0], cy = o["center_m"][1], r = o["radius_m"];
+      shapes.push_back({{"type", "circle"},
+                        {"x0", cx - r},
+                        {"x1", cx + r},
+                        {"y0", cy - r},
+                        {"y1", cy + r},
+                        {"fillcolor", "rgba(208,64,64,0.45)"},
+                        {"line", {{"color", "#d04040"}}}});
+    }
+  layout["shapes"] = shapes;
+  Figure p;
+  p.id = "path";
+  p.title = "The APF path and the obstacles";
+  p.caption =
+      "The tool's path from start to goal in the plane of the scene, obstacles in red "
+      "(the paper's Fig. 12).";
+  p.command = command;
+  p.csv = "path.csv";
+  p.data = plotly({line, ends}, layout);
+  return p;
+}
+
+Figure potential_figure(const fs::path& dir, const std::string& command) {
+  const Csv pot = read_csv(dir / "potential.csv");
+  const auto px = col(pot, "x_m"), py = col(pot, "y_m"), pu = col(pot, "potential");
+  // pivot the long-form grid into rows of constant y
+  std::vector<double> xs, ys;
+  for (double v : px)
+    if (xs.empty() || v > xs.back() + 1e-12) xs.push_back(v);
+  const std::size_t nx = xs.size(), ny = nx ? pot.rows() / nx : 0;
+  for (std::size_t j = 0; j < ny; ++j) ys.push_back(py[j]);
+  json zrows = json::array();
+  for (std::size_t j = 0; j < ny; ++j) {
+    json r = json::array();
+    for (std::size_t i = 0; i < nx; ++i) {
+      const double u = pu[i * ny + j];
+      r.push_back(std::isfinite(u) && u > 0 ? json(round6(std::log10(u))) : json());
+    }
+    zrows.push_back(r);
+  }
+  json xj = json::array(), yj = json::array();
+  for (double v : xs) xj.push_back(round6(v));
+  for (double v : ys) yj.push_back(round6(v));
+  json surf = {{"type", "surface"},
+               {"name", "log10 U"},
+               {"x", xj},
+               {"y", yj},
+               {"z", zrows},
+               {"colorscale", "Viridis"},
+               {"colorbar", {{"title", {{"text", "log10 U"}}}}}};
+  json l = layout3d();
+  l["scene"]["aspectmode"] = "manual";
+  l["scene"]["aspectratio"] = {{"x", 1}, {"y", 1}, {"z", 0.6}};
+  l["scene"]["zaxis"]["title"]["text"] = "log10 U";
+  Figure u;
+  u.id = "potential";
+  u.title = "The potential surface (3D)";
+  u.caption =
+      "The field's potential U on a grid in the scene's plane, as log10 U (the "
+      "repulsive terms grow without bound at the obstacles; cells inside an obstacle "
+      "are left out) — the paper's Fig. 13.";
+  u.command = command;
+  u.csv = "potential.csv";
+  u.data = plotly({surf}, l);
+  return u;
+}
+
+// contour and whole-arm modes: the path in space, the bent contour's original dashed
+Figure path3d_figure(const json& s, const std::string& mode, const Csv& path,
+                     const std::vector<double>& x, const std::vector<double>& y,
+                     const std::vector<double>& z, const json& obstacles,
+                     const std::string& command) {
+  json traces = json::array();
+  json p3 = line3d_trace(mode == "contour" ? "bent contour" : "tool path", x, y, z,
+                         stride_indices(path.rows(), 2000));
+  p3["line"] = {{"color", palette(0)}, {"width", 4}};
+  traces.push_back(p3);
+  // the contour the plan bends, from its scenario (when it can still be read)
+  if (mode == "contour") {
+    const json& sc = s.value("scenario", json::object());
+    try {
+      const Scenario original = load_scenario(
+          str(sc, "source", "built-in") == "built-in" ? str(sc, "name") : str(sc, "source"));
+      if (original.has_contour) {
+        const Contour c = original.contour.build();
+        std::vector<double> cx, cy, cz;
+        for (int i = 0; i <= 600; ++i) {
+          const Vec3 p = c.point_at(c.length_m() * i / 600);
+          cx.push_back(p.x()), cy.push_back(p.y()), cz.push_back(p.z());
+        }
+        json ct = line3d_trace("original contour", cx, cy, cz, stride_indices(cx.size(), 601));
+        ct["line"] = {{"color", "#888888"}, {"width", 3}, {"dash", "dash"}};
+        traces.push_back(ct);
+      }
+    } catch (const Error&) {
+      // the scenario file moved or changed: the bent contour alone is drawn
+    }
+  }
+  for (auto& o : obstacle_traces(obstacles)) traces.push_back(o);
+  Figure p;
+  p.id = "path";
+  p.title = mode == "contour" ? "The bent contour and the obstacles (3D)"
+                              : "The tool's path and the obstacles (3D)";
+  p.caption = mode == "contour"
+                  ? "The contour bent by the contour-following field around the obstacles "
+                    "(PDC-APF), the original contour dashed, obstacles in red."
+                  : "The flange's path of the whole-arm plan, obstacles in red.";
+  p.command = command;
+  p.csv = "path.csv";
+  p.data = plotly(traces, layout3d());
+  return p;
+}
+
+Figure clearance_figure(const json& s, const std::string& mode, const std::vector<double>& sv,
+                        const std::vector<double>& clear, const std::string& command) {
+  json c = line_trace("clearance", sv, clear, 1e3);
+  json margin = {{"type", "scatter"},
+                 {"mode", "lines"},
+                 {"name", "margin"},
+                 {"x", {sv.empty() ? 0.0 : sv.front(), sv.empty() ? 0.0 : sv.back()}},
+                 {"y", {s.value("margin_m", 0.0) * 1e3, s.value("margin_m", 0.0) * 1e3}},
+                 {"line", {{"dash", "dash"}, {"color", "#d04040"}}}};
+  Figure p;
+  p.id = "clearance";
+  p.title = "Clearance along the path";
+  p.caption = mode == "whole-arm"
+                  ? "The whole arm's smallest distance from any obstacle along the path, in mm, "
+                    "against the margin (dashed)."
+                  : "The tool's distance from the nearest obstacle surface along the path, in "
+                    "mm, against the margin (dashed).";
+  p.command = command;
+  p.csv = "path.csv";
+  p.data = plotly({c, margin}, layout2d("path length s [m]", "clearance [mm]"));
+  return p;
+}
+
+// whole-arm mode: the planned joint angles, and the arm replayed through them
+void add_whole_arm_figures(Section& figs, const Csv& path, const std::vector<double>& sv,
+                           const json& obstacles, const std::string& command) {
+  const RobotModel& robot = robot_model("ur5");
+  const auto q = joint_rows(path);
+  const std::vector<double> clock = replay_clock(q.size());
+  json traces = json::array();
+  for (int j = 0; j < 6; ++j) {
+    std::vector<double> qj(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i) qj[i] = q[i][j] * kDeg;
+    json tr = line_trace("joint " + std::to_string(j + 1), sv, qj);
+    tr["line"] = {{"color", palette(j)}};
+    traces.push_back(tr);
+  }
+  Figure ja;
+  ja.id = "joint-path";
+  ja.title = "Joint angles along the path";
+  ja.caption = "The planned joint angles, in degrees, against the tool's path length.";
+  ja.command = command;
+  ja.csv = "path.csv";
+  ja.data = plotly(traces, layout2d("path length s [m]", "q [deg]"));
+  figs.items.push_back(ja);
+  json runs = json::array();
+  runs.push_back(replay_run(robot, "whole-arm plan", palette(3), clock, q, 30));
+  Figure r;
+  r.id = "replay";
+  r.title = "The arm along the planned path (3D replay)";
+  r.caption =
+      "The arm's link capsules (forward kinematics on the UR5 table) at every planned "
+      "configuration, replayed over 5 s; obstacles in red. Press play, drag to rotate.";
+  r.command = command;
+  r.csv = "path.csv";
+  r.data = replay_figure(robot, runs, json::array(), obstacles);
+  figs.items.push_back(r);
+}
+
+Section plan_figures(const fs::path& dir, const json& s, const std::string& mode, const Csv& path,
+                     const std::string& command) {
+  const json obstacles = obstacles_of(s);
   Section figs{"figures", "Figures", {}};
   const auto x = col(path, "x_m"), y = col(path, "y_m"), z = col(path, "z_m"), sv = col(path, "s"),
              clear = col(path, "clearance_m");
   if (mode == "point") {
-    json line = line_trace("path", x, y, 1, 100000);
-    line["line"] = {{"color", palette(0)}, {"width", 2}};
-    json ends = {{"type", "scatter"},
-                 {"mode", "markers+text"},
-                 {"name", "start, goal"},
-                 {"x", {s["start_m"][0], s["goal_m"][0]}},
-                 {"y", {s["start_m"][1], s["goal_m"][1]}},
-                 {"text", {"start", "goal"}},
-                 {"textposition", "top center"},
-                 {"marker", {{"size", 10}, {"color", "#222222"}}}};
-    json layout = layout2d("x [m]", "y [m]");
-    layout["yaxis"]["scaleanchor"] = "x";
-    json shapes = json::array();
-    for (const auto& o : obstacles)
-      if (o.value("type", "") == "sphere") {
-        const double cx = o["center_m"][0], cy = o["center_m"][1], r = o["radius_m"];
-        shapes.push_back({{"type", "circle"},
-                          {"x0", cx - r},
-                          {"x1", cx + r},
-                          {"y0", cy - r},
-                          {"y1", cy + r},
-                          {"fillcolor", "rgba(208,64,64,0.45)"},
-                          {"line", {{"color", "#d04040"}}}});
-      }
-    layout["shapes"] = shapes;
-    Figure p;
-    p.id = "path";
-    p.title = "The APF path and the obstacles";
-    p.caption =
-        "The tool's path from start to goal in the plane of the scene, obstacles in red "
-        "(the paper's Fig. 12).";
-    p.command = command;
-    p.csv = "path.csv";
-    p.data = plotly({line, ends}, layout);
-    figs.items.push_back(p);
-    if (fs::exists(dir / "potential.csv")) {
-      const Csv pot = read_csv(dir / "potential.csv");
-      const auto px = col(pot, "x_m"), py = col(pot, "y_m"), pu = col(pot, "potential");
-      // pivot the long-form grid into rows of constant y
-      std::vector<double> xs, ys;
-      for (double v : px)
-        if (xs.empty() || v > xs.back() + 1e-12) xs.push_back(v);
-      const std::size_t nx = xs.size(), ny = nx ? pot.rows() / nx : 0;
-      for (std::size_t j = 0; j < ny; ++j) ys.push_back(py[j]);
-      json zrows = json::array();
-      for (std::size_t j = 0; j < ny; ++j) {
-        json r = json::array();
-        for (std::size_t i = 0; i < nx; ++i) {
-          const double u = pu[i * ny + j];
-          r.push_back(std::isfinite(u) && u > 0 ? json(round6(std::log10(u))) : json());
-        }
-        zrows.push_back(r);
-      }
-      json xj = json::array(), yj = json::array();
-      for (double v : xs) xj.push_back(round6(v));
-      for (double v : ys) yj.push_back(round6(v));
-      json surf = {{"type", "surface"},
-                   {"name", "log10 U"},
-                   {"x", xj},
-                   {"y", yj},
-                   {"z", zrows},
-                   {"colorscale", "Viridis"},
-                   {"colorbar", {{"title", {{"text", "log10 U"}}}}}};
-      json l = layout3d();
-      l["scene"]["aspectmode"] = "manual";
-      l["scene"]["aspectratio"] = {{"x", 1}, {"y", 1}, {"z", 0.6}};
-      l["scene"]["zaxis"]["title"]["text"] = "log10 U";
-      Figure u;
-      u.id = "potential";
-      u.title = "The potential surface (3D)";
-      u.caption =
-          "The field's potential U on a grid in the scene's plane, as log10 U (the "
-          "repulsive terms grow without bound at the obstacles; cells inside an obstacle "
-          "are left out) — the paper's Fig. 13.";
-      u.command = command;
-      u.csv = "potential.csv";
-      u.data = plotly({surf}, l);
-      figs.items.push_back(u);
-    }
+    figs.items.push_back(plane_path_figure(s, x, y, obstacles, command));
+    if (fs::exists(dir / "potential.csv")) figs.items.push_back(potential_figure(dir, command));
   } else {
-    json traces = json::array();
-    json p3 = line3d_trace(mode == "contour" ? "bent contour" : "tool path", x, y, z,
-                           stride_indices(path.rows(), 2000));
-    p3["line"] = {{"color", palette(0)}, {"width", 4}};
-    traces.push_back(p3);
-    // the contour the plan bends, from its scenario (when it can still be read)
-    if (mode == "contour") {
-      try {
-        const Scenario original = load_scenario(
-            str(sc, "source", "built-in") == "built-in" ? str(sc, "name") : str(sc, "source"));
-        if (original.has_contour) {
-          const Contour c = original.contour.build();
-          std::vector<double> cx, cy, cz;
-          for (int i = 0; i <= 600; ++i) {
-            const Vec3 p = c.point_at(c.length_m() * i / 600);
-            cx.push_back(p.x()), cy.push_back(p.y()), cz.push_back(p.z());
-          }
-          json ct = line3d_trace("original contour", cx, cy, cz, stride_indices(cx.size(), 601));
-          ct["line"] = {{"color", "#888888"}, {"width", 3}, {"dash", "dash"}};
-          traces.push_back(ct);
-        }
-      } catch (const Error&) {
-        // the scenario file moved or changed: the bent contour alone is drawn
-      }
-    }
-    for (auto& o : obstacle_traces(obstacles)) traces.push_back(o);
-    Figure p;
-    p.id = "path";
-    p.title = mode == "contour" ? "The bent contour and the obstacles (3D)"
-                                : "The tool's path and the obstacles (3D)";
-    p.caption = mode == "contour"
-                    ? "The contour bent by the contour-following field around the obstacles "
-                      "(PDC-APF), the original contour dashed, obstacles in red."
-                    : "The flange's path of the whole-arm plan, obstacles in red.";
-    p.command = command;
-    p.csv = "path.csv";
-    p.data = plotly(traces, layout3d());
-    figs.items.push_back(p);
+    figs.items.push_back(path3d_figure(s, mode, path, x, y, z, obstacles, command));
   }
-  {
-    json c = line_trace("clearance", sv, clear, 1e3);
-    json margin = {{"type", "scatter"},
-                   {"mode", "lines"},
-                   {"name", "margin"},
-                   {"x", {sv.empty() ? 0.0 : sv.front(), sv.empty() ? 0.0 : sv.back()}},
-                   {"y", {s.value("margin_m", 0.0) * 1e3, s.value("margin_m", 0.0) * 1e3}},
-                   {"line", {{"dash", "dash"}, {"color", "#d04040"}}}};
-    Figure p;
-    p.id = "clearance";
-    p.title = "Clearance along the path";
-    p.caption = mode == "whole-arm"
-                    ? "The whole arm's smallest distance from any obstacle along the path, in mm, "
-                      "against the margin (dashed)."
-                    : "The tool's distance from the nearest obstacle surface along the path, in "
-                      "mm, against the margin (dashed).";
-    p.command = command;
-    p.csv = "path.csv";
-    p.data = plotly({c, margin}, layout2d("path length s [m]", "clearance [mm]"));
-    figs.items.push_back(p);
-  }
-  if (mode == "whole-arm") {
-    const RobotModel& robot = robot_model("ur5");
-    const auto q = joint_rows(path);
-    const std::vector<double> clock = replay_clock(q.size());
-    json traces = json::array();
-    for (int j = 0; j < 6; ++j) {
-      std::vector<double> qj(q.size());
-      for (std::size_t i = 0; i < q.size(); ++i) qj[i] = q[i][j] * kDeg;
-      json tr = line_trace("joint " + std::to_string(j + 1), sv, qj);
-      tr["line"] = {{"color", palette(j)}};
-      traces.push_back(tr);
-    }
-    Figure ja;
-    ja.id = "joint-path";
-    ja.title = "Joint angles along the path";
-    ja.caption = "The planned joint angles, in degrees, against the tool's path length.";
-    ja.command = command;
-    ja.csv = "path.csv";
-    ja.data = plotly(traces, layout2d("path length s [m]", "q [deg]"));
-    figs.items.push_back(ja);
-    json runs = json::array();
-    runs.push_back(replay_run(robot, "whole-arm plan", palette(3), clock, q, 30));
-    Figure r;
-    r.id = "replay";
-    r.title = "The arm along the planned path (3D replay)";
-    r.caption =
-        "The arm's link capsules (forward kinematics on the UR5 table) at every planned "
-        "configuration, replayed over 5 s; obstacles in red. Press play, drag to rotate.";
-    r.command = command;
-    r.csv = "path.csv";
-    r.data = replay_figure(robot, runs, json::array(), obstacles);
-    figs.items.push_back(r);
-  }
+  figs.items.push_back(clearance_figure(s, mode, sv, clear, command));
+  if (mode == "whole-arm") add_whole_arm_figures(figs, path, sv, obstacles, command);
   if (fs::exists(dir / "history.csv"))
     figs.items.push_back(convergence_figure(dir, command, false));
-  page.sections.push_back(figs);
+  return figs;
+}
+
+}  // namespace
+
+std::string shell_word(const std::string& w) {
+  if (!w.empty() && w.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                        "0123456789-_./,=:+") == std::string::npos)
+    return w;
+  std::string out = "'";
+  for (char ch : w) out += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return out + "'";
+}
+
+json read_json(const fs::path& path) {
+  return read_json_file(path.string());
+}
+
+std::vector<Joints> joint_rows(const Csv& csv) {
+  std::vector<std::vector<double>> cols;
+  for (int j = 1; j <= 6; ++j) cols.push_back(csv.numbers("q" + std::to_string(j) + "_rad"));
+  std::vector<Joints> q(csv.rows());
+  for (std::size_t i = 0; i < q.size(); ++i)
+    for (int j = 0; j < 6; ++j) q[i][j] = cols[std::size_t(j)][i];
+  return q;
+}
+
+Page track_page(const fs::path& dir, const json& s, bool tuned) {
+  const Csv log = read_csv(dir / "log.csv", 2);
+  const json& sc = s.at("scenario");
+  const std::string command = track_command(dir, s, tuned);
+
+  Page page;
+  page.title = std::string(tuned ? "tune" : "track") + ": " + str(sc, "name") + ", " +
+               controller_label(str(s, "controller"));
+  page.lead.push_back(status_line(s));
+  page.lead.push_back(html_escape(str(sc, "description")));
+  page.lead.push_back("robot " + html_escape(str(sc, "robot")) + ", contour " +
+                      html_escape(sc.value("contour", json::object()).value("type", "")) + " of " +
+                      format_sig(sc.value("contour_length_m", NAN), 4) +
+                      " m, gains: " + html_escape(str(s, "gains_source")) + "; urtrace " +
+                      html_escape(str(s, "urtrace_version")) + ", MuJoCo " +
+                      html_escape(s.value("mujoco_version", json()).dump()));
+  page.sections.push_back(track_results(s, command));
+  if (tuned) page.sections.push_back(tuning_section(dir, s, command));
+  page.sections.push_back(track_figures(log, s, command));
+  page.sections.push_back(track_settings(s, command));
+  return page;
+}
+
+Page plan_page(const fs::path& dir, const json& s) {
+  const std::string mode = str(s, "mode");
+  const json& sc = s.value("scenario", json::object());
+  const std::string command = plan_command(dir, s, sc, mode);
+  const Csv path = read_csv(dir / "path.csv", 1);
+
+  Page page;
+  page.title = "plan: " + str(sc, "name") + ", " + mode + " mode";
+  page.lead.push_back(status_line(s));
+  page.lead.push_back(html_escape(str(sc, "description")));
+  page.lead.push_back("fitness: " + html_escape(str(s, "fitness_definition")));
+  page.sections.push_back(plan_results(s, mode, command));
+  page.sections.push_back(plan_figures(dir, s, mode, path, command));
   return page;
 }
 

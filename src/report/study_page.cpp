@@ -378,7 +378,7 @@ Figure csv_figure(const fs::path& dir, const json& entry, const std::string& whe
   return f;
 }
 
-Table claims_table(const json& claims) {
+Table claims_table(const json& claims, const std::string& csv) {
   Table t;
   t.id = "claims";
   t.title = "The paper's claims, tested";
@@ -410,83 +410,71 @@ Table claims_table(const json& claims) {
                       p_cell("n"), p_cell("p"), p_cell("p_holm"), text_cell(ci_text),
                       text_cell(verdict, css), text_cell(opt_string(c, "reason"))});
   }
+  if (!csv.empty()) t.csv = csv;
   return t;
 }
 
-}  // namespace
-
-Page study_page(const fs::path& dir, const json& study) {
-  Page page;
-  const json settings = study.value("settings", json::object());
-  const json env = study.value("environment", json::object());
-  const json timing = study.value("timing", json::object());
-  page.title = "urtrace paper study";
-  page.lead.push_back(
-      "Integration of DE with PDC-APF for contour path planning of a UR5 (Appl. Sci. 2021, 11, "
-      "6532), reproduced and tested by urtrace " +
-      html_escape(opt_string(study, "urtrace_version")) + ".");
-  page.lead.push_back(html_escape(std::to_string(settings.value("seeds", 0)) + " seeds per cell" +
-                                  (settings.value("quick", false) ? ", --quick budgets" : "") +
-                                  "; machine " + opt_string(env, "machine") + ", " +
-                                  std::to_string(env.value("cores", 0)) + " cores"));
-
-  Section overview{"overview", "Settings, machine and run time", {}};
-  {
-    Table t;
-    t.id = "timing";
-    t.title = "Run time against its floor";
-    t.caption =
-        "The study's wall time against its floor: its own rollout count × the bare "
-        "mj_step time ÷ cores, measured in the same run.";
-    t.csv = kStudy;
-    t.head = {"quantity", "value"};
-    for (const auto& [key, value] : timing.items()) {
-      if (value.is_number())
-        t.rows.push_back(
-            {text_cell(key), number_cell(value.get<double>(), 1, 5,
-                                         std::string(kStudy) + "#/timing/" + pointer_token(key))});
-      else
-        t.rows.push_back({text_cell(key), text_cell(text_of(value))});
-    }
-    overview.items.push_back(t);
-    Table e;
-    e.id = "environment";
-    e.title = "Software and machine";
-    e.caption = "The versions and the machine the study ran on.";
-    e.csv = kStudy;
-    e.head = {"item", "value"};
-    for (const auto& [key, value] : env.items()) {
-      if (value.is_number())
-        e.rows.push_back({text_cell(key), number_cell(value.get<double>(), 1, 6,
-                                                      std::string(kStudy) + "#/environment/" +
-                                                          pointer_token(key))});
-      else
-        e.rows.push_back({text_cell(key), text_cell(text_of(value))});
-    }
-    overview.items.push_back(e);
-    Table s;
-    s.id = "study-settings";
-    s.title = "Settings and budgets";
-    s.caption = "Seeds per compared cell and the budgets every part used.";
-    s.csv = kStudy;
-    s.head = {"setting", "value"};
-    for (const auto& [key, value] : settings.items()) {
-      if (value.is_object()) {
-        for (const auto& [k2, v2] : value.items())
-          s.rows.push_back({text_cell(key + "." + k2), text_cell(text_of(v2))});
-      } else {
-        s.rows.push_back({text_cell(key), text_cell(text_of(value))});
-      }
-    }
-    overview.items.push_back(s);
+// the rows of a flat object: numbers as cells traced to `pointer` in study.json, the rest as text
+std::vector<std::vector<Cell>> object_rows(const json& obj, const std::string& pointer,
+                                           int digits) {
+  std::vector<std::vector<Cell>> rows;
+  for (const auto& [key, value] : obj.items()) {
+    if (value.is_number())
+      rows.push_back({text_cell(key),
+                      number_cell(value.get<double>(), 1, digits,
+                                  std::string(kStudy) + "#" + pointer + "/" + pointer_token(key))});
+    else
+      rows.push_back({text_cell(key), text_cell(text_of(value))});
   }
-  page.sections.push_back(overview);
+  return rows;
+}
 
-  const auto parts = part_dirs(study);
+Section overview_section(const json& study) {
+  const json settings = study.value("settings", json::object());
+  Section overview{"overview", "Settings, machine and run time", {}};
+  Table t;
+  t.id = "timing";
+  t.title = "Run time against its floor";
+  t.caption =
+      "The study's wall time against its floor: its own rollout count × the bare "
+      "mj_step time ÷ cores, measured in the same run.";
+  t.csv = kStudy;
+  t.head = {"quantity", "value"};
+  t.rows = object_rows(study.value("timing", json::object()), "/timing", 5);
+  overview.items.push_back(t);
+  Table e;
+  e.id = "environment";
+  e.title = "Software and machine";
+  e.caption = "The versions and the machine the study ran on.";
+  e.csv = kStudy;
+  e.head = {"item", "value"};
+  e.rows = object_rows(study.value("environment", json::object()), "/environment", 6);
+  overview.items.push_back(e);
+  Table s;
+  s.id = "study-settings";
+  s.title = "Settings and budgets";
+  s.caption = "Seeds per compared cell and the budgets every part used.";
+  s.csv = kStudy;
+  s.head = {"setting", "value"};
+  for (const auto& [key, value] : settings.items()) {
+    if (value.is_object()) {
+      for (const auto& [k2, v2] : value.items())
+        s.rows.push_back({text_cell(key + "." + k2), text_cell(text_of(v2))});
+    } else {
+      s.rows.push_back({text_cell(key), text_cell(text_of(value))});
+    }
+  }
+  overview.items.push_back(s);
+  return overview;
+}
+
+// the study's CSV tables; the claims, deviations and parts come from study.json itself (their own
+// tables), so only their CSVs' links are kept, in `own_csv`
+Section tables_section(const fs::path& dir, const json& study,
+                       const std::map<std::string, std::string>& parts,
+                       std::map<std::string, std::string>& own_csv) {
   Section tables{"tables", "Tables", {}};
   const json table_list = study.value("tables", json::array());
-  // the claims, deviations and parts come from study.json itself (below), with their CSVs' links
-  std::map<std::string, std::string> own_csv;
   for (std::size_t i = 0; i < table_list.size(); ++i) {
     const std::string id = table_list[i].value("id", std::to_string(i));
     if (id == "claims" || id == "deviations" || id == "parts") {
@@ -495,8 +483,11 @@ Page study_page(const fs::path& dir, const json& study) {
     }
     tables.items.push_back(csv_table(dir, table_list[i], "tables[" + id + "]", parts));
   }
-  page.sections.push_back(tables);
+  return tables;
+}
 
+Section figures_section(const fs::path& dir, const json& study,
+                        const std::map<std::string, std::string>& parts) {
   Section figures{"figures", "Figures", {}};
   const json figure_list = study.value("figures", json::array());
   for (std::size_t i = 0; i < figure_list.size(); ++i) {
@@ -519,54 +510,77 @@ Page study_page(const fs::path& dir, const json& study) {
       figures.items.push_back(csv_table(dir, as_table, where, parts));
     }
   }
-  page.sections.push_back(figures);
+  return figures;
+}
 
+Table deviations_table(const json& study, const std::string& csv) {
+  Table t;
+  t.id = "deviations-table";
+  t.title = "Where urtrace departs from the paper, and why";
+  t.caption = "Each departure, what the paper says, what urtrace does and the consequence.";
+  t.csv = kStudy;
+  t.head = {"topic", "paper", "urtrace", "consequence"};
+  for (const auto& d : study.value("deviations", json::array()))
+    t.rows.push_back({text_cell(opt_string(d, "topic")), text_cell(opt_string(d, "paper")),
+                      text_cell(opt_string(d, "urtrace")),
+                      text_cell(opt_string(d, "consequence"))});
+  if (!csv.empty()) t.csv = csv;
+  return t;
+}
+
+Table parts_table(const json& study, const std::string& csv) {
+  Table t;
+  t.id = "parts-table";
+  t.title = "The study's runs";
+  t.caption =
+      "Every part's run directory (each one what track, tune, plan or step writes; "
+      "`urtrace report` on it draws its own page), the command and its wall time.";
+  t.csv = kStudy;
+  t.head = {"part", "kind", "directory", "command", "wall time [s]"};
+  const json list = study.value("parts", json::array());
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const json& p = list[i];
+    Cell seconds = text_cell("—");
+    if (p.contains("seconds") && p["seconds"].is_number())
+      seconds = number_cell(p["seconds"].get<double>(), 1, 4,
+                            std::string(kStudy) + "#/parts/" + std::to_string(i) + "/seconds");
+    t.rows.push_back({text_cell(opt_string(p, "name")), text_cell(opt_string(p, "kind")),
+                      text_cell(opt_string(p, "dir")), text_cell(opt_string(p, "command")),
+                      seconds});
+  }
+  if (!csv.empty()) t.csv = csv;
+  return t;
+}
+
+}  // namespace
+
+Page study_page(const fs::path& dir, const json& study) {
+  Page page;
+  const json settings = study.value("settings", json::object());
+  const json env = study.value("environment", json::object());
+  page.title = "urtrace paper study";
+  page.lead.push_back(
+      "Integration of DE with PDC-APF for contour path planning of a UR5 (Appl. Sci. 2021, 11, "
+      "6532), reproduced and tested by urtrace " +
+      html_escape(opt_string(study, "urtrace_version")) + ".");
+  page.lead.push_back(html_escape(std::to_string(settings.value("seeds", 0)) + " seeds per cell" +
+                                  (settings.value("quick", false) ? ", --quick budgets" : "") +
+                                  "; machine " + opt_string(env, "machine") + ", " +
+                                  std::to_string(env.value("cores", 0)) + " cores"));
+
+  page.sections.push_back(overview_section(study));
+  const auto parts = part_dirs(study);
+  std::map<std::string, std::string> own_csv;
+  page.sections.push_back(tables_section(dir, study, parts, own_csv));
+  page.sections.push_back(figures_section(dir, study, parts));
   Section claims{"claims", "Claims", {}};
-  claims.items.push_back(claims_table(study.value("claims", json::array())));
-  if (!own_csv["claims"].empty()) std::get<Table>(claims.items.back()).csv = own_csv["claims"];
+  claims.items.push_back(claims_table(study.value("claims", json::array()), own_csv["claims"]));
   page.sections.push_back(claims);
-
   Section deviations{"deviations", "Deviations from the paper", {}};
-  {
-    Table t;
-    t.id = "deviations-table";
-    t.title = "Where urtrace departs from the paper, and why";
-    t.caption = "Each departure, what the paper says, what urtrace does and the consequence.";
-    t.csv = kStudy;
-    t.head = {"topic", "paper", "urtrace", "consequence"};
-    for (const auto& d : study.value("deviations", json::array()))
-      t.rows.push_back({text_cell(opt_string(d, "topic")), text_cell(opt_string(d, "paper")),
-                        text_cell(opt_string(d, "urtrace")),
-                        text_cell(opt_string(d, "consequence"))});
-    if (!own_csv["deviations"].empty()) t.csv = own_csv["deviations"];
-    deviations.items.push_back(t);
-  }
+  deviations.items.push_back(deviations_table(study, own_csv["deviations"]));
   page.sections.push_back(deviations);
-
   Section runs{"parts", "Parts: every run of the study", {}};
-  {
-    Table t;
-    t.id = "parts-table";
-    t.title = "The study's runs";
-    t.caption =
-        "Every part's run directory (each one what track, tune, plan or step writes; "
-        "`urtrace report` on it draws its own page), the command and its wall time.";
-    t.csv = kStudy;
-    t.head = {"part", "kind", "directory", "command", "wall time [s]"};
-    const json list = study.value("parts", json::array());
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      const json& p = list[i];
-      Cell seconds = text_cell("—");
-      if (p.contains("seconds") && p["seconds"].is_number())
-        seconds = number_cell(p["seconds"].get<double>(), 1, 4,
-                              std::string(kStudy) + "#/parts/" + std::to_string(i) + "/seconds");
-      t.rows.push_back({text_cell(opt_string(p, "name")), text_cell(opt_string(p, "kind")),
-                        text_cell(opt_string(p, "dir")), text_cell(opt_string(p, "command")),
-                        seconds});
-    }
-    if (!own_csv["parts"].empty()) t.csv = own_csv["parts"];
-    runs.items.push_back(t);
-  }
+  runs.items.push_back(parts_table(study, own_csv["parts"]));
   page.sections.push_back(runs);
   return page;
 }

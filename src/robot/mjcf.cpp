@@ -6,6 +6,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
 
 namespace urtrace {
 namespace {
@@ -161,6 +162,12 @@ MjDataPtr make_data(const mjModel& model) {
   mjData* d = mj_makeData(&model);
   if (!d) throw Error(ErrorKind::Internal, "MuJoCo could not allocate mjData");
   return MjDataPtr(d);
+}
+
+void to_json(nlohmann::json& j, const PlantOptions& o) {
+  j = {{"timestep_s", o.timestep_s},       {"integrator", to_string(o.integrator)},
+       {"armature_kgm2", o.armature_kgm2}, {"damping_Nms", o.damping_Nms},
+       {"contacts", o.contacts},           {"gravity", o.gravity}};
 }
 
 }  // namespace urtrace

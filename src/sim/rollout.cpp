@@ -7,6 +7,7 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
 #include "urtrace/robot/kinematics.hpp"
 
 namespace urtrace {
@@ -166,16 +167,17 @@ RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, cons
     if (log) {
       double* row = log->values.data() + std::size_t(k) * ncol;
       const Vec3& xd = ref.x[std::min(k, ref.samples() - 1)];
-      row[0] = t;
+      row[int(LogColumn::Time)] = t;
       for (int j = 0; j < 6; ++j) {
-        row[1 + j] = q_ref[j];
-        row[7 + j] = q[j];
-        row[13 + j] = dq_ref[j];
-        row[19 + j] = dq[j];
-        row[25 + j] = tau[j];
+        row[int(LogColumn::QDesired) + j] = q_ref[j];
+        row[int(LogColumn::Q) + j] = q[j];
+        row[int(LogColumn::DqDesired) + j] = dq_ref[j];
+        row[int(LogColumn::Dq) + j] = dq[j];
+        row[int(LogColumn::Tau) + j] = tau[j];
       }
-      for (int i = 0; i < 3; ++i) row[31 + i] = xd[i], row[34 + i] = x[i];
-      row[37] = ec;
+      for (int i = 0; i < 3; ++i)
+        row[int(LogColumn::ToolDesired) + i] = xd[i], row[int(LogColumn::Tool) + i] = x[i];
+      row[int(LogColumn::ContourError)] = ec;
       log->rows = k + 1;
     }
 
@@ -218,6 +220,12 @@ RolloutResult rollout(const mjModel& m, mjData& d, const RobotModel& robot, cons
   result.end_time_s = k * dt;
   result.metrics = metrics.finish(result.status == RolloutStatus::Completed, k, steps, dt);
   return result;
+}
+
+void to_json(nlohmann::json& j, const RolloutSettings& s) {
+  j = {{"settle_s", s.settle_s},
+       {"divergence_error_rad", s.divergence_error_rad},
+       {"divergence_speed_factor", s.divergence_speed_factor}};
 }
 
 }  // namespace urtrace

@@ -66,26 +66,6 @@ std::string potential_csv(const PlanScene& sc, const FieldParameters& field, int
   return out;
 }
 
-nlohmann::json obstacles_json(const std::vector<Obstacle>& obstacles) {
-  nlohmann::json a = nlohmann::json::array();
-  for (const Obstacle& o : obstacles) {
-    nlohmann::json j = {{"name", o.name}, {"type", to_string(o.type)}};
-    if (o.type == ObstacleType::Capsule) {
-      j["from_m"] = json_array(o.from_m), j["to_m"] = json_array(o.to_m),
-      j["radius_m"] = o.radius_m;
-    } else if (o.type == ObstacleType::Box) {
-      j["center_m"] = json_array(o.center_m), j["half_extents_m"] = json_array(o.half_extents_m);
-      nlohmann::json rows = nlohmann::json::array();
-      for (int r = 0; r < 3; ++r) rows.push_back(json_array(o.rotation.row(r).transpose()));
-      j["rotation"] = rows;  // row-major, box frame to base frame
-    } else {
-      j["center_m"] = json_array(o.center_m), j["radius_m"] = o.radius_m;
-    }
-    a.push_back(j);
-  }
-  return a;
-}
-
 }  // namespace
 
 namespace {
@@ -141,7 +121,7 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
     tune::TuningRequest t = req.tuning;
     t.fingerprint = {{"scenario", scenario_fingerprint(s)},
                      {"mode", to_string(mode)},
-                     {"obstacles", obstacles_json(s.plan.obstacles)}};
+                     {"obstacles", nlohmann::json(s.plan.obstacles)}};
     const tune::Tuning run = tune::run_tuning(problem, t);
     out.history = run.run.history;
     if (run.run.interrupted) {
@@ -190,12 +170,9 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
                    {"text_fnv1a64", text_fnv1a64(s.text)},
                    {"description", s.description}};
   if (s.source != "built-in") j["scenario"]["path"] = scenario_path(s);
-  j["field"] = {{"kind", to_string(mode == PlanMode::WholeArm ? FieldKind::Khatib : field.kind)},
-                {"k_r", field.k_r},
-                {"k_a", field.k_a},
-                {"k_o", field.k_o},
-                {"influence_m", field.influence_m},
-                {"gnron_n", field.gnron_n}};
+  FieldParameters shown = field;
+  if (mode == PlanMode::WholeArm) shown.kind = FieldKind::Khatib;
+  j["field"] = shown;
   j["path_length_m"] = r.length_m;
   j["min_clearance_m"] = r.min_clearance_m;
   j["margin_m"] = s.plan.descent.margin_m;
@@ -214,7 +191,7 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
             "arm_min_clearance))/margin + (not reached, or a point out of reach: 100)"
           : "L/L0 + 0.1*turning/pi + 100*max(0, margin - min_clearance)/margin "
             "+ (not reached: 10 + 10*final_error/L0)";
-  j["obstacles"] = obstacles_json(s.plan.obstacles);
+  j["obstacles"] = nlohmann::json(s.plan.obstacles);
   j["start_m"] = json_array(mode == PlanMode::Contour ? scene.contour->point_at(0) : scene.start);
   if (mode != PlanMode::Contour) j["goal_m"] = json_array(scene.goal);
   if (mode == PlanMode::Contour) {
@@ -268,7 +245,7 @@ void write_plan(const std::filesystem::path& dir, const PlanOutput& out) {
   files.push_back({"path.csv", out.path_csv});
   if (!out.potential_csv.empty()) files.push_back({"potential.csv", out.potential_csv});
   if (!out.contour_toml.empty()) files.push_back({"contour.toml", out.contour_toml});
-  write_run_files(dir, files, out.summary);
+  write_run_files(dir, RunKind::Plan, files, out.summary);
 }
 
 }  // namespace urtrace

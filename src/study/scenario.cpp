@@ -8,6 +8,7 @@
 #include "scenario_tables.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
 #include "urtrace/tune/algorithm.hpp"
 
 namespace urtrace {
@@ -353,10 +354,21 @@ void read_tune(const TomlReader& r, const toml::table& doc, Scenario& s) {
 }  // namespace
 
 tune::Sizing TuneDefaults::sizing(const std::string& used) const {
-  tune::Sizing size = tune::default_sizing(used);
-  if (np > 0) size.np = np;
-  if (generations > 0) size.generations = generations;
-  return size;
+  tune::Sizing own = tune::default_sizing(algorithm);
+  if (np > 0) own.np = np;
+  if (generations > 0) own.generations = generations;
+  if (used == algorithm) return own;
+  return tune::default_sizing(used, own.budget());
+}
+
+std::string TuneDefaults::sizing_note(const std::string& used) const {
+  if (used == algorithm || (np == 0 && generations == 0)) return "";
+  const tune::Sizing own = sizing(algorithm), size = sizing(used);
+  return used + " at its own population and the scenario's budget of " +
+         std::to_string(own.budget()) + " evaluations: NP " + std::to_string(size.np) + " x " +
+         std::to_string(size.generations + 1) + " generations (the scenario's NP " +
+         std::to_string(own.np) + " x " + std::to_string(own.generations + 1) + " is sized for " +
+         algorithm + "; --np and --generations set them)";
 }
 
 const GainBounds& TuneDefaults::bounds_for(ControllerKind kind) const {
@@ -467,6 +479,67 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 
   read_tune(r, doc, s);
   return s;
+}
+
+void to_json(nlohmann::json& j, const ContourSpec& c) {
+  j = {{"type", to_string(c.type)}, {"duration_s", c.duration_s}};
+  if (c.type == ContourType::Circle) {
+    j["center_m"] = json_array(c.center_m);
+    j["radius_m"] = c.radius_m;
+    j["normal"] = json_array(c.normal);
+    j["start_angle_rad"] = c.start_angle_rad;
+    j["direction"] = c.ccw ? "ccw" : "cw";
+  } else {
+    nlohmann::json points = nlohmann::json::array();
+    for (const Vec3& p : c.points_m) points.push_back(json_array(p));
+    j["points_m"] = points;
+  }
+}
+
+void to_json(nlohmann::json& j, const GainBounds& b) {
+  j = {{"lower", b.lower}, {"upper", b.upper}};
+}
+
+void to_json(nlohmann::json& j, const TuneDefaults& t) {
+  nlohmann::json per_controller = nlohmann::json::object();
+  for (const auto& [kind, box] : t.controller_bounds) per_controller[to_string(kind)] = box;
+  nlohmann::json params = nlohmann::json::array();
+  for (Gain g : t.params) params.push_back(to_string(g));
+  j = {{"algorithm", t.algorithm},
+       {"fitness", to_string(t.fitness)},
+       {"np", t.np},
+       {"generations", t.generations},
+       {"cr", t.cr},
+       {"f", t.f},
+       {"seed", t.seed},
+       {"bounds", t.bounds},
+       {"controller_bounds", per_controller},
+       {"params", params}};
+}
+
+void to_json(nlohmann::json& j, const Scenario& s) {
+  nlohmann::json gains = nlohmann::json::object();
+  for (const auto& [kind, g] : s.gains) gains[to_string(kind)] = g;
+  nlohmann::json rotation = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) rotation.push_back(json_array(s.tool_rotation.row(r).transpose()));
+  j = {{"name", s.name},
+       {"description", s.description},
+       {"placement", s.placement},
+       {"source", s.source},
+       {"robot", s.robot},
+       {"contour", s.has_contour ? nlohmann::json(s.contour) : nlohmann::json(nullptr)},
+       {"tool_rpy_rad", json_array(s.tool_rpy_rad)},
+       {"tool_rotation", rotation},
+       {"start_q_rad", s.start_q ? json_array(*s.start_q) : nlohmann::json(nullptr)},
+       {"controller", to_string(s.controller)},
+       {"master_joint", s.master_joint == kAutoMaster ? nlohmann::json("auto")
+                                                      : nlohmann::json(s.master_joint + 1)},
+       {"controller_options", s.controller_options},
+       {"gains", gains},
+       {"plant", s.plant},
+       {"rollout", s.rollout},
+       {"tune", s.tune},
+       {"plan", s.has_plan ? nlohmann::json(s.plan) : nlohmann::json(nullptr)}};
 }
 
 }  // namespace urtrace

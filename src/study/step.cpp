@@ -6,6 +6,8 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/sim/reference.hpp"
 #include "urtrace/study/track.hpp"
 
@@ -114,12 +116,12 @@ std::vector<StepRun> run_step_responses(const Scenario& s, const Joints& start,
     std::vector<double> y(run.log.rows), y_ref(run.log.rows);
     for (int j = 0; j < 6; ++j) {
       for (int r = 0; r < run.log.rows; ++r)
-        y[r] = run.log.row(r)[7 + j], y_ref[r] = run.log.row(r)[1 + j];
+        y[r] = run.log.at(r, LogColumn::Q, j), y_ref[r] = run.log.at(r, LogColumn::QDesired, j);
       run.figures[j] = step_figures(y, y_ref, ref.dt_s, start[j], target[j], arrival);
       const int tail = std::max(0, run.log.rows - static_cast<int>(std::lround(0.2 / ref.dt_s)));
       for (int r = tail; r < run.log.rows; ++r)
-        run.figures[j].residual_speed_rad_s =
-            std::max(run.figures[j].residual_speed_rad_s, std::abs(run.log.row(r)[19 + j]));
+        run.figures[j].residual_speed_rad_s = std::max(run.figures[j].residual_speed_rad_s,
+                                                       std::abs(run.log.at(r, LogColumn::Dq, j)));
     }
     runs.push_back(std::move(run));
   }
@@ -152,7 +154,7 @@ nlohmann::json step_summary(const Scenario& s, const Joints& start,
     nlohmann::json c;
     c["status"] = to_string(r.result.status);
     if (!r.result.detail.empty()) c["detail"] = r.result.detail;
-    c["gains"] = gains_json(scenario_gains(s, r.controller, "add one to the scenario"));
+    c["gains"] = scenario_gains(s, r.controller, "add one to the scenario");
     nlohmann::json joints = nlohmann::json::array();
     for (int i = 0; i < 6; ++i) {
       const StepFigures& f = r.figures[i];
@@ -167,10 +169,18 @@ nlohmann::json step_summary(const Scenario& s, const Joints& start,
            {"residual_speed_rad_s", f.residual_speed_rad_s}});
     }
     c["joints"] = joints;
-    c["tau_mean_abs_Nm"] = metrics_json(r.result.metrics)["tau_mean_abs_Nm"];
+    c["tau_mean_abs_Nm"] = json_array(r.result.metrics.tau_mean_abs_Nm);
     j[to_string(r.controller)] = c;
   }
   return j;
+}
+
+void write_step(const std::filesystem::path& dir, const Scenario& scenario, const Joints& start,
+                const std::vector<StepRun>& runs) {
+  std::vector<RunFile> files;
+  for (const StepRun& r : runs)
+    files.push_back({"step_" + std::string(to_string(r.controller)) + ".csv", log_csv(r.log)});
+  write_run_files(dir, RunKind::Step, files, step_summary(scenario, start, runs));
 }
 
 }  // namespace urtrace

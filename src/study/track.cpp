@@ -1,58 +1,14 @@
 #include "urtrace/study/track.hpp"
-#include "urtrace/io/json.hpp"
-#include "urtrace/io/run_directory.hpp"
 
 #include <chrono>
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/io/json.hpp"
+#include "urtrace/io/run_directory.hpp"
 #include "urtrace/version.hpp"
 
 namespace urtrace {
-namespace {
-
-nlohmann::json contour_json(const ContourSpec& c) {
-  nlohmann::json j;
-  j["type"] = to_string(c.type);
-  j["duration_s"] = c.duration_s;
-  if (c.type == ContourType::Circle) {
-    j["center_m"] = json_array(c.center_m);
-    j["radius_m"] = c.radius_m;
-    j["normal"] = json_array(c.normal);
-    j["start_angle_rad"] = c.start_angle_rad;
-    j["direction"] = c.ccw ? "ccw" : "cw";
-  } else {
-    nlohmann::json pts = nlohmann::json::array();
-    for (const auto& p : c.points_m) pts.push_back(json_array(p));
-    j["points_m"] = pts;
-  }
-  return j;
-}
-
-}  // namespace
-
-nlohmann::json scenario_json(const Scenario& s) {
-  const auto& o = s.controller_options;
-  nlohmann::json j = {{"name", s.name},
-                      {"source", s.source},
-                      {"robot", s.robot},
-                      {"tool_rpy_rad", json_array(s.tool_rpy_rad)},
-                      {"controller", to_string(s.controller)},
-                      {"gravity_feedforward", o.gravity_feedforward},
-                      {"integrator_starts_at_gravity", o.integrator_starts_at_gravity},
-                      {"master_speed_floor_rad_s", o.master_speed_floor_rad_s},
-                      {"timestep_s", s.plant.timestep_s},
-                      {"integrator", to_string(s.plant.integrator)},
-                      {"armature_kgm2", s.plant.armature_kgm2},
-                      {"damping_Nms", s.plant.damping_Nms},
-                      {"contacts", s.plant.contacts},
-                      {"settle_s", s.rollout.settle_s},
-                      {"divergence_error_rad", s.rollout.divergence_error_rad},
-                      {"divergence_speed_factor", s.rollout.divergence_speed_factor}};
-  if (s.has_contour) j["contour"] = contour_json(s.contour);
-  if (s.start_q) j["start_q_rad"] = json_array(*s.start_q);
-  return j;
-}
 
 TrackResult track(const Scenario& s, const TrackRequest& request) {
   return track(s, prepare_track(s, request.controller.value_or(s.controller)), request);
@@ -70,7 +26,7 @@ TrackResult track(const Scenario& s, const TrackingModel& prepared, const TrackR
 }
 
 void write_track(const std::filesystem::path& dir, const TrackResult& r) {
-  write_track_dir(dir, log_csv(r.run.log), r.summary);
+  write_run_files(dir, RunKind::Track, {{"log.csv", log_csv(r.run.log)}}, r.summary);
 }
 
 nlohmann::json masters_json(const Reference& ref) {
@@ -129,32 +85,15 @@ TrackRun run_track(const TrackingModel& p, const Scenario& scenario, const Gains
   return run;
 }
 
-nlohmann::json gains_json(const Gains& g) {
-  return {{"kp", json_array(g.kp)}, {"kd", json_array(g.kd)}, {"ki", json_array(g.ki)}};
-}
-
-nlohmann::json metrics_json(const Metrics& m) {
-  return {{"iae", m.iae},
-          {"ise", m.ise},
-          {"msdae", m.msdae},
-          {"ec_max_m", m.ec_max_m},
-          {"ec_mean_m", m.ec_mean_m},
-          {"ec_std_m", m.ec_std_m},
-          {"tau_mean_abs_Nm", json_array(m.tau_mean_abs_Nm)},
-          {"joint_speed_max_rad_s", json_array(m.joint_speed_max_rad_s)},
-          {"tracking_error_max_rad", json_array(m.tracking_error_max_rad)},
-          {"steps", m.steps}};
-}
-
 nlohmann::json track_summary(const Scenario& s, const TrackingModel& p, const Gains& gains,
                              const std::string& gains_source, const TrackRun& run) {
   nlohmann::json j;
   j["status"] = to_string(run.result.status);
   if (!run.result.detail.empty()) j["detail"] = run.result.detail;
   j["controller"] = to_string(p.controller);
-  j["gains"] = gains_json(gains);
+  j["gains"] = gains;
   j["gains_source"] = gains_source;
-  j["metrics"] = metrics_json(run.result.metrics);
+  j["metrics"] = run.result.metrics;
   j["end_time_s"] = run.result.end_time_s;
   j["scenario"] = {{"name", s.name},
                    {"source", s.source},
@@ -162,7 +101,7 @@ nlohmann::json track_summary(const Scenario& s, const TrackingModel& p, const Ga
                    {"description", s.description},
                    {"placement", s.placement},
                    {"robot", s.robot},
-                   {"contour", contour_json(s.contour)},
+                   {"contour", s.contour},
                    {"contour_length_m", p.contour.length_m()},
                    {"tool_rpy_rad", json_array(s.tool_rpy_rad)},
                    {"frame", "base (DH frame 0)"}};
@@ -174,21 +113,14 @@ nlohmann::json track_summary(const Scenario& s, const TrackingModel& p, const Ga
                     {"timing_law", "quintic"},
                     {"start_q_rad", json_array(p.reference.q.front())},
                     {"joint_speed_peak_rad_s", peak}};
-  const auto& o = s.controller_options;
-  j["settings"] = {
-      {"rate_hz", 1.0 / s.plant.timestep_s},
-      {"integrator", to_string(s.plant.integrator)},
-      {"settle_s", s.rollout.settle_s},
-      {"armature_kgm2", s.plant.armature_kgm2},
-      {"damping_Nms", s.plant.damping_Nms},
-      {"contacts", s.plant.contacts},
-      {"torque_limits_Nm", json_array(p.robot->torque_max)},
-      {"gravity_feedforward", o.gravity_feedforward},
-      {"integrator_starts_at_gravity", o.integrator_starts_at_gravity},
-      {"master_joint",
-       s.master_joint == kAutoMaster ? nlohmann::json("auto") : nlohmann::json(s.master_joint + 1)},
-      {"master_speed_floor_rad_s", o.master_speed_floor_rad_s},
-      {"divergence_error_rad", s.rollout.divergence_error_rad}};
+  nlohmann::json settings = s.plant;
+  settings.update(nlohmann::json(s.controller_options));
+  settings.update(nlohmann::json(s.rollout));
+  settings["rate_hz"] = 1.0 / s.plant.timestep_s;
+  settings["torque_limits_Nm"] = json_array(p.robot->torque_max);
+  settings["master_joint"] =
+      s.master_joint == kAutoMaster ? nlohmann::json("auto") : nlohmann::json(s.master_joint + 1);
+  j["settings"] = settings;
   if (p.controller == ControllerKind::Pdc) j["masters"] = masters_json(p.reference);
   j["timing"] = {{"wall_s", run.wall_s},
                  {"us_per_step",
@@ -213,11 +145,6 @@ std::string log_csv(const RolloutLog& log) {
     out += '\n';
   }
   return out;
-}
-
-void write_track_dir(const std::filesystem::path& dir, const std::string& log_text,
-                     const nlohmann::json& summary) {
-  write_run_files(dir, {{"log.csv", log_text}}, summary);
 }
 
 }  // namespace urtrace

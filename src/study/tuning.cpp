@@ -131,11 +131,23 @@ std::string paper_layout(const Joints& v) {
 }
 
 nlohmann::json scenario_fingerprint(const Scenario& s) {
-  nlohmann::json j = scenario_json(s);
-  j["text_fnv1a64"] = tune::text_hash(s.text);
-  j["master_joint"] =
-      s.master_joint == kAutoMaster ? nlohmann::json("auto") : nlohmann::json(s.master_joint + 1);
-  return j;
+  return s;
+}
+
+GainTuningRequest gain_tuning_request(const Scenario& s, const std::string& algorithm,
+                                      std::optional<ControllerKind> controller) {
+  const TuneDefaults& d = s.tune;
+  GainTuningRequest r;
+  tune::AlgorithmSettings& a = r.tuning.settings;
+  a.algorithm = algorithm.empty() ? d.algorithm : algorithm;
+  const tune::Sizing size = d.sizing(a.algorithm);
+  a.np = size.np, a.generations = size.generations;
+  a.cr = d.cr, a.f = d.f, a.seed = d.seed;
+  r.fitness = d.fitness;
+  r.controller = controller.value_or(s.controller);
+  r.space.bounds = d.bounds_for(r.controller);
+  r.space.params = d.params;
+  return r;
 }
 
 GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& req) {
@@ -159,7 +171,7 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
                         {"fitness", to_string(req.fitness)},
                         {"params", space.param_names()},
                         {"bounds", {space.box().lower, space.box().upper}},
-                        {"base_gains", gains_json(space.base)},
+                        {"base_gains", space.base},
                         {"include_scenario_gains", space.include_base}};
   GainTuningResult out;
   out.tuning = tune::run_tuning(problem, tuning);
@@ -170,16 +182,17 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
   out.gains = space.gains_from(run.best_x.data());
   out.best = run_track(prepared, scenario, out.gains, true);
   nlohmann::json hand = nullptr;
-  if (it != scenario.gains.end())
-    hand = {{"gains", gains_json(it->second)},
-            {"fitness",
-             run_track(prepared, scenario, it->second, false).result.metrics.fitness(req.fitness)}};
+  if (it != scenario.gains.end()) {
+    out.hand_fitness =
+        run_track(prepared, scenario, it->second, false).result.metrics.fitness(req.fitness);
+    hand = {{"gains", it->second}, {"fitness", *out.hand_fitness}};
+  }
 
   // a tuning that ends worse than where the user started says so
-  if (!hand.is_null() && run.best_f > hand["fitness"].get<double>())
+  if (out.hand_fitness && run.best_f > *out.hand_fitness)
     out.warning = "the tuned gains' " + std::string(to_string(req.fitness)) + " " +
                   format_number(run.best_f, 4) + " is worse than the scenario's own gains' " +
-                  format_number(hand["fitness"].get<double>(), 4) +
+                  format_number(*out.hand_fitness, 4) +
                   ": give the tuner more generations, or start it from the scenario's gains "
                   "(--include-scenario-gains)";
 
@@ -190,17 +203,15 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
       {"fitness", to_string(req.fitness)},
       {"best_fitness", run.best_f},
       {"tuned_params", space.param_names()},
-      {"bounds",
-       {{"lower", gains_json(space.bounds.lower)}, {"upper", gains_json(space.bounds.upper)}}},
+      {"bounds", space.bounds},
       {"threads", out.tuning.threads},
       {"evaluations", run.evaluations},
       {"generations", run.history.back().generation},
       {"elapsed_s", run.elapsed_s},
       {"evaluations_per_s", run.elapsed_s > 0 ? double(run.evaluations) / run.elapsed_s : 0.0},
       {"hand_gains", hand},
-      {"beats_hand_gains", hand.is_null()
-                               ? nlohmann::json(nullptr)
-                               : nlohmann::json(run.best_f <= hand["fitness"].get<double>())},
+      {"beats_hand_gains", out.hand_fitness ? nlohmann::json(run.best_f <= *out.hand_fitness)
+                                            : nlohmann::json(nullptr)},
       {"include_scenario_gains", space.include_base},
       {"stop_reason", tune::to_string(run.stop_reason)},
       {"stop_detail", run.stop_detail},
@@ -222,7 +233,7 @@ void write_tuning(const std::filesystem::path& dir, const GainTuningResult& r,
     write_file_atomic(dir / "history.csv", history);
     return;
   }
-  write_run_files(dir,
+  write_run_files(dir, RunKind::Tune,
                   {{"history.csv", history},
                    {"gains.toml", gains_to_toml(r.gains, controller)},
                    {"log.csv", log_csv(r.best.log)}},

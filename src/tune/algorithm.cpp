@@ -1,6 +1,8 @@
 #include "urtrace/tune/algorithm.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "differential_evolution.hpp"
 #include "pagmo_adapter.hpp"
@@ -46,6 +48,15 @@ void AlgorithmSettings::validate() const {
 Sizing default_sizing(const std::string& algorithm) {
   if (algorithm == "lshade") return {18, 84};
   return {30, 50};
+}
+
+Sizing default_sizing(const std::string& algorithm, long evaluations) {
+  Sizing size = default_sizing(algorithm);
+  size.np =
+      int(std::max<long>(min_population(algorithm), std::min<long>(size.np, evaluations / 2)));
+  const long runs = std::lround(double(evaluations) / size.np);
+  size.generations = int(std::clamp<long>(runs - 1, 1, std::numeric_limits<int>::max()));
+  return size;
 }
 
 std::string parse_algorithm(const std::string& name) {

@@ -95,6 +95,24 @@ TEST(CliExport, ThePlanWholeArmPathExportsAndHoldsNoSimulation) {
       run_cli("export " + dir.string() + " --format csv --trajectory simulated --check-only");
   EXPECT_EQ(sim.exit_code, 2);
   EXPECT_NE(sim.out.find("holds no simulated trajectory"), std::string::npos) << sim.out;
+  EXPECT_EQ(s["kind"], "export");
+}
+
+// a step run's summary names its kind, and the export says it has nothing to export; its files
+// are hashed like every other run's
+TEST(CliExport, AStepRunIsRefusedByItsKind) {
+  const fs::path dir = fresh_dir("export_step");
+  ASSERT_EQ(run_cli("--quiet step --config 1 --duration-s 0.5 --out " + dir.string()).exit_code, 0);
+  const nlohmann::json summary = read_json((dir / "summary.json").string());
+  EXPECT_EQ(summary["kind"], "step");
+  EXPECT_EQ(summary["files_fnv1a64"]["step_pdc.csv"],
+            text_fnv1a64(read_file(dir / "step_pdc.csv")));
+  EXPECT_TRUE(summary["files_fnv1a64"].contains("step_tdc.csv"));
+  const CliRun r = run_cli("export " + dir.string() + " --format csv --check-only");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find(dir.string() + ": a step run holds no contour or path to export"),
+            std::string::npos)
+      << r.out;
 }
 
 // the set-points' joint angles of an exported CSV (a comment line, a header, then rows)

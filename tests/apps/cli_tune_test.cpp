@@ -137,6 +137,31 @@ TEST(CliTune, ATargetFitnessEndsTheRunWithItsReasonAndResumeRunsOnToTheBudget) {
   EXPECT_EQ(read_file(out / "gains.toml"), read_file(whole_dir / "gains.toml"));
 }
 
+// another algorithm than the scenario's runs at its own population at the scenario's budget, and
+// says so: generation 0 (the whole run under an unreachable target) costs lshade's NP 18, not the
+// scenario's DE population of 30; a --np given is kept and no note printed
+TEST(CliTune, AnotherAlgorithmRunsAtItsOwnPopulationAndSaysSo) {
+  const fs::path out = fresh_dir("tune_other_algorithm");
+  const std::string args = "tune paper-linear --algorithm lshade --target-fitness 1e9 --out ";
+  const auto r = run_cli(args + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("tune: lshade at its own population and the scenario's budget of 1530 "
+                       "evaluations: NP 18 x 85 generations (the scenario's NP 30 x 51 is sized "
+                       "for de"),
+            std::string::npos)
+      << r.out;
+  const auto j = read_json(out / "summary.json");
+  EXPECT_EQ(j["tuning"]["algorithm"]["name"], "lshade");
+  EXPECT_EQ(j["tuning"]["algorithm"]["np"], 18);
+  EXPECT_EQ(j["tuning"]["algorithm"]["generations"], 84);
+  EXPECT_EQ(j["tuning"]["evaluations"], 18);
+  const fs::path kept = fresh_dir("tune_other_algorithm_np");
+  const auto n = run_cli(args + kept.string() + " --np 10");
+  ASSERT_EQ(n.exit_code, 0) << n.out;
+  EXPECT_EQ(n.out.find("at its own population"), std::string::npos) << n.out;
+  EXPECT_EQ(read_json(kept / "summary.json")["tuning"]["evaluations"], 10);
+}
+
 struct Bad {
   const char* args;
   const char* message;

@@ -395,17 +395,20 @@ TEST(TemporaryName, IsUrtracesOwnMarkerOnly) {
   EXPECT_FALSE(is_temporary_name("log.csv.urtrace-tmp-a1b2c3"));  // not hidden
 }
 
+/// The message of the Error that `read` throws, or "no error".
+template <class Read>
+std::string message(Read&& read) {
+  try {
+    read();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(JsonFields, NameTheFileAndTheFieldAndNeverConvertAnIntegerOutOfRange) {
   const auto doc = nlohmann::json::parse(
       R"({"a": {"n": 1e300, "s": "x", "i": 12, "u": 18446744073709551615, "f": 1.5}})");
-  const auto message = [&](auto&& read) {
-    try {
-      read();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
   EXPECT_EQ(json_integer(doc, "/a/i", "s.json", 0, 100), 12);
   EXPECT_EQ(message([&] { json_integer(doc, "/a/n", "s.json", 0, 100); }),
             "s.json: /a/n: expected an integer in [0, 100], got the number 1e+300");
@@ -424,9 +427,12 @@ TEST(JsonFields, NameTheFileAndTheFieldAndNeverConvertAnIntegerOutOfRange) {
 
 TEST(WriteRunFiles, RecordsEveryFilesHashWhichTellsAnEditedFile) {
   const std::filesystem::path dir = testing::fresh_dir("run_files");
-  write_run_files(dir, {{"log.csv", "t_s\n0\n"}, {"path.csv", "x\n1\n"}}, {{"status", "ok"}});
+  write_run_files(dir, RunKind::Plan, {{"log.csv", "t_s\n0\n"}, {"path.csv", "x\n1\n"}},
+                  {{"status", "ok"}});
   const auto summary = nlohmann::json::parse(read_file(dir / "summary.json"));
   EXPECT_EQ(summary["files_fnv1a64"]["log.csv"], text_fnv1a64("t_s\n0\n"));
+  EXPECT_EQ(summary["kind"], "plan");
+  EXPECT_EQ(recorded_run_kind(summary, "s.json"), RunKind::Plan);
   // FNV-1a 64 of "a", from the algorithm's published test vectors
   EXPECT_EQ(text_fnv1a64("a"), "af63dc4c8601ec8c");
   EXPECT_EQ(text_fnv1a64(""), "cbf29ce484222325");
@@ -435,11 +441,37 @@ TEST(WriteRunFiles, RecordsEveryFilesHashWhichTellsAnEditedFile) {
   EXPECT_THROW(check_run_file(dir, summary, "other.csv", ""), Error);  // none recorded
 }
 
+// every kind's name reads back as that kind; a summary without one, or with a name or a type
+// urtrace does not know (in another case too), is refused naming the file and the field
+TEST(RunKinds, ReadBackAsWrittenAndRefuseWhatTheyDoNotKnow) {
+  for (RunKind k : kRunKinds)
+    EXPECT_EQ(recorded_run_kind({{"kind", to_string(k)}}, "s.json"), k) << to_string(k);
+  EXPECT_EQ(message([] {
+              recorded_run_kind({{"status", "ok"}}, "old/summary.json");
+            }),
+            "old/summary.json: records no run kind (`kind`): written before urtrace recorded "
+            "run kinds, or not by urtrace; re-run the command that wrote it");
+  EXPECT_EQ(message([] {
+              recorded_run_kind({{"kind", "Track"}}, "s.json");
+            }),
+            "s.json: /kind: expected one of track, tune, plan, step, paper-study, export, got "
+            "'Track'");
+  EXPECT_NE(message([] {
+              recorded_run_kind({{"kind", 3}}, "s.json");
+            }).find("got 3"),
+            std::string::npos);
+  EXPECT_NE(message([] {
+              recorded_run_kind({{"kind", "plan\n\x1b[2J"}}, "s.json");
+            }).find("got 'plan\\n\\x1b[2J'"),
+            std::string::npos);
+}
+
 TEST(WriteRunFiles, AFailureWhileWritingLeavesNoSummary) {
   const std::filesystem::path dir = testing::fresh_dir("run_files_fail");
   std::filesystem::create_directories(dir / "log.csv" / "inside");  // the rename onto it fails
   std::ofstream(dir / "summary.json") << "{\"status\": \"an older run\"}";
-  EXPECT_THROW(write_run_files(dir, {{"log.csv", "t_s\n"}}, {{"status", "ok"}}), Error);
+  EXPECT_THROW(write_run_files(dir, RunKind::Track, {{"log.csv", "t_s\n"}}, {{"status", "ok"}}),
+               Error);
   EXPECT_FALSE(std::filesystem::exists(dir / "summary.json"));
   for (const auto& e : std::filesystem::directory_iterator(dir))
     EXPECT_FALSE(is_temporary_name(e.path().filename().string())) << e.path();

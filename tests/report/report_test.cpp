@@ -314,9 +314,17 @@ TEST(Report, AnExportsPageTracesEveryPeakAndBoundToItsSummary) {
   EXPECT_NE(other.out.find("is a file, not a run directory"), std::string::npos) << other.out;
   const fs::path fake = dir / "fake.summary.json";
   std::ofstream(fake) << "{\"metrics\": {}}";
+  const auto no_kind = run_cli("report " + fake.string());
+  EXPECT_EQ(no_kind.exit_code, 2) << no_kind.out;
+  EXPECT_NE(no_kind.out.find(fake.string() + ": records no run kind"), std::string::npos)
+      << no_kind.out;
+  // a run's own summary under an export's name: its kind says what it is
+  fs::copy_file(dir / "run" / "summary.json", fake, fs::copy_options::overwrite_existing);
   const auto not_export = run_cli("report " + fake.string());
   EXPECT_EQ(not_export.exit_code, 2) << not_export.out;
-  EXPECT_NE(not_export.out.find("is not an export's summary"), std::string::npos) << not_export.out;
+  EXPECT_NE(not_export.out.find("records a run of kind 'track', which is not an export's"),
+            std::string::npos)
+      << not_export.out;
 }
 
 TEST(Report, RefusesWhatItCannotRead) {
@@ -340,6 +348,19 @@ TEST(Report, RefusesWhatItCannotRead) {
   const auto broken = run_cli("report " + bad.string());
   EXPECT_EQ(broken.exit_code, 2);
   EXPECT_NE(broken.out.find("summary.json: not valid JSON"), std::string::npos) << broken.out;
+  // an export's summary where a run's should be, and a run from before run kinds
+  std::ofstream(bad / "summary.json") << "{\"kind\": \"export\", \"format\": \"csv\"}";
+  const auto exported = run_cli("report " + bad.string());
+  EXPECT_EQ(exported.exit_code, 2);
+  EXPECT_NE(exported.out.find("records a run of kind 'export', which is not a run directory's"),
+            std::string::npos)
+      << exported.out;
+  std::ofstream(bad / "summary.json") << "{\"metrics\": {}, \"status\": \"ok\"}";
+  const auto old = run_cli("report " + bad.string());
+  EXPECT_EQ(old.exit_code, 2);
+  EXPECT_NE(old.out.find("summary.json: records no run kind (`kind`)"), std::string::npos)
+      << old.out;
+  EXPECT_FALSE(fs::exists(bad / "report.html"));
 
   EXPECT_EQ(run_cli("report " + (bad / "nowhere").string()).exit_code, 2);
 }

@@ -1,6 +1,7 @@
 #include "urtrace/sim/rollout.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <gtest/gtest.h>
@@ -34,17 +35,17 @@ TEST_P(BuiltInGains, CompleteTheContourWellBelowOneMillimetre) {
   ASSERT_EQ(run.log.rows, rollout_steps(p.reference, s.rollout));
   double iae = 0, ise = 0, mean = 0, mx = 0, sq = 0;
   for (int r = 0; r < run.log.rows; ++r) {
-    const double* row = run.log.row(r);
-    for (int j = 0; j < 6; ++j) ASSERT_LE(std::abs(row[25 + j]), robot.torque_max[j]);
+    for (int j = 0; j < 6; ++j)
+      ASSERT_LE(std::abs(run.log.at(r, LogColumn::Tau, j)), robot.torque_max[j]);
     // the contour error is the exact distance of FK(q) from the contour
-    Joints q;
-    for (int j = 0; j < 6; ++j) q[j] = row[7 + j];
-    ASSERT_NEAR(row[37], p.contour.distance(forward_kinematics(robot, q).p), 1e-12);
-    iae += row[37] * p.reference.dt_s;
-    ise += row[37] * row[37] * p.reference.dt_s;
-    mean += row[37];
-    sq += row[37] * row[37];
-    mx = std::max(mx, row[37]);
+    const Vec3 x = forward_kinematics(robot, run.log.joints(r, LogColumn::Q)).p;
+    const double ec = run.log.at(r, LogColumn::ContourError);
+    ASSERT_NEAR(ec, p.contour.distance(x), 1e-12);
+    iae += ec * p.reference.dt_s;
+    ise += ec * ec * p.reference.dt_s;
+    mean += ec;
+    sq += ec * ec;
+    mx = std::max(mx, ec);
   }
   const double n = run.log.rows;
   mean /= n;
@@ -52,6 +53,27 @@ TEST_P(BuiltInGains, CompleteTheContourWellBelowOneMillimetre) {
   EXPECT_NEAR(m.iae, iae, 1e-12 * iae + 1e-18);
   EXPECT_NEAR(m.ise, ise, 1e-9 * ise + 1e-24);
   EXPECT_NEAR(m.msdae, mean + sd + mx, 1e-9 * m.msdae);
+}
+
+// the named columns are the ones log.csv's header names, in every joint and axis
+TEST(RolloutLog, NamedColumnsAreTheHeadersColumns) {
+  const auto& c = log_columns();
+  ASSERT_EQ(c.size(), 38u);
+  EXPECT_EQ(c[int(LogColumn::Time)], "t_s");
+  const std::pair<LogColumn, const char*> joints[] = {{LogColumn::QDesired, "qd%d_rad"},
+                                                      {LogColumn::Q, "q%d_rad"},
+                                                      {LogColumn::DqDesired, "dqd%d_rad_s"},
+                                                      {LogColumn::Dq, "dq%d_rad_s"},
+                                                      {LogColumn::Tau, "tau%d_Nm"}};
+  for (const auto& [column, pattern] : joints)
+    for (int j = 0; j < 6; ++j) {
+      char name[32];
+      std::snprintf(name, sizeof name, pattern, j + 1);
+      EXPECT_EQ(c[std::size_t(int(column) + j)], name);
+    }
+  EXPECT_EQ(c[int(LogColumn::ToolDesired) + 2], "zd_m");
+  EXPECT_EQ(c[int(LogColumn::Tool)], "x_m");
+  EXPECT_EQ(c[int(LogColumn::ContourError)], "ec_m");
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperContours, BuiltInGains,

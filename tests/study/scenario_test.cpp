@@ -146,11 +146,39 @@ TEST(TuneDefaults, AScenarioWithoutATuneTableGetsTheRecommendedTunerAtThePapersB
   EXPECT_EQ(long(l.np) * (l.generations + 1), 1530) << "the paper's budget";
   EXPECT_EQ(d.np, 30);
   EXPECT_EQ(d.generations, 50);
-  // the paper's scenarios ask for the paper's DE, NP 30 x 51, whatever algorithm then runs
+  // the paper's scenarios ask for the paper's DE, NP 30 x 51; another algorithm runs at its own
+  // population and that budget: 1530 / 18 = 85 generations in all
   const Scenario paper = load_scenario("paper-linear");
   EXPECT_EQ(paper.tune.algorithm, "de");
-  EXPECT_EQ(paper.tune.sizing("lshade").np, 30);
+  EXPECT_EQ(paper.tune.sizing("de").np, 30);
   EXPECT_EQ(paper.tune.sizing("de").generations, 50);
+  EXPECT_EQ(paper.tune.sizing("lshade").np, 18);
+  EXPECT_EQ(paper.tune.sizing("lshade").generations, 84);
+  EXPECT_EQ(paper.tune.sizing("de-best").np, 30);
+  EXPECT_EQ(paper.tune.sizing_note("de"), "");
+  EXPECT_EQ(paper.tune.sizing_note("lshade"),
+            "lshade at its own population and the scenario's budget of 1530 evaluations: NP 18 x "
+            "85 generations (the scenario's NP 30 x 51 is sized for de; --np and --generations "
+            "set them)");
+  EXPECT_EQ(plain.tune.sizing_note("de"), "") << "nothing named, nothing resized";
+}
+
+// the budget split by hand: an algorithm's own NP, generations to the nearest whole run, the
+// population within half the budget and above the algorithm's smallest
+TEST(TuneDefaults, AnotherAlgorithmKeepsTheScenariosBudgetAtItsOwnPopulation) {
+  TuneDefaults d;
+  d.algorithm = "de", d.np = 12, d.generations = 5;  // 72 evaluations
+  EXPECT_EQ(d.sizing("lshade").np, 18);
+  EXPECT_EQ(d.sizing("lshade").generations, 3);  // 18 x 4 = 72
+  EXPECT_EQ(d.sizing("de").np, 12);
+  EXPECT_EQ(d.sizing("shade").np, 30);
+  EXPECT_EQ(d.sizing("shade").generations, 1);  // 72 / 30 = 2.4 -> 2 runs
+  EXPECT_EQ(tune::default_sizing("lshade", 1530).budget(), 1530);
+  const tune::Sizing tiny = tune::default_sizing("pagmo-cmaes", 8);
+  EXPECT_EQ(tiny.np, 5);  // half of 8 is below CMA-ES's smallest population, 5
+  EXPECT_EQ(tiny.generations, 1);
+  EXPECT_EQ(tune::default_sizing("de", 31).np, 15);
+  EXPECT_EQ(tune::default_sizing("de", 31).generations, 1);
 }
 
 }  // namespace

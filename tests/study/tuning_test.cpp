@@ -60,6 +60,62 @@ INSTANTIATE_TEST_SUITE_P(PaperContours, Tuning,
                                   "_" + i.param.fitness;
                          });
 
+// the fingerprint a checkpoint must match is what the scenario holds, not the text it was read
+// from: every field edited in code changes it (one edit per field of Scenario and of the settings
+// it holds), an edit of the text alone does not
+TEST(ScenarioFingerprint, TellsEveryFieldEditedInCodeAndIgnoresTheText) {
+  const Scenario base = load_scenario("paper-pdc-apf");
+  ASSERT_TRUE(base.has_plan && base.has_contour && !base.gains.empty());
+  const nlohmann::json fp = scenario_fingerprint(base);
+  Scenario text_only = base;
+  text_only.text += "\n# a comment\n";
+  EXPECT_EQ(scenario_fingerprint(text_only), fp);
+  const std::vector<std::pair<const char*, void (*)(Scenario&)>> edits = {
+      {"name", [](Scenario& s) { s.name += "x"; }},
+      {"robot", [](Scenario& s) { s.robot = "ur10"; }},
+      {"contour duration", [](Scenario& s) { s.contour.duration_s += 1; }},
+      {"contour radius", [](Scenario& s) { s.contour.radius_m += 0.01; }},
+      {"contour direction", [](Scenario& s) { s.contour.ccw = !s.contour.ccw; }},
+      {"tool rotation", [](Scenario& s) { s.tool_rotation(0, 1) += 1e-9; }},
+      {"tool rpy", [](Scenario& s) { s.tool_rpy_rad[2] += 1e-9; }},
+      {"start", [](Scenario& s) { s.start_q = Joints::Zero(); }},
+      {"controller", [](Scenario& s) { s.controller = ControllerKind::Tdc; }},
+      {"master", [](Scenario& s) { s.master_joint = 2; }},
+      {"gravity feedforward",
+       [](Scenario& s) { s.controller_options.gravity_feedforward ^= true; }},
+      {"bumpless start",
+       [](Scenario& s) { s.controller_options.integrator_starts_at_gravity ^= true; }},
+      {"master floor", [](Scenario& s) { s.controller_options.master_speed_floor_rad_s *= 2; }},
+      {"gains", [](Scenario& s) { s.gains.begin()->second.ki[5] += 1; }},
+      {"timestep", [](Scenario& s) { s.plant.timestep_s /= 2; }},
+      {"integrator", [](Scenario& s) { s.plant.integrator = Integrator::Rk4; }},
+      {"armature", [](Scenario& s) { s.plant.armature_kgm2 *= 2; }},
+      {"damping", [](Scenario& s) { s.plant.damping_Nms += 1; }},
+      {"contacts", [](Scenario& s) { s.plant.contacts ^= true; }},
+      {"gravity", [](Scenario& s) { s.plant.gravity ^= true; }},
+      {"settle", [](Scenario& s) { s.rollout.settle_s += 1; }},
+      {"divergence error", [](Scenario& s) { s.rollout.divergence_error_rad += 1; }},
+      {"divergence speed", [](Scenario& s) { s.rollout.divergence_speed_factor += 1; }},
+      {"tune algorithm", [](Scenario& s) { s.tune.algorithm = "shade"; }},
+      {"tune np", [](Scenario& s) { s.tune.np += 1; }},
+      {"tune bounds", [](Scenario& s) { s.tune.bounds.upper.kp[0] += 1; }},
+      {"tune bounds of a controller",
+       [](Scenario& s) { s.tune.controller_bounds[ControllerKind::Tdc] = GainBounds{}; }},
+      {"tune params", [](Scenario& s) { s.tune.params = {Gain::Kp}; }},
+      {"plan mode", [](Scenario& s) { s.plan.mode = PlanMode::WholeArm; }},
+      {"field k_r", [](Scenario& s) { s.plan.field.k_r += 1; }},
+      {"descent step", [](Scenario& s) { s.plan.descent.step_m *= 2; }},
+      {"descent seed", [](Scenario& s) { s.plan.descent.seed += 1; }},
+      {"obstacle", [](Scenario& s) { s.plan.obstacles.front().radius_m += 0.01; }},
+      {"contour samples", [](Scenario& s) { s.plan.contour_samples += 1; }},
+  };
+  for (const auto& [what, edit] : edits) {
+    Scenario s = base;
+    edit(s);
+    EXPECT_NE(scenario_fingerprint(s), fp) << what;
+  }
+}
+
 TEST(GainSpace, MapsTheDecisionVectorAndKeepsUntunedGains) {
   GainSpace space;
   space.params = {Gain::Kd, Gain::Kp};

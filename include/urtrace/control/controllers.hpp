@@ -6,6 +6,8 @@
 #include <memory>
 #include <string>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "urtrace/control/reference.hpp"
 #include "urtrace/robot/robot_model.hpp"
 
@@ -16,6 +18,9 @@ namespace urtrace {
 struct Gains {
   Joints kp = Joints::Zero(), kd = Joints::Zero(), ki = Joints::Zero();
 };
+
+/// {kp: [6], kd: [6], ki: [6]}.
+void to_json(nlohmann::json& j, const Gains& gains);
 
 /// The three gains of a PID.
 enum class Gain { Kp, Kd, Ki };
@@ -46,6 +51,9 @@ struct ControllerOptions {
   /// Error(BadInput) naming the field and the value unless every setting is in its range.
   void validate() const;
 };
+
+/// {gravity_feedforward, integrator_starts_at_gravity, master_speed_floor_rad_s}.
+void to_json(nlohmann::json& j, const ControllerOptions& options);
 
 /// One control law with its mutable state (integrators, interpolation cursor); one per rollout.
 class Controller {

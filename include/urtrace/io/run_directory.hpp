@@ -48,16 +48,31 @@ inline constexpr const char* kRunFileNames[] = {
 /// first and write it last, so a directory without it holds an unfinished or failed run.
 inline constexpr const char* kCommitMarker = "summary.json";
 
+/// What wrote a run directory: recorded as `kind` in its summary.json (a study's in study.json,
+/// an export's in OUT.summary.json) by every writer, and the one thing its readers (report, export)
+/// recognise it by. A new kind is added here, to kRunKinds and to to_string.
+enum class RunKind { Track, Tune, Plan, Step, Study, Export };
+inline constexpr RunKind kRunKinds[] = {RunKind::Track, RunKind::Tune,  RunKind::Plan,
+                                        RunKind::Step,  RunKind::Study, RunKind::Export};
+/// The name a summary records: "track", "tune", "plan", "step", "paper-study", "export".
+const char* to_string(RunKind kind);
+
+/// The kind `summary` (the JSON of `file`) records; throws Error(BadInput) naming the file when it
+/// records none (a run written before urtrace recorded kinds: re-run it) or one urtrace does not
+/// know.
+RunKind recorded_run_kind(const nlohmann::json& summary, const std::string& file);
+
 /// One file of a run directory: its name in the directory and its whole content.
 struct RunFile {
   std::string name, text;
 };
 
-/// Writes a complete run into `dir` (created if missing): summary.json removed first, every file
-/// written atomically, then summary.json last with `files_fnv1a64` ({name: text_fnv1a64}) of every
-/// file, so that a reader (export, report) can refuse a file edited or damaged after the run.
-void write_run_files(const std::filesystem::path& dir, const std::vector<RunFile>& files,
-                     nlohmann::json summary);
+/// Writes a complete run of `kind` into `dir` (created if missing): summary.json removed first,
+/// every file written atomically, then summary.json last with `kind` and `files_fnv1a64`
+/// ({name: text_fnv1a64}) of every file, so that a reader (export, report) knows the run and can
+/// refuse a file edited or damaged after it.
+void write_run_files(const std::filesystem::path& dir, RunKind kind,
+                     const std::vector<RunFile>& files, nlohmann::json summary);
 
 /// Checks `text`, the content of file `name` of run directory `dir` whose summary is `summary`,
 /// against the hash the summary records; throws Error(BadInput) naming the file when it differs

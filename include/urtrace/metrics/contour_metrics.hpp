@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "urtrace/types.hpp"
 
 namespace urtrace {
@@ -30,6 +32,9 @@ struct Metrics {
   int steps = 0;
   double fitness(Fitness f) const;  ///< the value of fitness `f`
 };
+
+/// Every figure of `metrics` under its field's name.
+void to_json(nlohmann::json& j, const Metrics& metrics);
 
 /// Sums of one rollout, step by step; allocation-free.
 class MetricsAccumulator {

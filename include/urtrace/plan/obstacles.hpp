@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "urtrace/types.hpp"
 
 namespace urtrace {
@@ -27,6 +29,10 @@ struct Obstacle {
   /// Throws Error(BadInput) naming the obstacle if a size is not positive and finite.
   void validate() const;
 };
+
+/// {name, type} and the type's own fields: a sphere's center_m and radius_m, a capsule's from_m,
+/// to_m and radius_m, a box's center_m, half_extents_m and rotation (rows, box to base frame).
+void to_json(nlohmann::json& j, const Obstacle& obstacle);
 
 /// Signed distance [m] from p to the obstacle's surface (negative inside) and the unit direction
 /// in which it grows fastest (away from the obstacle).

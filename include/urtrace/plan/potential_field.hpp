@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "urtrace/path/contour.hpp"
 #include "urtrace/plan/obstacles.hpp"
 #include "urtrace/robot/kinematics.hpp"
@@ -40,6 +42,9 @@ struct FieldParameters {
   void validate() const;
 };
 
+/// {kind, k_r, k_a, k_o, influence_m, gnron_n}.
+void to_json(nlohmann::json& j, const FieldParameters& field);
+
 /// Settings of the descent.
 struct DescentSettings {
   double step_m = 0.002;       ///< length of one step [m] (whole arm: [rad])
@@ -60,6 +65,9 @@ struct DescentSettings {
   /// Error(BadInput) naming the field and the value unless every setting is in its range.
   void validate() const;
 };
+
+/// Every setting under its field's name.
+void to_json(nlohmann::json& j, const DescentSettings& settings);
 
 /// Settings of the whole-arm descent, which runs in joint space: its steps and its goal tolerance
 /// are joint-space distances.

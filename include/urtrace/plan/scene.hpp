@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "urtrace/plan/potential_field.hpp"
 #include "urtrace/tune/problem.hpp"
 
@@ -27,6 +29,10 @@ struct PlanSpec {
   int contour_samples = 400;  ///< contour mode: points of the bent contour
   int grid_points = 81;       ///< potential.csv: points per side of the grid
 };
+
+/// {mode, start_m, goal_m (null where absent), field, descent, obstacles, contour_samples,
+/// grid_points}.
+void to_json(nlohmann::json& j, const PlanSpec& spec);
 
 /// The scene fixed for every planning call of a run (and of a tuning).
 struct PlanScene {

@@ -10,17 +10,14 @@
 #include <string>
 #include <string_view>
 
+#include "urtrace/io/run_directory.hpp"
+
 namespace urtrace::report {
 
-/// What a run directory holds, recognised by its files and its summary.
-enum class RunKind { Track, Tune, Plan, Step, Study, Export };
-const char* to_string(RunKind kind);
-
-/// The kind of run in `dir`: `study.json` makes a study; otherwise `summary.json` with `tuning`
-/// and `history.csv` a tune run, with `mode` a plan run, with `pdc`/`tdc` step results a step run,
-/// with `metrics` and `log.csv` a track run. A regular file named *.summary.json holding `format`
-/// and `peaks` is an export's summary. Throws Error(BadInput) naming the directory (or file) and
-/// what is missing when it is none of these.
+/// The kind of run in `dir`, as its summary records it (`kind`, io/run_directory.hpp): a
+/// directory's study.json (a study) or summary.json (a track, tune, plan or step run), or a
+/// regular file named *.summary.json (an export's). Throws Error(BadInput) naming the directory
+/// or file and what is missing or wrong when it is none of these.
 RunKind detect_run_kind(const std::filesystem::path& dir);
 
 /// Where the page of `dir` goes: DIR/report.html; for an export's OUT.summary.json,

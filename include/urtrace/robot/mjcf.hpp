@@ -7,6 +7,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "urtrace/robot/robot_model.hpp"
 
 namespace urtrace {
@@ -29,6 +31,10 @@ struct PlantOptions {
   /// Error(BadInput) naming the field and the value unless every setting is in its range.
   void validate() const;
 };
+
+/// {timestep_s, integrator, armature_kgm2, damping_Nms, contacts, gravity}: for summaries and
+/// fingerprints (nlohmann's to_json: `nlohmann::json j = options;`).
+void to_json(nlohmann::json& j, const PlantOptions& options);
 
 /// The MJCF text of `robot`: one body per link with a z-axis hinge, capsule geoms, motors whose
 /// ctrlrange is the torque limit, and a site "flange" at DH frame 6.

@@ -8,6 +8,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "urtrace/control/controllers.hpp"
 #include "urtrace/metrics/contour_metrics.hpp"
 #include "urtrace/path/contour.hpp"
@@ -26,8 +28,26 @@ struct RolloutSettings {
   void validate() const;
 };
 
+/// {settle_s, divergence_error_rad, divergence_speed_factor}.
+void to_json(nlohmann::json& j, const RolloutSettings& settings);
+
 /// Column names of the log (SI units in the names), one row per control step.
 const std::vector<std::string>& log_columns();
+
+/// Where each quantity starts in a log row: the time, then six columns (joints 1-6) of the
+/// desired and actual joint angles, speeds and torques, then three (x, y, z) of the desired and
+/// actual flange positions, then the contour error. log_columns() names them in this order.
+enum class LogColumn {
+  Time = 0,          ///< t_s
+  QDesired = 1,      ///< qd1_rad … qd6_rad
+  Q = 7,             ///< q1_rad … q6_rad
+  DqDesired = 13,    ///< dqd1_rad_s …
+  Dq = 19,           ///< dq1_rad_s …
+  Tau = 25,          ///< tau1_Nm …
+  ToolDesired = 31,  ///< xd_m, yd_m, zd_m
+  Tool = 34,         ///< x_m, y_m, z_m
+  ContourError = 37  ///< ec_m
+};
 
 /// A preallocated row-major table of log_columns() × steps.
 struct RolloutLog {
@@ -35,6 +55,12 @@ struct RolloutLog {
   int rows = 0;
   void reserve(int steps);
   const double* row(int i) const { return values.data() + std::size_t(i) * log_columns().size(); }
+  /// Row `i`'s value of `column` (for a joint or an axis: `column`'s first, plus `offset`).
+  double at(int i, LogColumn column, int offset = 0) const { return row(i)[int(column) + offset]; }
+  /// Row `i`'s six values of a joint quantity (QDesired, Q, DqDesired, Dq, Tau).
+  Joints joints(int i, LogColumn column) const { return Joints(row(i) + int(column)); }
+  /// Row `i`'s flange position (Tool or ToolDesired) [m].
+  Vec3 point(int i, LogColumn column) const { return Vec3(row(i) + int(column)); }
 };
 
 struct RolloutResult {

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "urtrace/control/controllers.hpp"
 #include "urtrace/path/contour.hpp"
 #include "urtrace/plan/potential_field.hpp"
@@ -31,11 +33,18 @@ struct ContourSpec {
   Contour build() const;  ///< the validated contour
 };
 
+/// {type, duration_s} and the type's own fields: a circle's center_m, radius_m, normal,
+/// start_angle_rad, direction (ccw/cw); a line's or polyline's points_m.
+void to_json(nlohmann::json& j, const ContourSpec& contour);
+
 /// A box for every gain of every joint.
 struct GainBounds {
   Gains lower{Joints::Zero(), Joints::Zero(), Joints::Zero()};
   Gains upper{Joints::Constant(10000), Joints::Constant(10000), Joints::Constant(10000)};
 };
+
+/// {lower: gains, upper: gains}.
+void to_json(nlohmann::json& j, const GainBounds& bounds);
 
 /// Defaults of `urtrace tune` for a scenario (its [tune] table); the CLI's options override them.
 struct TuneDefaults {
@@ -43,9 +52,13 @@ struct TuneDefaults {
   Fitness fitness = Fitness::Iae;
   /// 0 where the scenario names none: `sizing()` then gives the algorithm's own
   int np = 0, generations = 0;
-  /// np and generations for the algorithm that runs: the scenario's where it names them, else
-  /// tune::default_sizing(algorithm) (so NP 18 × 85 for the recommended L-SHADE, 30 × 51 for DE).
+  /// np and generations for the algorithm that runs: for the scenario's own algorithm, the
+  /// scenario's where it names them, else tune::default_sizing(algorithm) (NP 18 × 85 for the
+  /// recommended L-SHADE, 30 × 51 for DE); for another, that algorithm's own population at the
+  /// budget the scenario's sizing spends (a scenario's NP 30 × 51 for DE gives L-SHADE 18 × 85).
   tune::Sizing sizing(const std::string& algorithm) const;
+  /// Why sizing(algorithm) is not what the scenario names, for a progress line; empty when it is.
+  std::string sizing_note(const std::string& algorithm) const;
   double cr = 0.9, f = 0.5;  ///< paper Table 3
   std::uint64_t seed = 1;
   GainBounds bounds;  ///< default: the paper's box [0, 10000] (Tables 4-5)
@@ -54,6 +67,9 @@ struct TuneDefaults {
   std::vector<Gain> params{Gain::Kp, Gain::Kd, Gain::Ki};
   const GainBounds& bounds_for(ControllerKind kind) const;
 };
+
+/// Every default under its key's name (np and generations 0 where the scenario names none).
+void to_json(nlohmann::json& j, const TuneDefaults& tune);
 
 /// A whole tracking set-up; every field has been validated when load_scenario() returns.
 struct Scenario {
@@ -75,6 +91,12 @@ struct Scenario {
   bool has_plan = false;
   std::string text;  ///< the TOML it was read from
 };
+
+/// Everything a scenario holds that a run computes with (not its `text`): its names, robot,
+/// contour, tool, start, controller, master, gains, plant, rollout, tune and plan settings, each
+/// by its own to_json. What a checkpoint's fingerprint hashes, so a scenario edited in code is
+/// told from the file it was read from.
+void to_json(nlohmann::json& j, const Scenario& scenario);
 
 /// Where `[table].key` is set in the scenario's text, for messages: "SOURCE:LINE: [table].key"
 /// (the table's line where the key is absent; no line for a scenario made in code).

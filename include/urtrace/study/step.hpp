@@ -2,6 +2,7 @@
 // `urtrace step`: joint step responses under PDC-PID and TDC-PID (the paper's Figs. 9-10).
 
 #include <array>
+#include <filesystem>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -46,5 +47,10 @@ std::vector<StepRun> run_step_responses(const Scenario& scenario, const Joints& 
 /// summary.json of a set of step responses (all of one start, target and shape).
 nlohmann::json step_summary(const Scenario& scenario, const Joints& start,
                             const std::vector<StepRun>& runs);
+
+/// Writes a step run's directory: step_<controller>.csv of each run, then summary.json (the
+/// run-directory contract, io/run_directory.hpp).
+void write_step(const std::filesystem::path& dir, const Scenario& scenario, const Joints& start,
+                const std::vector<StepRun>& runs);
 
 }  // namespace urtrace

@@ -61,24 +61,11 @@ TrackResult track(const Scenario& scenario, const TrackingModel& prepared,
 /// Writes a track's run directory (log.csv, summary.json), each atomically.
 void write_track(const std::filesystem::path& dir, const TrackResult& result);
 
-/// The scenario's settings that change a rollout, as JSON (for fingerprints and summaries).
-nlohmann::json scenario_json(const Scenario& scenario);
-
 /// JSON of the reference's position-domain masters: joint (1-based), direction, the time and the
 /// master angle at which each segment starts and ends.
 nlohmann::json masters_json(const Reference& reference);
 
-/// JSON of gains as {kp: [...], kd: [...], ki: [...]}.
-nlohmann::json gains_json(const Gains& gains);
-
-/// JSON of the figures of a rollout.
-nlohmann::json metrics_json(const Metrics& metrics);
-
 /// The log as CSV text with a header row.
 std::string log_csv(const RolloutLog& log);
-
-/// Writes log.csv and summary.json into `dir` (created if missing), each atomically.
-void write_track_dir(const std::filesystem::path& dir, const std::string& log_text,
-                     const nlohmann::json& summary);
 
 }  // namespace urtrace

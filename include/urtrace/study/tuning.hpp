@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,10 +65,19 @@ struct GainTuningRequest {
   GainSpace space;
 };
 
+/// The tuning the scenario's [tune] table asks for: its fitness, cr, f, seed, params, the box of
+/// the controller tuned (the scenario's, or `controller`), and its algorithm or `algorithm`, sized
+/// by TuneDefaults::sizing (another algorithm than the scenario's gets its own population at the
+/// scenario's budget). A caller then changes single fields (the CLI's options do).
+GainTuningRequest gain_tuning_request(const Scenario& scenario, const std::string& algorithm = "",
+                                      std::optional<ControllerKind> controller = {});
+
 struct GainTuningResult {
   tune::Tuning tuning;
-  Gains gains;             ///< the best gains (the run's best decision vector)
-  TrackRun best;           ///< their rollout, with its log (empty if interrupted)
+  Gains gains;    ///< the best gains (the run's best decision vector)
+  TrackRun best;  ///< their rollout, with its log (empty if interrupted)
+  /// The scenario's own gains' fitness, when it has gains for the controller tuned.
+  std::optional<double> hand_fitness;
   nlohmann::json summary;  ///< summary.json (null if interrupted)
   /// Non-empty when the tuned gains are worse than the scenario's own (summary: tuning.warning).
   std::string warning;
@@ -85,9 +95,9 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
 void write_tuning(const std::filesystem::path& dir, const GainTuningResult& result,
                   ControllerKind controller);
 
-/// What a checkpoint of `scenario` must match besides the algorithm settings: a hash of its whole
-/// TOML text and its effective settings (so an edit of any value between Ctrl-C and resume is
-/// refused).
+/// What a checkpoint of `scenario` must match besides the algorithm settings: everything the
+/// scenario holds (to_json(Scenario), not its text), so an edit of any value between Ctrl-C and
+/// resume is refused, in its file or in code.
 nlohmann::json scenario_fingerprint(const Scenario& scenario);
 
 /// Gains in the paper's Table 4/5 layout: "diag{a, b, c, d, e, f}".

@@ -35,11 +35,17 @@ constexpr const char* kRecommendedAlgorithm = "lshade";
 /// A population and generation count.
 struct Sizing {
   int np = 30, generations = 50;
+  /// Evaluations of a whole run: the initial population plus every generation.
+  long budget() const { return long(np) * (generations + 1); }
 };
 /// An algorithm's own sizing, all at the paper's budget of 1530 evaluations: NP 18 × 85 for
 /// lshade (measured fastest to good gains on both paper contours), NP 30 × 51 (paper Table 3)
 /// for every other.
 Sizing default_sizing(const std::string& algorithm);
+/// An algorithm's own population at a budget of `evaluations`: default_sizing's NP (at most
+/// half the budget, at least the algorithm's smallest), and as many generations as the budget
+/// holds, rounded to the nearest (at least 1).
+Sizing default_sizing(const std::string& algorithm, long evaluations);
 
 /// Every name AlgorithmSettings::algorithm accepts.
 const std::vector<std::string>& algorithm_names();
