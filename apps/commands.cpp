@@ -10,7 +10,7 @@
 #include "urtrace/io/format.hpp"
 #include "urtrace/robot/kinematics.hpp"
 #include "urtrace/robot/mjcf.hpp"
-#include "urtrace/study/kinematics_json.hpp"
+#include "urtrace/scenario/kinematics_json.hpp"
 
 namespace urtrace::cli {
 namespace {

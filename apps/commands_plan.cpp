@@ -9,7 +9,7 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/run_directory.hpp"
-#include "urtrace/study/plan.hpp"
+#include "urtrace/scenario/plan.hpp"
 
 namespace urtrace::cli {
 namespace {

@@ -10,8 +10,8 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/run_directory.hpp"
-#include "urtrace/study/step.hpp"
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/step.hpp"
+#include "urtrace/scenario/track.hpp"
 
 namespace urtrace::cli {
 namespace {
@@ -89,7 +89,8 @@ void add_track_commands(CLI::App& app) {
   auto t = std::make_shared<TrackOptions>();
   CLI::App* tr = app.add_subcommand("track", "Track a scenario's contour on the simulated robot");
   tr->add_option("scenario", t->scenario, "built-in name or TOML file")->required();
-  tr->add_option("--controller", t->controller, "pdc or tdc (default: the scenario's)");
+  tr->add_option("--controller", t->controller,
+                 controller_kind_names(" or ") + " (default: the scenario's)");
   tr->add_option("--gains", t->gains, "TOML file with kp, kd, ki (six values each)");
   tr->add_option("--master", t->master,
                  "PDC master: auto or a joint 1-6 (default: the scenario's)");

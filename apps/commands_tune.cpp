@@ -10,7 +10,7 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/run_directory.hpp"
-#include "urtrace/study/tuning.hpp"
+#include "urtrace/scenario/tuning.hpp"
 
 namespace urtrace::cli {
 namespace {
@@ -50,7 +50,8 @@ void add_tune_commands(CLI::App& app) {
   t->add_option("--bounds", o->bounds, "lo,hi for every tuned gain (paper: 0,10000)");
   t->add_option("--params", o->params,
                 "gains to tune for every joint, e.g. kp,kd (default kp,kd,ki)");
-  t->add_option("--controller", o->controller, "pdc or tdc (default: the scenario's)");
+  t->add_option("--controller", o->controller,
+                controller_kind_names(" or ") + " (default: the scenario's)");
   t->add_option("--threads", o->threads, "worker threads (default: every core)");
   o->target_opt = t->add_option("--target-fitness", o->target_fitness,
                                 "stop once the best fitness is at or below this value");

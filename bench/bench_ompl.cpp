@@ -16,7 +16,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include "urtrace/plan/random_scenes.hpp"
-#include "urtrace/study/plan.hpp"
+#include "urtrace/scenario/plan.hpp"
 
 namespace {
 

@@ -9,7 +9,7 @@
 #include <benchmark/benchmark.h>
 
 #include "urtrace/plan/random_scenes.hpp"
-#include "urtrace/study/plan.hpp"
+#include "urtrace/scenario/plan.hpp"
 
 namespace {
 

@@ -6,7 +6,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/track.hpp"
 
 namespace {
 

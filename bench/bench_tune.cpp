@@ -15,7 +15,7 @@
 #include <pagmo/population.hpp>
 #include <pagmo/problem.hpp>
 
-#include "urtrace/study/tuning.hpp"
+#include "urtrace/scenario/tuning.hpp"
 #include "urtrace/tune/run.hpp"
 
 namespace {

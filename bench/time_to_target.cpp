@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "urtrace/io/format.hpp"
-#include "urtrace/study/tuning.hpp"
+#include "urtrace/scenario/tuning.hpp"
 #include "urtrace/tune/driver.hpp"
 
 namespace {

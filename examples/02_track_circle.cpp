@@ -6,7 +6,7 @@
 
 #include <cstdio>
 
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/track.hpp"
 
 using namespace urtrace;
 

@@ -6,7 +6,7 @@
 
 #include <cstdio>
 
-#include "urtrace/study/tuning.hpp"
+#include "urtrace/scenario/tuning.hpp"
 
 using namespace urtrace;
 

@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "urtrace/study/plan.hpp"
+#include "urtrace/scenario/plan.hpp"
 
 using namespace urtrace;
 

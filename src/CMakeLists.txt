@@ -75,19 +75,19 @@ target_link_libraries(urtrace_core
   PUBLIC Eigen3::Eigen mujoco::mujoco nlohmann_json::nlohmann_json
   PRIVATE Pagmo::pagmo Threads::Threads)
 
-# the study entry points: scenarios (TOML, the built-ins embedded) and one file-free function and
+# the scenario and what runs on it: scenarios (TOML, the built-ins embedded) and one file-free function and
 # writer per command (track, tune, plan, step)
-urtrace_component(study
-  study/scenario.cpp
-  study/scenario_registry.cpp
-  study/gains_file.cpp
-  study/track.cpp
-  study/step.cpp
-  study/kinematics_json.cpp
-  study/plan.cpp
-  study/tuning.cpp
+urtrace_component(scenario
+  scenario/scenario.cpp
+  scenario/scenario_registry.cpp
+  scenario/gains_file.cpp
+  scenario/track.cpp
+  scenario/step.cpp
+  scenario/kinematics_json.cpp
+  scenario/plan.cpp
+  scenario/tuning.cpp
   ${URTRACE_SCENARIOS_CPP})
-target_link_libraries(urtrace_study PUBLIC urtrace_core PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(urtrace_scenario PUBLIC urtrace_core PRIVATE tomlplusplus::tomlplusplus)
 
 # the export: a run's set-points for the robot (URScript, ROS YAML, MCAP, CSV, a ROS 1 bag)
 urtrace_component(export
@@ -96,7 +96,7 @@ urtrace_component(export
   export/knots.cpp
   export/run_source.cpp
   export/ros1_bag.cpp)
-target_link_libraries(urtrace_export PUBLIC urtrace_study)
+target_link_libraries(urtrace_export PUBLIC urtrace_scenario)
 # ros1_bag.cpp is compiled as C++17 (below)
 set_source_files_properties(export/ros1_bag.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
@@ -106,7 +106,7 @@ urtrace_component(paper
   paper/schedule.cpp
   paper/tables.cpp
   paper/claims.cpp)
-target_link_libraries(urtrace_paper PUBLIC urtrace_study PRIVATE Pagmo::pagmo Threads::Threads)
+target_link_libraries(urtrace_paper PUBLIC urtrace_scenario PRIVATE Pagmo::pagmo Threads::Threads)
 
 # the report (`urtrace report`): optional (URTRACE_REPORT), since it needs node_modules/ to build
 if(URTRACE_REPORT)
@@ -153,7 +153,7 @@ if(URTRACE_REPORT)
     report/report.cpp
     report/export_page.cpp
     ${URTRACE_ASSETS_CPP})
-  target_link_libraries(urtrace_report PUBLIC urtrace_study)
+  target_link_libraries(urtrace_report PUBLIC urtrace_scenario)
   # the 5 MB of embedded assets need none of the precompiled headers
   set_source_files_properties(${URTRACE_ASSETS_CPP} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()

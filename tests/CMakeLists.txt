@@ -28,7 +28,8 @@ urtrace_test(test_path path/contour_test.cpp)
 urtrace_test(test_control control/controllers_test.cpp)
 urtrace_test(test_metrics metrics/step_response_test.cpp metrics/statistics_test.cpp)
 urtrace_test(test_sim sim/reference_test.cpp sim/rollout_test.cpp sim/mujoco_guard_test.cpp)
-urtrace_test(test_study study/scenario_test.cpp study/settings_test.cpp study/step_test.cpp study/tuning_test.cpp)
+urtrace_test(test_scenario scenario/scenario_test.cpp scenario/settings_test.cpp scenario/step_test.cpp
+             scenario/tuning_test.cpp)
 urtrace_test(test_paper paper/paper_test.cpp)
 urtrace_test(test_plan plan/obstacles_test.cpp plan/potential_field_test.cpp plan/random_scenes_test.cpp
              plan/planner_conformance_test.cpp)

@@ -220,14 +220,18 @@ const Joints& gain_row(const Gains& g, Gain gain) {
   return gain == Gain::Kp ? g.kp : gain == Gain::Kd ? g.kd : g.ki;
 }
 
+std::string controller_kind_names(const char* separator) {
+  std::string names;
+  for (ControllerKind k : kControllerKinds)
+    names += (names.empty() ? "" : separator) + std::string(to_string(k));
+  return names;
+}
+
 ControllerKind parse_controller_kind(const std::string& name) {
-  std::string known;
-  for (ControllerKind k : kControllerKinds) {
+  for (ControllerKind k : kControllerKinds)
     if (name == to_string(k)) return k;
-    known += (known.empty() ? "" : ", ") + std::string(to_string(k));
-  }
-  throw_bad_setting("controller",
-                    "controller: unknown controller '" + name + "' (known: " + known + ")");
+  throw_bad_setting("controller", "controller: unknown controller '" + name +
+                                      "' (known: " + controller_kind_names(", ") + ")");
 }
 
 void ControllerOptions::validate() const {
@@ -243,10 +247,15 @@ std::unique_ptr<Controller> make_controller(ControllerKind kind, const RobotMode
                                             const ControllerOptions& options) {
   options.validate();
   std::unique_ptr<Controller> c;
-  if (kind == ControllerKind::Tdc)
-    c = std::make_unique<TimeDomainPid>(robot, reference, gains, options);
-  else
-    c = std::make_unique<PositionDomainPid>(robot, reference, gains, options);
+  switch (kind) {  // no default: -Wswitch names a controller without its law here
+    case ControllerKind::Tdc:
+      c = std::make_unique<TimeDomainPid>(robot, reference, gains, options);
+      break;
+    case ControllerKind::Pdc:
+      c = std::make_unique<PositionDomainPid>(robot, reference, gains, options);
+      break;
+  }
+  if (!c) throw Error(ErrorKind::Internal, "make_controller: no law for this controller kind");
   c->reset();
   return c;
 }

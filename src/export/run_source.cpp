@@ -15,7 +15,7 @@
 #include "urtrace/io/json.hpp"
 #include "urtrace/io/run_directory.hpp"
 #include "urtrace/robot/kinematics.hpp"
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/track.hpp"
 
 namespace urtrace {
 namespace {

@@ -33,6 +33,10 @@ class TomlReader {
 
   void only_keys(const toml::table& t, const std::string& ctx,
                  std::initializer_list<std::string_view> allowed) const {
+    only_keys(t, ctx, std::vector<std::string_view>(allowed));
+  }
+  void only_keys(const toml::table& t, const std::string& ctx,
+                 const std::vector<std::string_view>& allowed) const {
     for (auto&& [key, node] : t) {
       bool ok = false;
       for (auto a : allowed) ok |= key.str() == a;

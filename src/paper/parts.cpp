@@ -14,11 +14,11 @@
 #include "urtrace/metrics/statistics.hpp"
 #include "urtrace/plan/potential_field.hpp"
 #include "urtrace/robot/kinematics.hpp"
+#include "urtrace/scenario/plan.hpp"
+#include "urtrace/scenario/step.hpp"
+#include "urtrace/scenario/track.hpp"
+#include "urtrace/scenario/tuning.hpp"
 #include "urtrace/sim/rollout.hpp"
-#include "urtrace/study/plan.hpp"
-#include "urtrace/study/step.hpp"
-#include "urtrace/study/track.hpp"
-#include "urtrace/study/tuning.hpp"
 #include "urtrace/tune/problem.hpp"
 
 namespace urtrace {
@@ -391,7 +391,7 @@ Part zn_part(const std::string& name, const std::string& scenario) {
   p.cost = 6 * 25 * 1000;
   p.command =
       "(no single command: the study's closed-loop Ziegler-Nichols search, "
-      "src/study/paper.cpp ultimate_gain)";
+      "src/paper/parts.cpp ultimate_gain)";
   p.run = [=](const fs::path& dir, const fs::path&, PartRun&) -> json {
     const Scenario s = load_scenario(scenario);
     const TrackingModel prepared = prepare_track(s, ControllerKind::Pdc);

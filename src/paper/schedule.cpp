@@ -19,8 +19,8 @@
 #include "urtrace/io/format.hpp"
 #include "urtrace/metrics/statistics.hpp"
 #include "urtrace/paper/study.hpp"
+#include "urtrace/scenario/track.hpp"
 #include "urtrace/sim/rollout.hpp"
-#include "urtrace/study/track.hpp"
 #include "urtrace/tune/problem.hpp"
 
 namespace urtrace {

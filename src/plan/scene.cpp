@@ -1,6 +1,7 @@
 #include "urtrace/plan/scene.hpp"
 
 #include <cmath>
+#include <iterator>
 #include <numbers>
 
 #include "urtrace/error.hpp"
@@ -41,41 +42,47 @@ const char* to_string(PlanMode mode) {
 }
 
 PlanMode parse_plan_mode(const std::string& name) {
-  for (PlanMode m : {PlanMode::Point, PlanMode::WholeArm, PlanMode::Contour})
-    if (name == to_string(m)) return m;
-  throw_bad_setting("mode", "mode must be point, whole-arm or contour, got '" + name + "'");
+  std::string known;
+  const std::size_t n = std::size(kPlanModes);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (name == to_string(kPlanModes[i])) return kPlanModes[i];
+    known += std::string(i == 0 ? "" : i + 1 == n ? " or " : ", ") + to_string(kPlanModes[i]);
+  }
+  throw_bad_setting("mode", "mode must be " + known + ", got '" + name + "'");
 }
 
-PlanScene make_scene(const PlanSpec& p, PlanMode mode, const SceneInputs& in) {
-  PlanScene sc;
-  sc.spec = &p;
-  sc.mode = mode;
-  for (const Obstacle& o : p.obstacles) o.validate();
-  // no obstacle, no clearance to report (and nothing for a potential field to do)
-  if (p.obstacles.empty())
-    throw_bad_setting("obstacles", "obstacles: a plan needs at least one obstacle");
-  if (mode == PlanMode::Contour) {
-    if (!in.contour) throw_bad_input("plan --mode contour: the scenario has no [contour]");
-    sc.contour = in.contour;
-    refuse_inside(p.obstacles, sc.contour->point_at(0), "the contour's start");
-    refuse_inside(p.obstacles, sc.contour->point_at(sc.contour->length_m()), "the contour's end");
-    // the arm that will track the bent contour, seeded as its tracked reference is
-    sc.robot = &robot_model(in.robot);
-    sc.tool_rotation = in.tool_rotation;
-    sc.contour_seed = in.start_q.value_or(default_seed(sc.contour->point_at(0)));
-    return sc;
-  }
+namespace {
+
+// contour mode: the contour, and the arm that will track it bent, seeded as its reference is
+PlanScene contour_scene(PlanScene sc, const PlanSpec& p, const SceneInputs& in) {
+  if (!in.contour) throw_bad_input("plan --mode contour: the scenario has no [contour]");
+  sc.contour = in.contour;
+  refuse_inside(p.obstacles, sc.contour->point_at(0), "the contour's start");
+  refuse_inside(p.obstacles, sc.contour->point_at(sc.contour->length_m()), "the contour's end");
+  sc.robot = &robot_model(in.robot);
+  sc.tool_rotation = in.tool_rotation;
+  sc.contour_seed = in.start_q.value_or(default_seed(sc.contour->point_at(0)));
+  return sc;
+}
+
+Vec3 goal_of(const PlanSpec& p, PlanMode mode) {
   if (!p.goal_m)
     throw_bad_setting("goal_m", std::string("goal_m: ") + to_string(mode) + " mode needs a goal");
-  sc.goal = *p.goal_m;
-  if (mode == PlanMode::Point) {
-    if (!p.start_m) throw_bad_setting("start_m", "start_m: point mode needs a start");
-    sc.start = *p.start_m;
-    refuse_inside(p.obstacles, sc.start, "the start");
-    refuse_inside(p.obstacles, sc.goal, "the goal");
-    return sc;
-  }
-  // whole arm: start from [start] q_rad or from start_m through IK; the goal pose through IK
+  return *p.goal_m;
+}
+
+PlanScene point_scene(PlanScene sc, const PlanSpec& p) {
+  sc.goal = goal_of(p, PlanMode::Point);
+  if (!p.start_m) throw_bad_setting("start_m", "start_m: point mode needs a start");
+  sc.start = *p.start_m;
+  refuse_inside(p.obstacles, sc.start, "the start");
+  refuse_inside(p.obstacles, sc.goal, "the goal");
+  return sc;
+}
+
+// whole arm: start from [start] q_rad or from start_m through IK; the goal pose through IK
+PlanScene whole_arm_scene(PlanScene sc, const PlanSpec& p, const SceneInputs& in) {
+  sc.goal = goal_of(p, PlanMode::WholeArm);
   sc.robot = &robot_model(in.robot);
   const RobotModel& robot = *sc.robot;
   if (in.start_q) {
@@ -104,26 +111,50 @@ PlanScene make_scene(const PlanSpec& p, PlanMode mode, const SceneInputs& in) {
   return sc;
 }
 
+}  // namespace
+
+PlanScene make_scene(const PlanSpec& p, PlanMode mode, const SceneInputs& in) {
+  PlanScene sc;
+  sc.spec = &p;
+  sc.mode = mode;
+  for (const Obstacle& o : p.obstacles) o.validate();
+  // no obstacle, no clearance to report (and nothing for a potential field to do)
+  if (p.obstacles.empty())
+    throw_bad_setting("obstacles", "obstacles: a plan needs at least one obstacle");
+  switch (mode) {  // no default: -Wswitch names a mode without its scene here
+    case PlanMode::Contour:
+      return contour_scene(sc, p, in);
+    case PlanMode::Point:
+      return point_scene(sc, p);
+    case PlanMode::WholeArm:
+      return whole_arm_scene(sc, p, in);
+  }
+  throw Error(ErrorKind::Internal, "make_scene: no scene for this plan mode");
+}
+
 ScenePlan plan_scene(const PlanScene& sc, const FieldParameters& field) {
   const PlanSpec& p = *sc.spec;
   ScenePlan out;
-  if (sc.mode == PlanMode::Contour) {
-    out.contour = follow_contour(field, p.descent, *sc.contour, p.obstacles, p.contour_samples);
-    if (sc.robot)
-      out.contour.arm = tool_path_arm_clearance(
-          *sc.robot, sc.tool_rotation, out.contour.plan.points, sc.contour_seed, p.obstacles);
-    out.plan = out.contour.plan;
-    out.fitness = contour_fitness(out.contour, p.descent.margin_m);
-    return out;
-  }
-  if (sc.mode == PlanMode::Point) {
-    out.plan = plan_point(field, p.descent, sc.start, sc.goal, p.obstacles);
-  } else {
-    PlanSpec spec = p;
-    spec.field = field;
-    const ArmPlanSettings arm = whole_arm_settings(spec);
-    out.plan =
-        plan_whole_arm(*sc.robot, arm.field, arm.descent, sc.q_start, sc.q_goal, p.obstacles);
+  switch (sc.mode) {  // no default: -Wswitch names a mode without its planner here
+    case PlanMode::Contour:
+      out.contour = follow_contour(field, p.descent, *sc.contour, p.obstacles, p.contour_samples);
+      if (sc.robot)
+        out.contour.arm = tool_path_arm_clearance(
+            *sc.robot, sc.tool_rotation, out.contour.plan.points, sc.contour_seed, p.obstacles);
+      out.plan = out.contour.plan;
+      out.fitness = contour_fitness(out.contour, p.descent.margin_m);
+      return out;
+    case PlanMode::Point:
+      out.plan = plan_point(field, p.descent, sc.start, sc.goal, p.obstacles);
+      break;
+    case PlanMode::WholeArm: {
+      PlanSpec spec = p;
+      spec.field = field;
+      const ArmPlanSettings arm = whole_arm_settings(spec);
+      out.plan =
+          plan_whole_arm(*sc.robot, arm.field, arm.descent, sc.q_start, sc.q_goal, p.obstacles);
+      break;
+    }
   }
   out.fitness = apf_fitness(out.plan, (sc.goal - sc.start).norm(), p.descent.margin_m);
   return out;

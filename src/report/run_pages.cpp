@@ -1,6 +1,7 @@
 // The pages of single runs: track and tune (contour, error, joints, torques, convergence, the arm
 // replay), plan (the path, obstacles, potential, clearance) and step (the step responses).
 
+#include <cctype>
 #include <cmath>
 #include <numbers>
 
@@ -9,7 +10,7 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/json.hpp"
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/scenario.hpp"
 
 namespace urtrace::report {
 namespace {
@@ -18,6 +19,12 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 constexpr double kDeg = 180 / std::numbers::pi;
 const char* const kSummary = "summary.json";
+
+// "ur5e" -> "UR5E": a robot's name as captions print it
+std::string upper(std::string name) {
+  for (char& c : name) c = char(std::toupper(static_cast<unsigned char>(c)));
+  return name;
+}
 
 std::string str(const json& j, const char* key, const std::string& fallback = "") {
   return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : fallback;
@@ -667,8 +674,9 @@ Figure clearance_figure(const json& s, const std::string& mode, const std::vecto
 
 // whole-arm mode: the planned joint angles, and the arm replayed through them
 void add_whole_arm_figures(Section& figs, const Csv& path, const std::vector<double>& sv,
-                           const json& obstacles, const std::string& command) {
-  const RobotModel& robot = robot_model("ur5");
+                           const json& obstacles, const std::string& robot_name,
+                           const std::string& command) {
+  const RobotModel& robot = robot_model(robot_name);
   const auto q = joint_rows(path);
   const std::vector<double> clock = replay_clock(q.size());
   json traces = json::array();
@@ -693,8 +701,9 @@ void add_whole_arm_figures(Section& figs, const Csv& path, const std::vector<dou
   r.id = "replay";
   r.title = "The arm along the planned path (3D replay)";
   r.caption =
-      "The arm's link capsules (forward kinematics on the UR5 table) at every planned "
-      "configuration, replayed over 5 s; obstacles in red. Press play, drag to rotate.";
+      "The arm's link capsules (forward kinematics on the " + upper(robot_name) +
+      " table) at every planned configuration, replayed over 5 s; obstacles in red. Press play, "
+      "drag to rotate.";
   r.command = command;
   r.csv = "path.csv";
   r.data = replay_figure(robot, runs, json::array(), obstacles);
@@ -714,7 +723,9 @@ Section plan_figures(const fs::path& dir, const json& s, const std::string& mode
     figs.items.push_back(path3d_figure(s, mode, path, x, y, z, obstacles, command));
   }
   figs.items.push_back(clearance_figure(s, mode, sv, clear, command));
-  if (mode == "whole-arm") add_whole_arm_figures(figs, path, sv, obstacles, command);
+  if (mode == "whole-arm")
+    add_whole_arm_figures(figs, path, sv, obstacles,
+                          s.at("scenario").at("robot").get<std::string>(), command);
   if (fs::exists(dir / "history.csv"))
     figs.items.push_back(convergence_figure(dir, command, false));
   return figs;
@@ -792,6 +803,8 @@ Page step_page(const fs::path& dir, const json& s) {
   std::vector<std::string> controllers;
   for (ControllerKind k : kControllerKinds)
     if (s.contains(to_string(k))) controllers.push_back(to_string(k));
+  if (controllers.empty())
+    throw_bad_input("summary.json: a step run with no controller's results (pdc, tdc)");
   const std::string command = "urtrace step --scenario " + shell_word(str(s, "scenario")) +
                               " --start " + start + " --target " + target + " --shape " +
                               str(s, "shape") + " --controller " +

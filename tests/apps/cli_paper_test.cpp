@@ -1,8 +1,8 @@
 // `urtrace paper --quick` end to end through the CLI: the study directory, the tables against
 // the parts' summaries, progress on stderr, a resume that runs only what is missing and gives the
 // same tables, and the refusals. Release only (ctest label `study`): the quick study runs a few
-// hundred rollouts, minutes under the sanitizers; tests/study/paper_test.cpp covers the same code
-// at tiny budgets there.
+// hundred rollouts, minutes under the sanitizers; tests/scenario/paper_test.cpp covers the same
+// code at tiny budgets there.
 
 #include <filesystem>
 

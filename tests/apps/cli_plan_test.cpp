@@ -12,7 +12,7 @@
 
 #include "support.hpp"
 #include "urtrace/plan/potential_field.hpp"
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/scenario.hpp"
 
 namespace urtrace {
 namespace {

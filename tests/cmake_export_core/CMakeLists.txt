@@ -7,7 +7,7 @@ project(urtrace_consumer_core LANGUAGES CXX)
 
 find_package(urtrace CONFIG REQUIRED COMPONENTS core)
 message(STATUS "urtrace ${urtrace_VERSION} from ${urtrace_DIR}")
-foreach(target urtrace::study urtrace::report urtrace::export urtrace::paper urtrace::urtrace)
+foreach(target urtrace::scenario urtrace::report urtrace::export urtrace::paper urtrace::urtrace)
   if(TARGET ${target})
     message(FATAL_ERROR "${target} came with the core")
   endif()

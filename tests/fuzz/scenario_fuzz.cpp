@@ -38,7 +38,7 @@
 #include <unistd.h>
 #include <nlohmann/json.hpp>
 
-#include "urtrace/study/builtin_scenarios.hpp"
+#include "urtrace/scenario/builtin_scenarios.hpp"
 
 namespace fs = std::filesystem;
 

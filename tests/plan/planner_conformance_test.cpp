@@ -111,7 +111,7 @@ class PointPlanner final : public Planner {
   bool walks() const override { return true; }
 };
 
-// ur5-whole-arm's [plan] as the CLI runs it (study/plan.cpp, whole_arm_settings): the Khatib
+// ur5-whole-arm's [plan] as the CLI runs it (scenario/plan.cpp, whole_arm_settings): the Khatib
 // field, joint-space steps of 5 × 0.002 rad, the goal within 1e-3 rad
 class WholeArmPlanner final : public Planner {
  public:
@@ -321,7 +321,7 @@ TEST_P(Conformance, AnObstacleBesideThePathIsPassedKeepingTheMargin) {
 }
 
 TEST_P(Conformance, AStartInsideAnObstacleIsNeverAClearPathFromTheStart) {
-  // (`urtrace plan` refuses such a scene before planning, exit 3: study/plan.cpp.) The planners
+  // (`urtrace plan` refuses such a scene before planning, exit 3: scenario/plan.cpp.) The planners
   // themselves: the point and the arm cannot leave and report a collision at once; the contour
   // field moves its first station out of the obstacle, so its path does not start at the start
   Scene s;

@@ -12,7 +12,7 @@
 #include "support.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/robot/mjcf.hpp"
-#include "urtrace/study/plan.hpp"
+#include "urtrace/scenario/plan.hpp"
 
 namespace urtrace {
 namespace {

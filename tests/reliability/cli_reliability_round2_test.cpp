@@ -22,7 +22,7 @@
 
 #include "support.hpp"
 #include "urtrace/io/format.hpp"
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/scenario.hpp"
 
 namespace urtrace {
 namespace {

@@ -15,7 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "support.hpp"
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/scenario.hpp"
 
 namespace urtrace {
 namespace {

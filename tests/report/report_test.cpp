@@ -16,6 +16,7 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/report/report.hpp"
+#include "urtrace/robot/kinematics.hpp"
 
 namespace urtrace::report {
 namespace {
@@ -230,6 +231,36 @@ TEST(Report, ReplayFlangeFromTheRobotTableLiesOnMujocosSite) {
   }
   // 6 significant digits of a coordinate below 1 m: a few µm at most
   EXPECT_LT(worst, 2e-6);
+}
+
+// a whole-arm plan of another robot is replayed on that robot's table: the first frame's flange is
+// forward kinematics of the UR10 at the path's first configuration (the UR5's lies elsewhere)
+TEST(Report, AWholeArmPlanIsReplayedOnItsOwnRobot) {
+  const fs::path dir = fresh_dir("report_arm_ur10");
+  std::string text = read_file(fs::path(URTRACE_SOURCE_DIR) / "scenarios/ur5-whole-arm.toml");
+  const std::string robot_line = "robot = \"ur5\"";
+  ASSERT_NE(text.find(robot_line), std::string::npos);
+  text.replace(text.find(robot_line), robot_line.size(), "robot = \"ur10\"");
+  fs::create_directories(dir);
+  std::ofstream(dir / "ur10-arm.toml") << text;
+  const auto cli = run_cli("--quiet plan " + (dir / "ur10-arm.toml").string() + " --out " +
+                           (dir / "run").string());
+  ASSERT_EQ(cli.exit_code, 0) << cli.out;
+  const std::string html = report_html(dir / "run");
+  EXPECT_NE(html.find("forward kinematics on the UR10 table"), std::string::npos);
+  const json data = page_data(html);
+  const json& run = figure(data, "replay")["runs"][0];
+  std::vector<std::string> head;
+  const auto rows = read_numbers(dir / "run" / "path.csv", head);
+  Joints q;
+  for (int j = 0; j < 6; ++j) {
+    const std::string name = "q" + std::to_string(j + 1) + "_rad";
+    q[j] = rows[0][std::size_t(std::find(head.begin(), head.end(), name) - head.begin())];
+  }
+  const Vec3 ur10 = forward_kinematics(robot_model("ur10"), q).p;
+  const Vec3 ur5 = forward_kinematics(robot_model("ur5"), q).p;
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(run["tool"][std::size_t(k)].get<double>(), ur10[k], 2e-6);
+  EXPECT_GT((ur10 - ur5).norm(), 0.1);
 }
 
 TEST(Report, TunePlanAndStepPagesTraceEveryNumber) {

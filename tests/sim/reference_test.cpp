@@ -8,7 +8,7 @@
 #include "mujoco_guard.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/robot/mjcf.hpp"
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/track.hpp"
 
 namespace urtrace {
 namespace {

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "mujoco_guard.hpp"
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/track.hpp"
 
 namespace urtrace {
 namespace {

@@ -36,6 +36,9 @@ enum class ControllerKind { Tdc, Pdc };
 inline constexpr ControllerKind kControllerKinds[] = {ControllerKind::Pdc, ControllerKind::Tdc};
 const char* to_string(ControllerKind kind);     ///< "tdc", "pdc"
 const char* display_name(ControllerKind kind);  ///< "TDC-PID", "PDC-PID" (tables, figures, pages)
+/// Every controller's name (to_string), in kControllerKinds' order, joined by `separator`: "pdc,
+/// tdc" for messages and help texts.
+std::string controller_kind_names(const char* separator = ", ");
 /// The controller named `name` (as to_string gives it); else Error(BadInput) naming the value and
 /// every known name.
 ControllerKind parse_controller_kind(const std::string& name);

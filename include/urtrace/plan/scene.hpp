@@ -15,6 +15,9 @@
 namespace urtrace {
 
 enum class PlanMode { Point, WholeArm, Contour };
+/// Every mode, in the order messages list them; a new mode goes here, into to_string, and into
+/// make_scene's and plan_scene's switches (which -Wswitch names).
+inline constexpr PlanMode kPlanModes[] = {PlanMode::Point, PlanMode::WholeArm, PlanMode::Contour};
 const char* to_string(PlanMode mode);
 /// "point", "whole-arm" or "contour"; else Error(BadInput) naming the value and the known ones.
 PlanMode parse_plan_mode(const std::string& name);

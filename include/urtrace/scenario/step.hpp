@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "urtrace/metrics/step_response.hpp"
+#include "urtrace/scenario/scenario.hpp"
 #include "urtrace/sim/reference.hpp"
-#include "urtrace/study/scenario.hpp"
 
 namespace urtrace {
 

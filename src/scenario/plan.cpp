@@ -1,4 +1,4 @@
-#include "urtrace/study/plan.hpp"
+#include "urtrace/scenario/plan.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -12,8 +12,8 @@
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/json.hpp"
 #include "urtrace/io/run_directory.hpp"
+#include "urtrace/scenario/tuning.hpp"
 #include "urtrace/sim/reference.hpp"
-#include "urtrace/study/tuning.hpp"
 #include "urtrace/tune/driver.hpp"
 #include "urtrace/tune/run.hpp"
 
@@ -168,7 +168,8 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
   j["scenario"] = {{"name", s.name},
                    {"source", s.source},
                    {"text_fnv1a64", text_fnv1a64(s.text)},
-                   {"description", s.description}};
+                   {"description", s.description},
+                   {"robot", s.robot}};
   if (s.source != "built-in") j["scenario"]["path"] = scenario_path(s);
   FieldParameters shown = field;
   if (mode == PlanMode::WholeArm) shown.kind = FieldKind::Khatib;

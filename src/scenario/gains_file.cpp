@@ -2,7 +2,7 @@
 
 #include "../io/toml_reader.hpp"
 #include "scenario_tables.hpp"
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/scenario.hpp"
 
 namespace urtrace {
 
@@ -11,8 +11,8 @@ Gains read_gains(const TomlReader& r, const toml::table& t, const std::string& c
   if (const auto c = r.string(t, "controller", ctx)) try {
       (void)parse_controller_kind(*c);
     } catch (const Error&) {
-      r.fail(t.get("controller"),
-             ctx + ".controller must be \"pdc\" or \"tdc\", got \"" + *c + "\"");
+      r.fail(t.get("controller"), ctx + ".controller must be one of " + controller_kind_names() +
+                                      ", got \"" + *c + "\"");
     }
   Gains g;
   const char* names[3] = {"kp", "kd", "ki"};

@@ -1,4 +1,4 @@
-#include "urtrace/study/tuning.hpp"
+#include "urtrace/scenario/tuning.hpp"
 
 #include <algorithm>
 #include <chrono>

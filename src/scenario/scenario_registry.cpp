@@ -5,8 +5,8 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
-#include "urtrace/study/builtin_scenarios.hpp"
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/builtin_scenarios.hpp"
+#include "urtrace/scenario/scenario.hpp"
 
 namespace urtrace {
 

@@ -1,4 +1,4 @@
-#include "urtrace/study/kinematics_json.hpp"
+#include "urtrace/scenario/kinematics_json.hpp"
 
 #include "urtrace/io/json.hpp"
 

@@ -1,4 +1,4 @@
-#include "urtrace/study/step.hpp"
+#include "urtrace/scenario/step.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 #include <Eigen/Cholesky>
 
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/track.hpp"
 
 namespace urtrace {
 namespace {

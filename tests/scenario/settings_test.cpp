@@ -9,9 +9,9 @@
 
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
-#include "urtrace/study/plan.hpp"
-#include "urtrace/study/track.hpp"
-#include "urtrace/study/tuning.hpp"
+#include "urtrace/scenario/plan.hpp"
+#include "urtrace/scenario/track.hpp"
+#include "urtrace/scenario/tuning.hpp"
 
 namespace urtrace {
 namespace {

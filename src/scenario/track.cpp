@@ -1,4 +1,4 @@
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/track.hpp"
 
 #include <chrono>
 

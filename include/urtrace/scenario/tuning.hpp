@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "urtrace/study/track.hpp"
+#include "urtrace/scenario/track.hpp"
 #include "urtrace/tune/algorithm.hpp"
 #include "urtrace/tune/driver.hpp"
 #include "urtrace/tune/run.hpp"

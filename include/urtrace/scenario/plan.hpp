@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "urtrace/plan/scene.hpp"
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/scenario.hpp"
 #include "urtrace/tune/driver.hpp"
 
 namespace urtrace {

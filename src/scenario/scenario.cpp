@@ -1,4 +1,4 @@
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/scenario.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -78,9 +78,8 @@ void read_plan(const TomlReader& r, const toml::table& t, PlanSpec& p) {
   const std::string mode = r.string(t, "mode", ctx).value_or("point");
   try {
     p.mode = parse_plan_mode(mode);
-  } catch (const Error&) {
-    r.fail(t.get("mode"),
-           ctx + ".mode must be \"point\", \"whole-arm\" or \"contour\", got \"" + mode + "\"");
+  } catch (const Error& e) {
+    r.fail(t.get("mode"), ctx + "." + e.what());  // every mode kPlanModes lists, by name
   }
   p.start_m = r.vec3(t, "start_m", ctx);
   p.goal_m = r.vec3(t, "goal_m", ctx);
@@ -264,9 +263,15 @@ void read_plant(const TomlReader& r, const toml::table& doc, Scenario& s) {
 void read_tune(const TomlReader& r, const toml::table& doc, Scenario& s) {
   if (const toml::table* t = r.table(doc, "tune", "the scenario", false)) {
     const std::string ctx = "[tune]";
-    r.only_keys(*t, ctx,
-                {"algorithm", "fitness", "np", "generations", "cr", "f", "seed", "bounds",
-                 "bounds_pdc", "bounds_tdc", "params"});
+    // a box per controller: bounds_pdc, bounds_tdc, ... (one for every kControllerKinds)
+    std::vector<std::string> per_controller;
+    for (ControllerKind k : kControllerKinds)
+      per_controller.push_back(std::string("bounds_") + to_string(k));
+    std::vector<std::string_view> keys = {"algorithm", "fitness", "np",   "generations",
+                                          "cr",        "f",       "seed", "bounds"};
+    keys.insert(keys.end(), per_controller.begin(), per_controller.end());
+    keys.push_back("params");
+    r.only_keys(*t, ctx, keys);
     TuneDefaults& d = s.tune;
     d.algorithm = r.string(*t, "algorithm", ctx).value_or(d.algorithm);
     if (const auto f = r.string(*t, "fitness", ctx)) try {

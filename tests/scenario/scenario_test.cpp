@@ -1,4 +1,4 @@
-#include "urtrace/study/scenario.hpp"
+#include "urtrace/scenario/scenario.hpp"
 
 #include <gtest/gtest.h>
 

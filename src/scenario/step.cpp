@@ -1,4 +1,4 @@
-#include "urtrace/study/step.hpp"
+#include "urtrace/scenario/step.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/json.hpp"
 #include "urtrace/io/run_directory.hpp"
+#include "urtrace/scenario/track.hpp"
 #include "urtrace/sim/reference.hpp"
-#include "urtrace/study/track.hpp"
 
 namespace urtrace {
 namespace {
