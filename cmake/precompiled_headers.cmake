@@ -22,3 +22,12 @@ function(urtrace_precompile target)
     target_precompile_headers(${target} PRIVATE ${URTRACE_PCH_HEADERS} ${ARGN})
   endif()
 endfunction()
+
+# urtrace_precompile_like(target other): `target` uses `other`'s precompiled headers, compiled
+# once; both must be compiled with the same options and definitions (GCC refuses a PCH made with
+# others, -Winvalid-pch says so)
+function(urtrace_precompile_like target other)
+  if(URTRACE_PCH)
+    target_precompile_headers(${target} REUSE_FROM ${other})
+  endif()
+endfunction()

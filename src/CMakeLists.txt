@@ -8,14 +8,16 @@ add_custom_command(
   DEPENDS ${URTRACE_SCENARIO_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_scenarios.cmake
   COMMENT "Embedding built-in scenarios")
 
-# urtrace_component(NAME SOURCES...): one of the library's parts, as the static library
-# urtrace_NAME (urtrace::NAME in the build and in the installed package, its own export set and
-# install component, so that `cmake --install --component core` installs the core alone).
+# urtrace_component(NAME [PCH_FROM OTHER] SOURCES...): one of the library's parts, as the static
+# library urtrace_NAME (urtrace::NAME in the build and in the installed package, its own export set
+# and install component, so that `cmake --install --component core` installs the core alone);
+# PCH_FROM: the precompiled headers of component OTHER, compiled with the same flags.
 set(URTRACE_GENERATED_INCLUDE_DIR ${PROJECT_BINARY_DIR}/include)
 set(URTRACE_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/urtrace)
 set(URTRACE_COMPONENTS)
 function(urtrace_component name)
-  add_library(urtrace_${name} STATIC ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "PCH_FROM" "")
+  add_library(urtrace_${name} STATIC ${arg_UNPARSED_ARGUMENTS})
   add_library(urtrace::${name} ALIAS urtrace_${name})
   set_target_properties(urtrace_${name} PROPERTIES EXPORT_NAME ${name})
   # its public headers are C++20: a consumer gets the standard with the target
@@ -26,7 +28,11 @@ function(urtrace_component name)
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   # urtrace_warnings is the build's own flags and stays out of the export
   target_link_libraries(urtrace_${name} PRIVATE $<BUILD_INTERFACE:urtrace_warnings>)
-  urtrace_precompile(urtrace_${name})
+  if(arg_PCH_FROM)
+    urtrace_precompile_like(urtrace_${name} urtrace_${arg_PCH_FROM})
+  else()
+    urtrace_precompile(urtrace_${name})
+  endif()
   if(URTRACE_SANITIZE)
     # an instrumented library links only with the sanitizer runtimes, and Eigen must allocate
     # alike on both sides (see urtrace_warnings): the installed target asks its consumers for both
@@ -100,8 +106,8 @@ target_link_libraries(urtrace_export PUBLIC urtrace_scenario)
 # ros1_bag.cpp is compiled as C++17 (below)
 set_source_files_properties(export/ros1_bag.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
-# the paper's study (`urtrace paper`)
-urtrace_component(paper
+# the paper's study (`urtrace paper`); the flags of the core (its private Pagmo's too)
+urtrace_component(paper PCH_FROM core
   paper/parts.cpp
   paper/schedule.cpp
   paper/tables.cpp
@@ -145,7 +151,8 @@ if(URTRACE_REPORT)
     VERBATIM)
   # a 5 MB raw string is beyond the 64 KiB ISO C++ asks compilers to support; GCC takes it
   set_source_files_properties(${URTRACE_ASSETS_CPP} PROPERTIES COMPILE_OPTIONS -Wno-overlength-strings)
-  urtrace_component(report
+  # the flags of the export (the core's public ones alone)
+  urtrace_component(report PCH_FROM export
     report/csv.cpp
     report/page.cpp
     report/run_pages.cpp
