@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "study_writer.hpp"
 #include "urtrace/metrics/statistics.hpp"
@@ -20,34 +21,74 @@ const char* to_string(Verdict verdict) {
       return "does not hold";
     case Verdict::Partly:
       return "partly";
+    case Verdict::Equivalent:
+      return "equivalent";
     case Verdict::Undetermined:
       return "undetermined";
   }
   return "?";
 }
 
-Verdict claim_verdict(const std::vector<ClaimEvidence>& evidence, double alpha,
+namespace {
+
+enum class Reading { Supports, Contradicts, Equivalent, Undecided };
+
+Reading read_test(const ClaimEvidence& e, double alpha, double min_effect) {
+  if (e.deterministic) return e.satisfied ? Reading::Supports : Reading::Contradicts;
+  const bool scaled = std::isfinite(e.effect_rel);
+  const bool small = scaled && std::abs(e.effect_rel) < min_effect;
+  if (e.p_holm <= alpha) return small ? Reading::Equivalent : Reading::Supports;
+  if (e.p_reverse <= alpha) return small ? Reading::Equivalent : Reading::Contradicts;
+  if (small && e.ci_rel_lo > -min_effect && e.ci_rel_hi < min_effect) return Reading::Equivalent;
+  return Reading::Undecided;
+}
+
+const char* to_string(Reading r) {
+  switch (r) {
+    case Reading::Supports:
+      return "supports";
+    case Reading::Contradicts:
+      return "contradicts";
+    case Reading::Equivalent:
+      return "below the minimal effect";
+    case Reading::Undecided:
+      return "undecided";
+  }
+  return "?";
+}
+
+}  // namespace
+
+Verdict claim_verdict(const std::vector<ClaimEvidence>& evidence, double alpha, double min_effect,
                       std::string* reason) {
-  int claimed = 0, reverse = 0;
+  int supports = 0, contradicts = 0, equivalent = 0, tests = 0, test_supports = 0;
   std::string detail;
   for (const ClaimEvidence& e : evidence) {
-    const bool yes = e.deterministic ? e.satisfied : e.p_holm <= alpha;
-    const bool no = e.deterministic ? !e.satisfied : e.p_reverse <= alpha;
-    claimed += yes, reverse += no;
+    const Reading r = read_test(e, alpha, min_effect);
+    supports += r == Reading::Supports, contradicts += r == Reading::Contradicts;
+    if (!e.deterministic) {
+      ++tests;
+      equivalent += r == Reading::Equivalent, test_supports += r == Reading::Supports;
+    }
     if (!detail.empty()) detail += "; ";
-    char buf[256];
+    char buf[320];
     if (e.deterministic)
       std::snprintf(buf, sizeof buf, "%s: %s", e.what.c_str(), e.satisfied ? "yes" : "no");
+    else if (std::isfinite(e.effect_rel))
+      std::snprintf(buf, sizeof buf, "%s: p_holm %.3g, effect %+.3g %% [%+.3g, %+.3g] (n %d): %s",
+                    e.what.c_str(), e.p_holm, 100 * e.effect_rel, 100 * e.ci_rel_lo,
+                    100 * e.ci_rel_hi, e.n, to_string(r));
     else
-      std::snprintf(buf, sizeof buf, "%s: p_holm %.3g%s (n %d)", e.what.c_str(), e.p_holm,
-                    yes ? ", significant" : (no ? ", the opposite significant" : ""), e.n);
+      std::snprintf(buf, sizeof buf, "%s: p_holm %.3g (n %d): %s", e.what.c_str(), e.p_holm, e.n,
+                    to_string(r));
     detail += buf;
   }
-  const int n = int(evidence.size());
   if (reason) *reason = detail;
-  if (n > 0 && claimed == n) return Verdict::Holds;
-  if (claimed == 0 && reverse > 0) return Verdict::DoesNotHold;
-  if (claimed > 0) return Verdict::Partly;
+  const int n = int(evidence.size());
+  if (contradicts > 0) return Verdict::DoesNotHold;
+  if (n > 0 && supports == n) return Verdict::Holds;
+  if (tests > 0 && equivalent == tests) return Verdict::Equivalent;
+  if (test_supports > 0) return Verdict::Partly;
   return Verdict::Undetermined;
 }
 
@@ -76,31 +117,47 @@ struct PendingTest {
   double p = 1, p_reverse = 1;
   int n = 0;
   bool deterministic = false, satisfied = false;
+  // the median of the paired differences, its 95 % interval, and the better arm's median
+  double effect = NAN, ci_lo = NAN, ci_hi = NAN, scale = NAN;
 };
 
 struct PendingClaim {
   std::string id, claim, section, figures, urtrace, test;
   std::vector<PendingTest> tests;
-  json ci = nullptr;
 };
 
-PendingTest mwu_less(const std::string& what, const std::vector<double>& a,
-                     const std::vector<double>& b) {
-  PendingTest t;
-  t.what = what;
-  t.p = mann_whitney_u(a, b, Alternative::Less).p;
-  t.p_reverse = mann_whitney_u(a, b, Alternative::Greater).p;
-  t.n = int(std::min(a.size(), b.size()));
-  return t;
-}
-
-PendingTest wilcoxon_less(const std::string& what, const std::vector<double>& d) {
+// Wilcoxon signed-rank of the differences `d`, one-sided (claimed: below 0); `scale` the better
+// arm's median, which makes the effect relative (NaN: no scale)
+PendingTest wilcoxon_less(const std::string& what, const std::vector<double>& d,
+                          double scale = NAN) {
   PendingTest t;
   t.what = what;
   t.p = wilcoxon_signed_rank(d, Alternative::Less).p;
   t.p_reverse = wilcoxon_signed_rank(d, Alternative::Greater).p;
   t.n = int(d.size());
+  bool finite = !d.empty();
+  for (double v : d) finite = finite && std::isfinite(v);
+  if (finite) {
+    const MedianInterval m = bootstrap_median_ci(d);
+    t.effect = m.median, t.ci_lo = m.lo, t.ci_hi = m.hi;
+  }
+  t.scale = scale;
   return t;
+}
+
+// a < b, seed by seed: the arms of one seed share its initial population (the same seed gives
+// the same draws to every fitness and tuner), so their differences are tested, not the two
+// samples as if independent
+PendingTest paired_less(const std::string& what, const std::vector<double>& a,
+                        const std::vector<double>& b) {
+  std::vector<double> d;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) d.push_back(a[i] - b[i]);
+  return wilcoxon_less(what, d, std::min(std::abs(median(a)), std::abs(median(b))));
+}
+
+// a < the constant `value`, seed by seed
+PendingTest paired_less(const std::string& what, const std::vector<double>& a, double value) {
+  return paired_less(what, a, std::vector<double>(a.size(), value));
 }
 
 PendingTest condition(const std::string& what, bool satisfied) {
@@ -109,11 +166,6 @@ PendingTest condition(const std::string& what, bool satisfied) {
   t.deterministic = true, t.satisfied = satisfied;
   t.p = satisfied ? 0 : 1, t.p_reverse = satisfied ? 1 : 0;
   return t;
-}
-
-json ci_json(const std::vector<double>& x) {
-  const MedianInterval m = bootstrap_median_ci(x);
-  return json::array({m.lo, m.hi});
 }
 
 std::string fmt(const char* f, double v) {
@@ -128,7 +180,7 @@ std::string um(double m) {
 
 // c1, c2: DE under fitness `f` gives the least contour error on `contour`
 PendingClaim least_error(Evidence& ev, const std::string& id, const std::string& contour,
-                         const std::string& f, const char* section) {
+                         const std::string& f, const char* section, const std::string& note = "") {
   auto& cells = ev.cells;
   const std::vector<std::string>& fitnesses = kFitnesses;
   PendingClaim c;
@@ -136,16 +188,17 @@ PendingClaim least_error(Evidence& ev, const std::string& id, const std::string&
   c.claim = "DE-" + upper(f) + " gives the least contour error on the " +
             (contour == "linear" ? std::string("linear") : std::string("non-linear (circular)")) +
             " contour";
-  c.test = "Mann-Whitney U of ec_mean, one-sided, against each other fitness, Holm over the claim";
+  c.test =
+      "Wilcoxon signed-rank of the per-seed ec_mean differences, one-sided, against each "
+      "other fitness";
   std::string figs;
   for (const std::string& g : fitnesses) {
     figs += (figs.empty() ? "" : ", ") + upper(g) + " " + um(median(cells[contour][g].ec_mean));
     if (g != f)
-      c.tests.push_back(mwu_less(upper(f) + " < " + upper(g), cells[contour][f].ec_mean,
-                                 cells[contour][g].ec_mean));
+      c.tests.push_back(paired_less(upper(f) + " < " + upper(g), cells[contour][f].ec_mean,
+                                    cells[contour][g].ec_mean));
   }
-  c.urtrace = "median e_c mean: " + figs;
-  c.ci = ci_json(cells[contour][f].ec_mean);
+  c.urtrace = "median e_c mean: " + figs + note;
   return c;
 }
 
@@ -155,7 +208,7 @@ PendingClaim no_overshoot(Evidence& ev) {
   auto& hand_overshoot = ev.hand_overshoot;
   auto& tuned_overshoot = ev.tuned_overshoot;
   PendingClaim c;
-  c.id = "c3", c.section = "§4", c.figures = "steps, fig9, fig10";
+  c.id = "c3", c.section = "§3", c.figures = "steps, fig9, fig10";
   c.claim = "PDC-PID shows no overshoot in its step response, and none once DE-tuned";
   c.test = "largest overshoot of any joint over configurations 1-2 (and seeds) <= 0.1 %";
   c.tests.push_back(
@@ -176,11 +229,11 @@ PendingClaim least_error_least_torque(Evidence& ev) {
   const std::vector<std::string>& fitnesses = kFitnesses;
   auto& cells = ev.cells;
   PendingClaim c;
-  c.id = "c4", c.section = "§4", c.figures = "table6, fig8";
+  c.id = "c4", c.section = "§3", c.figures = "table6, fig8";
   c.claim = "the smallest contour error comes with the smallest torque";
   c.test =
-      "per contour, Mann-Whitney U of the summed mean |tau| of the fitness with the "
-      "smallest median e_c against each other fitness, one-sided, Holm over the claim";
+      "Wilcoxon signed-rank, per contour, of the per-seed differences of the summed mean |tau| "
+      "of the fitness with the smallest median e_c against each other fitness, one-sided";
   for (const std::string& contour : contours) {
     std::string best = fitnesses[0];
     for (const std::string& f : fitnesses)
@@ -190,12 +243,11 @@ PendingClaim least_error_least_torque(Evidence& ev) {
       figs += (figs.empty() ? "" : ", ") + upper(f) + " " +
               fmt("%.4g", median(cells[contour][f].tau_sum)) + " N m";
       if (f != best)
-        c.tests.push_back(mwu_less(contour + ": torque " + upper(best) + " < " + upper(f),
-                                   cells[contour][best].tau_sum, cells[contour][f].tau_sum));
+        c.tests.push_back(paired_less(contour + ": torque " + upper(best) + " < " + upper(f),
+                                      cells[contour][best].tau_sum, cells[contour][f].tau_sum));
     }
     c.urtrace += (c.urtrace.empty() ? "" : "; ") + contour + ": least e_c " + upper(best) +
                  ", summed mean |tau| " + figs;
-    if (contour == "linear") c.ci = ci_json(cells[contour][best].tau_sum);
   }
   return c;
 }
@@ -207,37 +259,47 @@ PendingClaim beats_traditional(Evidence& ev) {
   auto& zn_iae = ev.zn_iae;
   auto& hand_iae = ev.hand_iae;
   PendingClaim c;
-  c.id = "c5", c.section = "§1, §5", c.figures = "compare_traditional";
+  c.id = "c5", c.section = "§1, §4", c.figures = "compare_traditional";
   c.claim = "DE beats traditional tuning (especially on the non-linear contour)";
-  c.test = "Wilcoxon signed-rank of DE's IAE minus the method's, one-sided, Holm over the claim";
+  c.test =
+      "Wilcoxon signed-rank of DE's IAE minus the method's, one-sided; and of DE's relative gain "
+      "over the better traditional method, the line's minus the circle's (the circle's larger)";
+  std::map<std::string, std::vector<double>> gain;  // 1 - DE / the better traditional, per seed
   for (const std::string& contour : contours) {
     for (const auto& [name, value] : std::vector<std::pair<std::string, double>>{
              {"Ziegler-Nichols", zn_iae[contour]}, {"hand gains", hand_iae[contour]}}) {
-      std::vector<double> d;
-      for (double v : cells[contour]["iae"].iae) d.push_back(v - value);
-      c.tests.push_back(wilcoxon_less(contour + ": DE < " + name, d));
+      c.tests.push_back(paired_less(contour + ": DE < " + name, cells[contour]["iae"].iae, value));
     }
+    const double traditional = std::min(zn_iae[contour], hand_iae[contour]);
+    for (double v : cells[contour]["iae"].iae) gain[contour].push_back(1 - v / traditional);
     c.urtrace += (c.urtrace.empty() ? "" : "; ") + contour + " IAE: DE median " +
                  fmt("%.3g", median(cells[contour]["iae"].iae)) + ", ZN " +
                  fmt("%.3g", zn_iae[contour]) + ", hand " + fmt("%.3g", hand_iae[contour]) + " m s";
   }
-  c.ci = ci_json(cells["linear"]["iae"].iae);
+  // "especially on the non-linear contour": the seeds' relative gains, the line's below the
+  // circle's (a difference of ratios: no further scale)
+  c.tests.push_back(
+      paired_less("DE's gain larger on the circle", gain["linear"], gain["circular"]));
+  c.tests.back().scale = NAN;
+  c.urtrace += "; DE's median gain over the better traditional method: linear " +
+               fmt("%.3g", 100 * median(gain["linear"])) + " %, circular " +
+               fmt("%.3g", 100 * median(gain["circular"])) + " %";
   return c;
 }
 
-// c6: DE > PSO > GA
+// c6: DE tunes better than PSO and GA, as the paper's §1 says after its ref. [8] (the ranking of
+// PSO over GA is that reference's, not the paper's)
 PendingClaim de_pso_ga(Evidence& ev) {
   auto& by_tuner = ev.by_tuner;
   PendingClaim c;
-  c.id = "c6", c.section = "§1 (ref. [8])", c.figures = "compare_tuners, fig_tuners";
-  c.claim = "DE > PSO > GA";
-  c.test = "Mann-Whitney U of the best IAE, one-sided, Holm over the claim";
-  c.tests.push_back(mwu_less("DE < PSO", by_tuner["de"], by_tuner["pagmo-pso"]));
-  c.tests.push_back(mwu_less("PSO < GA", by_tuner["pagmo-pso"], by_tuner["pagmo-sga"]));
+  c.id = "c6", c.section = "§1 (after ref. [8])", c.figures = "compare_tuners, fig_tuners";
+  c.claim = "DE gives better PDC-PID gains than PSO and GA";
+  c.test = "Wilcoxon signed-rank of the per-seed differences of the best IAE, one-sided";
+  c.tests.push_back(paired_less("DE < PSO", by_tuner["de"], by_tuner["pagmo-pso"]));
+  c.tests.push_back(paired_less("DE < GA", by_tuner["de"], by_tuner["pagmo-sga"]));
   for (const std::string& a : paper_compared_tuners())
     c.urtrace += (c.urtrace.empty() ? "median best IAE: " : ", ") + a + " " +
                  fmt("%.3g", median(by_tuner[a]));
-  c.ci = ci_json(by_tuner["de"]);
   return c;
 }
 
@@ -246,7 +308,7 @@ PendingClaim smoothest_path(Evidence& ev) {
   auto& energy_diff = ev.energy_diff;
   auto& de_scenes_ok = ev.de_scenes_ok;
   PendingClaim c;
-  c.id = "c7", c.section = "§2.2, §5", c.figures = "apf_scenes, fig12";
+  c.id = "c7", c.section = "§2.2, §4", c.figures = "apf_scenes, fig12";
   c.claim = "the DE-tuned APF gives the smoothest collision-free path";
   c.test =
       "Wilcoxon signed-rank over random scenes of the bending energy (DE minus Table 7; "
@@ -260,7 +322,6 @@ PendingClaim smoothest_path(Evidence& ev) {
   c.urtrace = "bending energy DE - Table 7 over " + std::to_string(energy_diff.size()) +
               " scenes: median " +
               (finite.empty() ? std::string("n/a") : fmt("%.3g", median(energy_diff))) + " rad^2/m";
-  if (!finite.empty() && finite.size() == energy_diff.size()) c.ci = ci_json(energy_diff);
   return c;
 }
 
@@ -269,7 +330,7 @@ PendingClaim cheap_apf_tuning(Study& st) {
   const int S = st.seeds;
   const PaperBudget& b = st.budget;
   PendingClaim c;
-  c.id = "c8", c.section = "§2.2, §5", c.figures = "table7, fig11";
+  c.id = "c8", c.section = "§2.2, §4", c.figures = "table7, fig11";
   c.claim = "DE tuning of the APF is cheap";
   c.test = "median APF tuning time < 1 s and < 5 % of a gain tuning's at the same budget";
   std::vector<double> apf, gains;
@@ -285,7 +346,6 @@ PendingClaim cheap_apf_tuning(Study& st) {
   c.urtrace = "median APF tuning " + fmt("%.3g", ma) + " s (" +
               std::to_string(b.apf_np * (b.apf_generations + 1)) + " plans), linear gain tuning " +
               fmt("%.3g", mg) + " s";
-  c.ci = ci_json(apf);
   return c;
 }
 
@@ -296,16 +356,15 @@ PendingClaim pdc_apf_closer(Evidence& ev) {
   auto& apf_arc_mean = ev.apf_arc_mean;
   auto& ignore_clearance = ev.ignore_clearance;
   PendingClaim c;
-  c.id = "c9", c.section = "§4 (Figs. 14-15)", c.figures = "fig14_15_cases, fig14, fig15";
+  c.id = "c9", c.section = "§3 (Figs. 14-15)", c.figures = "fig14_15_cases, fig14, fig15";
   c.claim =
       "PDC-APF follows the contour more closely than the APF alone while avoiding the "
       "obstacle";
   c.test =
       "Wilcoxon signed-rank over seeds of PDC-APF's mean deviation over the arc minus the "
       "APF's, one-sided; and the whole arm clear of the sphere in every seed";
-  std::vector<double> d;
-  for (double v : pdcapf_arc_mean) d.push_back(v - apf_arc_mean);
-  c.tests.push_back(wilcoxon_less("PDC-APF closer than the APF alone", d));
+  c.tests.push_back(
+      paired_less("PDC-APF closer than the APF alone", pdcapf_arc_mean, apf_arc_mean));
   const double cmin = *std::min_element(pdcapf_clearance.begin(), pdcapf_clearance.end());
   const long clear = std::count_if(pdcapf_clearance.begin(), pdcapf_clearance.end(),
                                    [](double v) { return v > 0; });
@@ -319,16 +378,57 @@ PendingClaim pdc_apf_closer(Evidence& ev) {
               fmt("%.3g", apf_arc_mean * 1e3) + " mm; whole-arm clearance PDC-APF min " +
               fmt("%.3g", cmin * 1e3) + " mm, PDC ignoring the sphere " +
               fmt("%.3g", ignore_clearance * 1e3) + " mm";
-  c.ci = ci_json(pdcapf_arc_mean);
   return c;
 }
 
 }  // namespace
 
-json write_claims(Study& st, Evidence& ev, double alpha) {
+namespace {
+
+// a claim's p: the largest of its tests' (an intersection-union test: the claim needs every one
+// of them, so none is corrected inside the claim); NaN for a claim of conditions only
+double claim_p(const PendingClaim& c) {
+  double p = NAN;
+  for (const PendingTest& t : c.tests)
+    if (!t.deterministic) p = std::isnan(p) ? t.p : std::max(p, t.p);
+  return p;
+}
+
+// Holm over the claims' p: each claim's step-down factor m - rank (1-based rank among the m
+// claims with tests, ascending p), and its adjusted p
+struct ClaimCorrection {
+  double factor = 1, p_holm = NAN;
+};
+std::vector<ClaimCorrection> holm_over_claims(const std::vector<PendingClaim>& claims) {
+  std::vector<ClaimCorrection> out(claims.size());
+  std::vector<std::size_t> tested;
+  for (std::size_t i = 0; i < claims.size(); ++i)
+    if (!std::isnan(claim_p(claims[i]))) tested.push_back(i);
+  std::stable_sort(tested.begin(), tested.end(), [&](std::size_t x, std::size_t y) {
+    return claim_p(claims[x]) < claim_p(claims[y]);
+  });
+  double running = 0;
+  for (std::size_t r = 0; r < tested.size(); ++r) {
+    ClaimCorrection& c = out[tested[r]];
+    c.factor = double(tested.size() - r);
+    running = std::max(running, std::min(1.0, c.factor * claim_p(claims[tested[r]])));
+    c.p_holm = running;
+  }
+  return out;
+}
+
+json nullable(double v) {
+  return std::isfinite(v) ? json(v) : json();
+}
+
+}  // namespace
+
+json write_claims(Study& st, Evidence& ev, double alpha, double min_effect) {
   std::vector<PendingClaim> claims;
-  claims.push_back(least_error(ev, "c1", "linear", "ise", "§4-5"));
-  claims.push_back(least_error(ev, "c2", "circular", "iae", "§4-5"));
+  claims.push_back(least_error(ev, "c1", "linear", "ise", "§3-4"));
+  claims.push_back(
+      least_error(ev, "c2", "circular", "iae", "§3-4",
+                  "; the paper's own Table 6 shows MSDAE, not IAE, least on the circle"));
   claims.push_back(no_overshoot(ev));
   claims.push_back(least_error_least_torque(ev));
   claims.push_back(beats_traditional(ev));
@@ -336,45 +436,48 @@ json write_claims(Study& st, Evidence& ev, double alpha) {
   claims.push_back(smoothest_path(ev));
   claims.push_back(cheap_apf_tuning(st));
   claims.push_back(pdc_apf_closer(ev));
-  // Holm over each claim's own tests (the claim is the family), each direction its own family
+  const std::vector<ClaimCorrection> holm = holm_over_claims(claims);
+  int family = 0;
+  for (const ClaimCorrection& h : holm) family += !std::isnan(h.p_holm);
   json claims_json = json::array();
   Table claims_table;
-  claims_table.header = {"id", "claim",  "section", "urtrace", "test",    "n",
-                         "p",  "p_holm", "ci_lo",   "ci_hi",   "verdict", "reason"};
-  for (const PendingClaim& c : claims) {
-    std::vector<double> raw, raw_reverse;
-    for (const PendingTest& t : c.tests)
-      if (!t.deterministic) raw.push_back(t.p), raw_reverse.push_back(t.p_reverse);
-    const std::vector<double> adj = holm(raw), adj_reverse = holm(raw_reverse);
-    const int family = int(raw.size());
+  claims_table.header = {"id",     "claim",  "section",    "urtrace", "test",  "n",       "p",
+                         "p_holm", "effect", "effect_rel", "ci_lo",   "ci_hi", "verdict", "reason"};
+  for (std::size_t i = 0; i < claims.size(); ++i) {
+    const PendingClaim& c = claims[i];
+    const double p = claim_p(c), factor = holm[i].factor;
     std::vector<ClaimEvidence> evidence;
-    double p = NAN, p_holm = NAN;
+    const PendingTest* deciding = nullptr;  // the test whose p is the claim's
     int n = 0;
-    std::size_t k = 0;
     for (const PendingTest& t : c.tests) {
       ClaimEvidence e;
       e.what = t.what, e.n = t.n;
       if (t.deterministic) {
         e.deterministic = true, e.satisfied = t.satisfied;
       } else {
-        e.p_holm = adj[k], e.p_reverse = adj_reverse[k];
-        p = std::isnan(p) ? raw[k] : std::max(p, raw[k]);
-        p_holm = std::isnan(p_holm) ? adj[k] : std::max(p_holm, adj[k]);
+        e.p_holm = std::min(1.0, t.p * factor), e.p_reverse = std::min(1.0, t.p_reverse * factor);
+        if (std::isfinite(t.scale) && t.scale > 0)
+          e.effect_rel = t.effect / t.scale, e.ci_rel_lo = t.ci_lo / t.scale,
+          e.ci_rel_hi = t.ci_hi / t.scale;
         n = std::max(n, t.n);
-        ++k;
+        if (!deciding || t.p > deciding->p) deciding = &t;
       }
       evidence.push_back(e);
     }
     std::string reason;
-    const std::string verdict = to_string(claim_verdict(evidence, alpha, &reason));
-    const bool wilcoxon = c.test.rfind("Wilcoxon", 0) == 0;
-    if (family > 0 && n < observations_needed(alpha, family, wilcoxon))
-      reason +=
-          "; at " + std::to_string(n) + " observations no one-sided test can reach p_holm " +
-          "<= 0.05 over the claim's " + std::to_string(family) + " test" + (family > 1 ? "s" : "") +
-          ": that needs n >= " + std::to_string(observations_needed(alpha, family, wilcoxon)) +
-          (wilcoxon ? "" : " per group");
-    const json ci = c.ci;
+    const std::string verdict = to_string(claim_verdict(evidence, alpha, min_effect, &reason));
+    if (family > 0 && deciding && n < observations_needed(alpha, family, true))
+      reason += "; at " + std::to_string(n) +
+                " observations no one-sided signed-rank test can reach p_holm <= 0.05 over the "
+                "study's " +
+                std::to_string(family) + " tested claims: that needs n >= " +
+                std::to_string(observations_needed(alpha, family, true));
+    const double effect = deciding ? deciding->effect : NAN;
+    const double scale = deciding ? deciding->scale : NAN;
+    const double effect_rel = std::isfinite(scale) && scale > 0 ? effect / scale : NAN;
+    const json ci = deciding && std::isfinite(deciding->ci_lo)
+                        ? json::array({deciding->ci_lo, deciding->ci_hi})
+                        : json();
     claims_json.push_back({{"id", c.id},
                            {"claim", c.claim},
                            {"section", c.section},
@@ -382,17 +485,21 @@ json write_claims(Study& st, Evidence& ev, double alpha) {
                            {"urtrace", c.urtrace},
                            {"test", c.test},
                            {"n", n},
-                           {"p", std::isnan(p) ? json() : json(p)},
-                           {"p_holm", std::isnan(p_holm) ? json() : json(p_holm)},
+                           {"p", nullable(p)},
+                           {"p_holm", nullable(holm[i].p_holm)},
+                           {"effect", nullable(effect)},
+                           {"effect_rel", nullable(effect_rel)},
                            {"ci", ci},
                            {"verdict", verdict},
                            {"reason", reason}});
     claims_table.rows.push_back({c.id, c.claim, c.section, c.urtrace, c.test, std::to_string(n),
-                                 num(p), num(p_holm), ci.is_null() ? "" : num(ci[0].get<double>()),
+                                 num(p), num(holm[i].p_holm), num(effect), num(effect_rel),
+                                 ci.is_null() ? "" : num(ci[0].get<double>()),
                                  ci.is_null() ? "" : num(ci[1].get<double>()), verdict, reason});
   }
   st.table("claims", "The paper's claims tested",
-           "verdict at alpha 0.05 after Holm's correction over each claim's own tests",
+           "verdict at alpha 0.05, Holm over the claims (each claim an intersection-union test of "
+           "its own tests), a difference below the minimal effect of interest equivalent",
            "urtrace paper --out DIR", claims_table);
   return claims_json;
 }

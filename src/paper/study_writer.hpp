@@ -201,8 +201,10 @@ struct Evidence {
   bool de_scenes_ok = true;
 };
 
-/// The claims tested over the seeds (Holm over each claim's tests), written as tables/claims.csv;
-/// returns study.json's `claims`.
-json write_claims(Study& st, Evidence& ev, double alpha);
+/// The claims tested over the seeds, written as tables/claims.csv: each claim an
+/// intersection-union test of its paired tests (its p the largest of theirs), Holm over the
+/// claims' p, a difference below `min_effect` of the better arm equivalent; returns study.json's
+/// `claims`.
+json write_claims(Study& st, Evidence& ev, double alpha, double min_effect);
 
 }  // namespace urtrace::paper

@@ -88,8 +88,11 @@ json deviations() {
          "if the goal is not reached); contour mode deviation_mean/margin + the clearance "
          "penalty of the tool and of the whole arm along the bent contour (IK at every point; "
          "+100 unless every station converged and every point is in reach)",
-         "tuned intensities (Table 7) are not comparable in value; smoothness is judged by the "
-         "bending energy, which the fitness does not contain"),
+         "eq. 19 is the field's force at one point (x, y), a vector and not a figure of a path: "
+         "it cannot be minimised over the intensities as printed (it vanishes for k_r = k_a = "
+         "k_o = 0 everywhere); tuned intensities (Table 7) are therefore not comparable in "
+         "value, and smoothness is judged by the bending energy, which the fitness does not "
+         "contain"),
        d("The GNRON factor", "U = k_r/rho_s + 1/2 k_a rho_g^2 + sum k_o/rho_i",
          "every repulsive term times rho_g^2 (gnron_n = 2)",
          "the literal field's repulsion never vanishes, so the goal is not its minimum and the "
@@ -97,8 +100,9 @@ json deviations() {
        d("Table 7's units and Fig. 12's scene", "intensities 1829, 4230, 2389; no coordinates",
          "paper-apf places a 50 mm obstacle between (0.45, -0.25) and (0.45, 0.25) at z 0.3 m, "
          "in metres",
-         "Table 7's values do not reach the goal in this scene; only the ratios k_r:k_a:k_o "
-         "shape a path of fixed-length steps"),
+         "Table 7's values reach the goal in this scene under the GNRON factor (gnron_n = 2) "
+         "and stop short of it in the literal field (gnron_n = 0); only the ratios "
+         "k_r:k_a:k_o shape a path of fixed-length steps"),
        d("Figs. 14-15's cases", "PDC-PID, the APF alone, PDC-APF; no numbers",
          "PDC on the circle ignoring the sphere; the whole-arm APF from the circle's start to "
          "its point at 135 deg (past the sphere at 90 deg); PDC tracking the contour bent by the "
@@ -111,7 +115,41 @@ json deviations() {
          "the plant has no damping, so a P-only joint oscillates without decay at every stable "
          "gain: the ultimate gain is the first stable one, a weak basis for the rules"),
        d("Inertias", "the UR5's", "solid cylinders with ur_description's radii and lengths",
-         "no official inertia tensors exist for the CB3 arms; torques are approximations")});
+         "no official inertia tensors exist for the CB3 arms; torques are approximations"),
+       d("The plant", "a UR5 driven from MATLAB through ROS",
+         "an ideal torque-controlled MuJoCo model at 1 kHz: no joint friction, no sensor noise, "
+         "no delay, approximate inertias",
+         "contour errors and torques are the model's, not a real arm's; what carries over is "
+         "the comparison between controllers, fitnesses and tuners on one plant"),
+       d("Joint friction and damping",
+         "unstated; Table 6's torques of joints 1, 5, 6 are "
+         "0.4-5.6 N m",
+         "none (damping 0): joints 1, 5 and 6 need 0.005-0.4 N m, the inertia's alone",
+         "those joints' torques are not comparable with Table 6; gravity sets joints 2 and 3's"),
+       d("Steps in Figs. 9-10", "step responses to two configurations",
+         "ramps by default (every joint arriving together, the slowest at its speed limit); "
+         "`urtrace step --shape step` gives the true step, cut to the amplitude the robot can "
+         "take",
+         "a full-size true step saturates every joint's torque; a ramp's overshoot and settling "
+         "are not a step's, and the true step's small amplitude is not the paper's"),
+       d("The master-speed floor",
+         "the slaves' derivative relative to the master's speed "
+         "(eq. 4), undefined where the master rests",
+         "|q_m'| floored at 0.2 rad/s in q_s'/q_m'",
+         "near rest PDC's derivative term is bounded; the floor is a choice of urtrace's"),
+       d("The timing law", "unstated",
+         "a quintic along the contour's length (zero speed and "
+         "acceleration at both ends)",
+         "the contour's speed profile, and so its peak joint speeds, differ from the paper's"),
+       d("Table 6's contour error", "one e_c per cell, undefined (mean or maximum)",
+         "both the mean and the maximum of the exact distance of the flange from the contour",
+         "which of the two the paper prints is unknown; both are reported"),
+       d("The paper's typos",
+         "Table 6's non-linear ISE e_c 2.32x10^6; Table 3's row "
+         "'magnetic moment 1 erg/G = 1 emu'; Fig. 12's caption citing "
+         "Table 6 for the APF's parameters",
+         "read as 2.32x10^-6, ignored, and Table 7",
+         "none beyond the reading: they are evident slips")});
 }
 
 // ---- tables and figures ----------------------------------------------------------------
@@ -753,6 +791,8 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   ensure_directory(root / "figures");
   const int S = request.seeds;
   const double alpha = 0.05;
+  // the smallest difference a user would act on: 5 % of the better arm's median
+  const double min_effect = 0.05;
   Evidence ev;
   gain_tables(st, ev);
   convergence_figures(st);
@@ -768,9 +808,9 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   apf_scenes(st, ev);
   st.table("comparisons", "Comparisons over the seeds",
            "medians with exact percentile-bootstrap 95 % intervals; two-sided rank tests, "
-           "uncorrected (the claims below are Holm-corrected)",
+           "uncorrected (the claims below are Holm-corrected over the claims)",
            "urtrace paper --out DIR", cmp.table);
-  const json claims_json = write_claims(st, ev, alpha);
+  const json claims_json = write_claims(st, ev, alpha, min_effect);
   const json devs = deviations();
   Table dt;
   dt.header = {"topic", "paper", "urtrace", "consequence"};
@@ -798,6 +838,10 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
           {"step_duration_s", b.step_duration_s}}},
         {"compared_tuners", paper_compared_tuners()},
         {"alpha", alpha},
+        {"min_effect_rel", min_effect},
+        {"multiplicity",
+         "each claim an intersection-union test of its own tests (its p the largest of "
+         "theirs, none corrected inside it); Holm over the claims' p"},
         {"confidence", 0.95}}},
       {"environment", environment(timing.cores)},
       {"timing",

@@ -383,11 +383,14 @@ Table claims_table(const json& claims, const std::string& csv) {
   t.id = "claims";
   t.title = "The paper's claims, tested";
   t.caption =
-      "Every claim of the paper's §3–5 with urtrace's evidence, the test, its p-value "
-      "(raw and Holm-corrected), the bootstrap confidence interval and the verdict.";
+      "Every claim of the paper (its §1–4) with urtrace's evidence, the test, its p-value (raw: "
+      "the "
+      "largest of its tests', and Holm-corrected over the claims), its effect (the median of the "
+      "paired differences, in % of the better arm) with the bootstrap confidence interval of "
+      "that difference, and the verdict.";
   t.csv = kStudy;
-  t.head = {"claim", "section",  "figures", "urtrace's figures", "test",  "n",
-            "p",     "p (Holm)", "CI",      "verdict",           "reason"};
+  t.head = {"claim", "section",  "figures",    "urtrace's figures",    "test",    "n",
+            "p",     "p (Holm)", "effect [%]", "CI of the difference", "verdict", "reason"};
   for (std::size_t i = 0; i < claims.size(); ++i) {
     const json& c = claims[i];
     const std::string p = "/claims/" + std::to_string(i);
@@ -400,15 +403,16 @@ Table claims_table(const json& claims, const std::string& csv) {
       ci_text = "[" + format_sig(ci[0].get<double>(), 4) + ", " +
                 format_sig(ci[1].get<double>(), 4) + "]";
     // the p-values name their place in study.json
-    auto p_cell = [&](const char* key) {
+    auto p_cell = [&](const char* key, double scale = 1) {
       if (!c.contains(key) || !c[key].is_number()) return text_cell("—");
-      return number_cell(c[key].get<double>(), 1, 3, std::string(kStudy) + "#" + p + "/" + key);
+      return number_cell(c[key].get<double>(), scale, 3, std::string(kStudy) + "#" + p + "/" + key);
     };
     t.rows.push_back({text_cell(opt_string(c, "claim")), text_cell(opt_string(c, "section")),
                       text_cell(text_of(c.value("figures", json("")))),
                       text_cell(opt_string(c, "urtrace")), text_cell(opt_string(c, "test")),
-                      p_cell("n"), p_cell("p"), p_cell("p_holm"), text_cell(ci_text),
-                      text_cell(verdict, css), text_cell(opt_string(c, "reason"))});
+                      p_cell("n"), p_cell("p"), p_cell("p_holm"), p_cell("effect_rel", 100),
+                      text_cell(ci_text), text_cell(verdict, css),
+                      text_cell(opt_string(c, "reason"))});
   }
   if (!csv.empty()) t.csv = csv;
   return t;

@@ -33,12 +33,14 @@ struct PagmoProblem {
   Problem* problem = nullptr;
   BatchEvaluator* evaluator = nullptr;
   std::vector<double>* stream = nullptr;  // every fitness, in evaluation order
+  std::vector<std::chrono::steady_clock::time_point>* times = nullptr;  // and when it ended
 
   pagmo::vector_double fitness(const pagmo::vector_double& x) const {
     if (!problem || !evaluator) throw Error(ErrorKind::Internal, "pagmo problem not attached");
     std::vector<double> f;
     evaluator->evaluate(*problem, {x}, f);
     if (stream) stream->push_back(f[0]);
+    if (times) times->push_back(std::chrono::steady_clock::now());
     return {f[0]};
   }
   std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const {
@@ -87,6 +89,7 @@ class PagmoAlgorithm final : public Algorithm {
     udp.problem = &problem;
     udp.evaluator = &evaluator;
     udp.stream = &stream_;
+    udp.times = &times_;
     // pagmo's population draws its members uniformly in the bounds with its own seeded engine;
     // the problem's initial guesses complete it
     const std::vector<Vector> guesses = checked_guesses(problem, udp.box);
@@ -113,17 +116,20 @@ class PagmoAlgorithm final : public Algorithm {
     }
     // pso: every generation in one call, then replay the generations from the stream
     if (!ran_) {
-      const std::size_t before = stream_.size();
+      replay_from_ = stream_.size();
       pop_ = algo_.evolve(pop_);
       ran_ = true;
-      replay_.assign(stream_.begin() + std::ptrdiff_t(before), stream_.end());
+      replay_.assign(stream_.begin() + std::ptrdiff_t(replay_from_), stream_.end());
       refresh();
     }
     const std::size_t np = std::size_t(settings_.np);
     const std::size_t g = replayed_++;
+    const std::size_t end = std::min(replay_.size(), (g + 1) * np);
     x_ = pop_.get_x();
-    f_.assign(replay_.begin() + std::ptrdiff_t(g * np),
-              replay_.begin() + std::ptrdiff_t(std::min(replay_.size(), (g + 1) * np)));
+    f_.assign(replay_.begin() + std::ptrdiff_t(g * np), replay_.begin() + std::ptrdiff_t(end));
+    // the generation's true end: its last evaluation in the stream, and when that ended
+    if (replay_from_ + end > 0 && replay_from_ + end <= times_.size())
+      end_ = GenerationEnd{long(replay_from_ + end), times_[replay_from_ + end - 1]};
     for (double v : f_) best_so_far_ = std::min(best_so_far_, v);
     best_f_ = g + 1 == std::size_t(settings_.generations) ? pop_.champion_f()[0] : best_so_far_;
   }
@@ -148,6 +154,9 @@ class PagmoAlgorithm final : public Algorithm {
 
   bool resumable() const override { return !one_call_; }
   bool stoppable() const override { return !one_call_; }
+  std::optional<GenerationEnd> replayed_generation_end() const override {
+    return one_call_ ? end_ : std::nullopt;
+  }
 
   nlohmann::json save() const override {
     if (one_call_) return {{"restart", true}};
@@ -177,6 +186,7 @@ class PagmoAlgorithm final : public Algorithm {
     udp->problem = &problem;
     udp->evaluator = &evaluator;
     udp->stream = &stream_;
+    udp->times = &times_;
   }
 
   void track(const std::vector<pagmo::vector_double>& fs) {
@@ -203,8 +213,10 @@ class PagmoAlgorithm final : public Algorithm {
   Vector best_x_;
   double best_f_ = kWorstFitness * 10, best_so_far_ = kWorstFitness * 10;
   std::vector<double> stream_, replay_;
+  std::vector<std::chrono::steady_clock::time_point> times_;
   bool ran_ = false;
-  std::size_t replayed_ = 0;
+  std::size_t replayed_ = 0, replay_from_ = 0;
+  std::optional<GenerationEnd> end_;
 };
 
 }  // namespace

@@ -180,7 +180,13 @@ RunResult run_optimisation(Problem& problem, Algorithm& algorithm, BatchEvaluato
     write_file_atomic(options.checkpoint, cp.dump());
   };
   auto finish_generation = [&] {
-    result.history.push_back(record(algorithm, generation, evaluations(), elapsed()));
+    // a generation only replayed (pagmo-pso) is recorded where it really ended
+    if (const auto end = algorithm.replayed_generation_end())
+      result.history.push_back(
+          record(algorithm, generation, evaluations_before + end->evaluations,
+                 elapsed_before + std::chrono::duration<double>(end->at - start).count()));
+    else
+      result.history.push_back(record(algorithm, generation, evaluations(), elapsed()));
     checkpoint();
     if (options.on_generation) options.on_generation(result.history.back());
   };

@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "urtrace/metrics/statistics.hpp"
+
 namespace urtrace::testing {
 
 /// Output of a shell command line (stdout and stderr together).
@@ -98,10 +100,26 @@ inline int check_tables_against_parts(const std::filesystem::path& dir) {
   for (const auto& p : study["parts"])
     EXPECT_TRUE(std::filesystem::exists(dir / p["dir"].get<std::string>() / "part.json"))
         << p["name"];
+  // Holm over the claims' p, recomputed here from study.json's own p column: a claim's p_holm is
+  // the step-down adjusted p of its p among the claims with tests, and null for the others
+  std::vector<double> ps;
+  for (const auto& c : study["claims"])
+    if (c["p"].is_number()) ps.push_back(c["p"].get<double>());
+  const std::vector<double> adjusted = holm(ps);
+  std::size_t k = 0;
   for (const auto& c : study["claims"]) {
     const std::string v = c["verdict"];
-    EXPECT_TRUE(v == "holds" || v == "does not hold" || v == "partly" || v == "undetermined")
+    EXPECT_TRUE(v == "holds" || v == "does not hold" || v == "partly" || v == "equivalent" ||
+                v == "undetermined")
         << c["id"] << ": " << v;
+    if (c["p"].is_number()) {
+      EXPECT_NEAR(c["p_holm"].get<double>(), adjusted[k++], 1e-12) << c["id"];
+      // the arms of a seed share its draws: every tested claim is tested paired
+      EXPECT_EQ(c["test"].get<std::string>().rfind("Wilcoxon signed-rank", 0), 0u) << c["id"];
+      ++checked;
+    } else {
+      EXPECT_TRUE(c["p_holm"].is_null()) << c["id"];
+    }
   }
   return checked;
 }

@@ -129,9 +129,12 @@ TEST(PaperStudy, ComparedTunersStartWithThePapersDe) {
     EXPECT_NO_THROW(tune::parse_algorithm(a)) << a;
 }
 
-ClaimEvidence test_evidence(const std::string& what, double p, double p_reverse, int n = 5) {
+// a test's evidence: its corrected p both ways and its relative effect with its interval
+ClaimEvidence test_evidence(const std::string& what, double p, double p_reverse,
+                            double effect = -0.2, double lo = -0.3, double hi = -0.1) {
   ClaimEvidence e;
-  e.what = what, e.p_holm = p, e.p_reverse = p_reverse, e.n = n;
+  e.what = what, e.p_holm = p, e.p_reverse = p_reverse, e.n = 5;
+  e.effect_rel = effect, e.ci_rel_lo = lo, e.ci_rel_hi = hi;
   return e;
 }
 
@@ -141,53 +144,94 @@ ClaimEvidence condition(const std::string& what, bool met) {
   return e;
 }
 
-TEST(ClaimVerdict, FourOutcomesOnConstructedEvidence) {
-  std::string reason;
-  EXPECT_EQ(
-      claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.04, 1)}, 0.05, &reason),
-      Verdict::Holds);
-  EXPECT_NE(reason.find("a: p_holm 0.01, significant"), std::string::npos) << reason;
-  EXPECT_EQ(
-      claim_verdict({test_evidence("a", 0.01, 1), test_evidence("b", 0.2, 0.7)}, 0.05, nullptr),
-      Verdict::Partly);
-  EXPECT_EQ(
-      claim_verdict({test_evidence("a", 0.9, 0.01), test_evidence("b", 0.3, 0.5)}, 0.05, &reason),
-      Verdict::DoesNotHold);
-  EXPECT_NE(reason.find("the opposite significant"), std::string::npos) << reason;
-  EXPECT_EQ(
-      claim_verdict({test_evidence("a", 0.3, 0.6), test_evidence("b", 0.07, 0.9)}, 0.05, nullptr),
-      Verdict::Undetermined);
-  // conditions: met counts for, unmet against
-  EXPECT_EQ(claim_verdict({condition("no overshoot", true)}, 0.05, nullptr), Verdict::Holds);
-  EXPECT_EQ(
-      claim_verdict({condition("no overshoot", false), condition("tuned", false)}, 0.05, &reason),
-      Verdict::DoesNotHold);
-  EXPECT_EQ(reason, "no overshoot: no; tuned: no");
-  EXPECT_EQ(
-      claim_verdict({condition("clear", true), test_evidence("closer", 0.5, 0.5)}, 0.05, nullptr),
-      Verdict::Partly);
-  EXPECT_EQ(claim_verdict({}, 0.05, nullptr), Verdict::Undetermined);
+constexpr double kAlpha = 0.05, kMinEffect = 0.05;
+
+Verdict verdict_of(const std::vector<ClaimEvidence>& evidence, std::string* reason = nullptr) {
+  return claim_verdict(evidence, kAlpha, kMinEffect, reason);
 }
 
-TEST(ClaimVerdict, FromRankTestsOnConstructedSamplesWithHolm) {
-  // six seeds of a clearly better method against two others: significant after Holm over 3
-  const std::vector<double> better{1.0, 1.1, 1.2, 1.3, 1.4, 1.5},
-      worse{2.0, 2.1, 2.2, 2.3, 2.4, 2.5}, mixed{0.9, 1.25, 1.35, 2.6, 0.8, 1.45};
-  const std::vector<double> p = holm({mann_whitney_u(better, worse, Alternative::Less).p,
-                                      mann_whitney_u(better, mixed, Alternative::Less).p, 0.5});
-  const std::vector<double> r = holm({mann_whitney_u(better, worse, Alternative::Greater).p,
-                                      mann_whitney_u(better, mixed, Alternative::Greater).p, 0.5});
-  EXPECT_NEAR(p[0], 3.0 / 924, 1e-12);  // exact: 1 / C(12, 6), times 3 tests
-  EXPECT_EQ(claim_verdict({test_evidence("vs worse", p[0], r[0], 6)}, 0.05, nullptr),
+TEST(ClaimVerdict, EveryOutcomeOnConstructedEvidence) {
+  std::string reason;
+  EXPECT_EQ(verdict_of({test_evidence("a", 0.01, 1), test_evidence("b", 0.04, 1)}, &reason),
             Verdict::Holds);
-  EXPECT_EQ(claim_verdict({test_evidence("vs worse", p[0], r[0], 6),
-                           test_evidence("vs mixed", p[1], r[1], 6)},
-                          0.05, nullptr),
+  EXPECT_NE(reason.find("a: p_holm 0.01, effect -20 % [-30, -10] (n 5): supports"),
+            std::string::npos)
+      << reason;
+  EXPECT_EQ(verdict_of({test_evidence("a", 0.01, 1), test_evidence("b", 0.2, 0.7)}),
             Verdict::Partly);
-  // the same better method with only two seeds cannot be told apart: undetermined
-  const double p2 = holm({mann_whitney_u({1.0, 1.1}, {2.0, 2.1}, Alternative::Less).p, 0.5})[0];
-  EXPECT_EQ(claim_verdict({test_evidence("two seeds", p2, 1, 2)}, 0.05, nullptr),
+  EXPECT_EQ(verdict_of({test_evidence("a", 0.3, 0.6), test_evidence("b", 0.07, 0.9)}),
             Verdict::Undetermined);
+  EXPECT_EQ(verdict_of({}), Verdict::Undetermined);
+  // conditions alone: every one met holds, one unmet does not hold
+  EXPECT_EQ(verdict_of({condition("no overshoot", true)}), Verdict::Holds);
+  EXPECT_EQ(verdict_of({condition("no overshoot", true), condition("tuned", false)}, &reason),
+            Verdict::DoesNotHold);
+  EXPECT_EQ(reason, "no overshoot: yes; tuned: no");
+}
+
+// an ordering claim one of whose components is significantly reversed does not hold, however
+// the others go (DE better than PSO and GA, with DE losing to PSO in every seed)
+TEST(ClaimVerdict, AReversedComponentMakesTheClaimNotHold) {
+  std::string reason;
+  EXPECT_EQ(verdict_of({test_evidence("PSO < GA", 0.01, 1),
+                        test_evidence("DE < PSO", 0.99, 0.03, 0.4, 0.2, 0.6)},
+                       &reason),
+            Verdict::DoesNotHold);
+  EXPECT_NE(reason.find("DE < PSO: p_holm 0.99, effect +40 % [+20, +60] (n 5): contradicts"),
+            std::string::npos)
+      << reason;
+  // the mirror: the claim worded the other way round holds on the same data
+  EXPECT_EQ(verdict_of({test_evidence("GA > PSO", 0.01, 1), test_evidence("PSO < DE", 0.03, 0.99)}),
+            Verdict::Holds);
+}
+
+// a met side condition does not decide an undecided test
+TEST(ClaimVerdict, AMetSideConditionDecidesNothingByItself) {
+  EXPECT_EQ(
+      verdict_of({condition("clear of the obstacle", true), test_evidence("closer", 0.5, 0.5)}),
+      Verdict::Undetermined);
+  EXPECT_EQ(
+      verdict_of({condition("clear of the obstacle", true), test_evidence("closer", 0.01, 1)}),
+      Verdict::Holds);
+}
+
+// a difference below the minimal effect is equivalent: significant but small, or undecided with
+// its whole interval inside +-5 %; an undecided test with a wide interval stays undetermined
+TEST(ClaimVerdict, ADifferenceBelowTheMinimalEffectIsEquivalent) {
+  std::string reason;
+  EXPECT_EQ(verdict_of({test_evidence("IAE < MSDAE", 0.01, 1, -0.006, -0.01, -0.002)}, &reason),
+            Verdict::Equivalent);
+  EXPECT_NE(reason.find("below the minimal effect"), std::string::npos) << reason;
+  EXPECT_EQ(verdict_of({test_evidence("tau", 0.4, 0.4, 0.00003, -0.0001, 0.0002)}),
+            Verdict::Equivalent);
+  EXPECT_EQ(verdict_of({test_evidence("tau", 0.4, 0.4, -0.01, -0.2, 0.1)}), Verdict::Undetermined);
+  // one component equivalent, one supporting: partly; a reversed but small one contradicts nothing
+  EXPECT_EQ(verdict_of({test_evidence("a", 0.01, 1), test_evidence("b", 0.01, 1, -0.01, -0.02, 0)}),
+            Verdict::Partly);
+  EXPECT_EQ(verdict_of({test_evidence("a", 0.9, 0.01, 0.01, 0.005, 0.02)}), Verdict::Equivalent);
+  // the boundary: exactly 5 % is an effect of interest
+  EXPECT_EQ(verdict_of({test_evidence("a", 0.01, 1, -0.05, -0.06, -0.04)}), Verdict::Holds);
+  // no scale (NaN effect): no equivalence is judged
+  EXPECT_EQ(verdict_of({test_evidence("energy", 0.01, 1, NAN, NAN, NAN)}), Verdict::Holds);
+}
+
+// seeds that share their draws are tested paired: a method better in every one of 8 seeds is
+// significant after Holm's first step over the study's 8 tested claims (2^-8 x 8 = 0.031), at 5
+// seeds it cannot be (2^-5 x 8 = 0.25), whatever the effect
+TEST(ClaimVerdict, PairedSeedsAgainstHolmOverTheClaims) {
+  // differences -0.1 ... -0.8: no ties, so the exact null distribution applies
+  const std::vector<double> better{1.0, 1.3, 0.9, 1.1, 1.2, 1.0, 1.4, 0.8},
+      worse{1.1, 1.5, 1.2, 1.5, 1.7, 1.6, 2.1, 1.6};
+  std::vector<double> d;
+  for (std::size_t i = 0; i < better.size(); ++i) d.push_back(better[i] - worse[i]);
+  const double p8 = wilcoxon_signed_rank(d, Alternative::Less).p;
+  EXPECT_NEAR(p8, 1.0 / 256, 1e-15);
+  EXPECT_EQ(verdict_of({test_evidence("8 seeds", 8 * p8, 1)}), Verdict::Holds);
+  const std::vector<double> d5(d.begin(), d.begin() + 5);
+  const double p5 = wilcoxon_signed_rank(d5, Alternative::Less).p;
+  EXPECT_NEAR(p5, 1.0 / 32, 1e-15);
+  EXPECT_EQ(verdict_of({test_evidence("5 seeds", 8 * p5, 1)}), Verdict::Undetermined);
+  EXPECT_EQ(observations_needed(kAlpha, 8, true), 8);
 }
 
 TEST(ClaimVerdict, ObservationsNeededMatchTheExactMinima) {

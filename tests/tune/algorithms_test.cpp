@@ -1,5 +1,7 @@
 #include <atomic>
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <pagmo/algorithms/cmaes.hpp>
@@ -232,6 +234,34 @@ TEST_P(EveryAlgorithm, EachStoppingCriterionStopsWhereItShouldAndResumesIntoTheW
   EXPECT_EQ(ti.stop_reason, StopReason::Time);
   expect_prefix(whole, ti, 0);
   resumed_whole();
+}
+
+// every generation's row holds the evaluations made by its end and when it ended, also where
+// the algorithm runs them all in one call and replays them (pagmo-pso, whose rows all said the
+// whole budget at the end's time before): the counts grow by one population per generation
+// (L-SHADE's shrinks), and each evaluation takes 0.2 ms, so the times grow too
+TEST_P(EveryAlgorithm, EachGenerationIsRecordedWithItsOwnEvaluationsAndTime) {
+  struct Slow final : Problem {
+    std::size_t dimension() const override { return 3; }
+    Bounds bounds() const override { return {Vector(3, -5), Vector(3, 5)}; }
+    double fitness(const double* x, Workspace&) const override {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      return x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+    }
+  } p;
+  const int np = 8, generations = 5;
+  const RunResult r = solve(p, settings(GetParam(), np, generations, 5), 1);
+  // L-SHADE spends the same budget over more generations of a shrinking population
+  if (GetParam() != "lshade") ASSERT_EQ(r.history.size(), std::size_t(generations + 1));
+  EXPECT_EQ(r.history[0].evaluations, np);
+  for (std::size_t g = 1; g < r.history.size(); ++g) {
+    if (GetParam() == "lshade")
+      EXPECT_GT(r.history[g].evaluations, r.history[g - 1].evaluations) << g;
+    else
+      EXPECT_EQ(r.history[g].evaluations, long(np) * long(g + 1)) << g;
+    EXPECT_GT(r.history[g].elapsed_s, r.history[g - 1].elapsed_s) << g;
+  }
+  EXPECT_EQ(r.history.back().evaluations, r.evaluations);
 }
 
 TEST_P(EveryAlgorithm, InitialGuessesJoinTheInitialPopulationWithinItsBudget) {

@@ -8,6 +8,7 @@
 // with `urtrace report`, docs/architecture.md).
 
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -57,32 +58,42 @@ struct PaperResult {
 /// returns interrupted; else writes the tables, figures and study.json. Prints nothing.
 PaperResult run_paper_study(const PaperRequest& request);
 
-/// One piece of evidence about a claim: a rank test with a one-sided p-value (Holm-corrected)
-/// for the claimed direction and one for the opposite direction, or a deterministic condition
-/// (a measured figure against a stated limit) that is met or not.
+/// One piece of evidence about a claim: a paired rank test with a one-sided p-value for the
+/// claimed direction and one for the opposite direction (each scaled by the claim's Holm factor
+/// over the study's claims), with its effect; or a deterministic condition (a measured figure
+/// against a stated limit) that is met or not.
 struct ClaimEvidence {
   std::string what;            ///< which comparison or condition (for the reason)
-  double p_holm = 1;           ///< the claimed direction, Holm-corrected over the study's tests
-  double p_reverse = 1;        ///< the opposite direction, Holm-corrected
+  double p_holm = 1;           ///< the claimed direction, corrected over the claims
+  double p_reverse = 1;        ///< the opposite direction, corrected alike
   int n = 0;                   ///< observations (seeds, scenes)
   bool deterministic = false;  ///< a condition, not a test
   bool satisfied = false;      ///< the condition is met
+  /// The effect: the median of the paired differences over the better arm's median (negative in
+  /// the claimed direction of a "less" claim), and that ratio's 95 % interval; NaN where the
+  /// arms' own values give no scale (then no minimal effect applies).
+  double effect_rel = NAN, ci_rel_lo = NAN, ci_rel_hi = NAN;
 };
 /// What the evidence says of a claim.
 enum class Verdict {
-  Holds,         ///< every piece supports it
-  DoesNotHold,   ///< none does and some contradicts it
-  Partly,        ///< some but not all support it
-  Undetermined,  ///< nothing supports or contradicts it
+  Holds,         ///< every piece supports it, by at least the minimal effect
+  DoesNotHold,   ///< a piece contradicts it (a test the other way, a condition not met)
+  Partly,        ///< some pieces support it, none contradicts it
+  Equivalent,    ///< every test finds a difference smaller than the minimal effect
+  Undetermined,  ///< no test decides it
 };
-/// "holds", "does not hold", "partly", "undetermined" (study.json's and claims.csv's words).
+/// "holds", "does not hold", "partly", "equivalent", "undetermined" (study.json's and
+/// claims.csv's words).
 const char* to_string(Verdict verdict);
 
-/// Holds if every piece supports the claim (a test significant at `alpha` in the claimed
-/// direction, a condition met), DoesNotHold if none does and some contradicts it (a test
-/// significant the other way, a condition not met), Partly if some but not all support it, else
-/// Undetermined; `reason` lists each piece.
-Verdict claim_verdict(const std::vector<ClaimEvidence>& evidence, double alpha,
+/// Each test: *supports* when p_holm <= alpha and |effect_rel| >= min_effect; *equivalent* when
+/// its effect is below min_effect and either significant or with its whole interval within
+/// ±min_effect; *contradicts* when p_reverse <= alpha by at least min_effect; else undecided.
+/// A condition supports when met and contradicts when not. Then: DoesNotHold if anything
+/// contradicts, Holds if everything supports, Equivalent if every test is equivalent (and every
+/// condition met), Partly if some test supports, else Undetermined (a met side condition decides
+/// nothing by itself). `reason` lists each piece.
+Verdict claim_verdict(const std::vector<ClaimEvidence>& evidence, double alpha, double min_effect,
                       std::string* reason);
 
 /// The smallest number of observations at which a one-sided exact rank test can reach `alpha`

@@ -4,8 +4,10 @@
 // construction, draws every random number in the calling thread, evaluates whole generations
 // through a BatchEvaluator, and can save and restore its complete state (for checkpoints).
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -74,6 +76,15 @@ class Algorithm {
   /// False if evolve() runs every generation at once (pagmo-pso) and later calls only replay
   /// them: stopping criteria cannot then save anything, and are not checked.
   virtual bool stoppable() const { return true; }
+  /// Where the generation an evolve() call only replayed really ended: the evaluations this
+  /// algorithm had made by then (counted as the evaluator counts them) and when; nullopt for an
+  /// algorithm that runs each generation in its own call (the run then reads the evaluator and
+  /// the clock after the call).
+  struct GenerationEnd {
+    long evaluations = 0;
+    std::chrono::steady_clock::time_point at;
+  };
+  virtual std::optional<GenerationEnd> replayed_generation_end() const { return std::nullopt; }
   /// Complete state (population, memories, random engine), exact to the last bit.
   virtual nlohmann::json save() const = 0;
   virtual void restore(const nlohmann::json& state) = 0;
