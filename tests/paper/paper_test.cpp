@@ -216,7 +216,7 @@ TEST(ClaimVerdict, ADifferenceBelowTheMinimalEffectIsEquivalent) {
 }
 
 // seeds that share their draws are tested paired: a method better in every one of 8 seeds is
-// significant after Holm's first step over the study's 8 tested claims (2^-8 x 8 = 0.031), at 5
+// significant after Holm's first step over 8 tested claims (2^-8 x 8 = 0.031), at 5
 // seeds it cannot be (2^-5 x 8 = 0.25), whatever the effect
 TEST(ClaimVerdict, PairedSeedsAgainstHolmOverTheClaims) {
   // differences -0.1 ... -0.8: no ties, so the exact null distribution applies
