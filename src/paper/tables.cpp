@@ -278,8 +278,9 @@ void contour_figures(Study& st, const Evidence& ev) {
   {
     Table fig5;
     fig5.header = {"case", "t_s", "ec_m"};
+    std::map<std::string, Table> paths;  // Figs. 6-7, written after Fig. 5 (the paper's order)
     for (const std::string& contour : contours) {
-      Table path;
+      Table& path = paths[contour];
       path.header = {"case", "x_m", "y_m", "z_m"};
       for (const std::string& f : fitnesses) {
         const std::string part = tune_name(contour, f, "de", "pdc", 1);
@@ -294,6 +295,13 @@ void contour_figures(Study& st, const Evidence& ev) {
           for (const auto& r : log.rows)
             path.rows.push_back({"desired", r[xd], r[xd + 1], r[xd + 2]});
       }
+    }
+    st.figure("fig5", "Fig. 5: contour error against time",
+              "e_c of the DE-tuned gains of seed 1 under each fitness, both contours, every 10 ms",
+              st.command(tune_name("linear", "iae", "de", "pdc", 1)), fig5,
+              {{"type", "lines"}, {"x", "t_s"}, {"y", {"ec_m"}}, {"group", "case"}});
+    for (const std::string& contour : contours) {
+      const Table& path = paths[contour];
       const bool linear = contour == "linear";
       st.figure(linear ? "fig6" : "fig7",
                 std::string("Fig. ") + (linear ? "6" : "7") + ": desired and actual " + contour +
@@ -303,10 +311,6 @@ void contour_figures(Study& st, const Evidence& ev) {
                 st.command(tune_name(contour, "ise", "de", "pdc", 1)), path,
                 {{"type", "path3d"}, {"x", "x_m"}, {"y", "y_m"}, {"z", "z_m"}, {"group", "case"}});
     }
-    st.figure("fig5", "Fig. 5: contour error against time",
-              "e_c of the DE-tuned gains of seed 1 under each fitness, both contours, every 10 ms",
-              st.command(tune_name("linear", "iae", "de", "pdc", 1)), fig5,
-              {{"type", "lines"}, {"x", "t_s"}, {"y", {"ec_m"}}, {"group", "case"}});
     st.figure("fig8", "Fig. 8: mean torques",
               "median over the seeds of mean |tau| per joint for each contour and fitness",
               st.command(tune_name("linear", "iae", "de", "pdc", 1)), ev.fig8,
@@ -446,10 +450,12 @@ void apf_results(Study& st) {
                {"group", "case"},
                {"obstacles_from", "parts/apf-tune-s1"}});
     Table fig13 = read_csv(root / "parts" / "apf-tune-s1" / "potential.csv");
-    st.figure("fig13", "Fig. 13: the potential surface",
-              "the DE-tuned field (seed 1) on a grid in the plane of the scene",
-              st.command("apf-tune-s1"), fig13,
-              {{"type", "surface"}, {"x", "x_m"}, {"y", "y_m"}, {"z", "potential"}});
+    st.figure(
+        "fig13", "Fig. 13: the potential surface",
+        "the DE-tuned field (seed 1) on a grid in the plane of the scene, as log10 of the "
+        "potential (on a linear scale the obstacle's peak makes the rest one colour)",
+        st.command("apf-tune-s1"), fig13,
+        {{"type", "surface"}, {"x", "x_m"}, {"y", "y_m"}, {"z", "potential"}, {"log_z", true}});
   }
 }
 

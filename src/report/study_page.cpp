@@ -378,6 +378,34 @@ Figure csv_figure(const fs::path& dir, const json& entry, const std::string& whe
   return f;
 }
 
+// the claims in one screen: each claim's verdict, effect and observations; the whole evidence is
+// in claims_table below it
+Table claims_summary_table(const json& claims, const std::string& csv) {
+  Table t;
+  t.id = "claims-summary";
+  t.title = "The paper's claims: verdicts";
+  t.caption =
+      "Each claim's verdict, its effect (the deciding test's median paired difference, in % of "
+      "the better arm; the minimal effect of interest is 5 %) and its observations; the tests, "
+      "p-values and reasons are in the table below.";
+  t.csv = csv.empty() ? kStudy : csv;
+  t.head = {"claim", "verdict", "effect [%]", "n"};
+  for (std::size_t i = 0; i < claims.size(); ++i) {
+    const json& c = claims[i];
+    const std::string p = std::string(kStudy) + "#/claims/" + std::to_string(i) + "/";
+    const std::string verdict = opt_string(c, "verdict");
+    std::string css = "verdict-";
+    for (char ch : verdict) css += ch == ' ' ? '-' : ch;
+    auto cell = [&](const char* key, double scale) {
+      if (!c.contains(key) || !c[key].is_number()) return text_cell("—");
+      return number_cell(c[key].get<double>(), scale, 3, p + key);
+    };
+    t.rows.push_back({text_cell(opt_string(c, "id") + " " + opt_string(c, "claim")),
+                      text_cell(verdict, css), cell("effect_rel", 100), cell("n", 1)});
+  }
+  return t;
+}
+
 Table claims_table(const json& claims, const std::string& csv) {
   Table t;
   t.id = "claims";
@@ -572,20 +600,24 @@ Page study_page(const fs::path& dir, const json& study) {
                                   "; machine " + opt_string(env, "machine") + ", " +
                                   std::to_string(env.value("cores", 0)) + " cores"));
 
-  page.sections.push_back(overview_section(study));
+  // the claims first (what a reader came for), the settings, machine and run time last
   const auto parts = part_dirs(study);
   std::map<std::string, std::string> own_csv;
-  page.sections.push_back(tables_section(dir, study, parts, own_csv));
-  page.sections.push_back(figures_section(dir, study, parts));
+  Section tables = tables_section(dir, study, parts, own_csv);
+  const json claims_json = study.value("claims", json::array());
   Section claims{"claims", "Claims", {}};
-  claims.items.push_back(claims_table(study.value("claims", json::array()), own_csv["claims"]));
+  claims.items.push_back(claims_summary_table(claims_json, own_csv["claims"]));
+  claims.items.push_back(claims_table(claims_json, own_csv["claims"]));
   page.sections.push_back(claims);
+  page.sections.push_back(std::move(tables));
+  page.sections.push_back(figures_section(dir, study, parts));
   Section deviations{"deviations", "Deviations from the paper", {}};
   deviations.items.push_back(deviations_table(study, own_csv["deviations"]));
   page.sections.push_back(deviations);
   Section runs{"parts", "Parts: every run of the study", {}};
   runs.items.push_back(parts_table(study, own_csv["parts"]));
   page.sections.push_back(runs);
+  page.sections.push_back(overview_section(study));
   return page;
 }
 

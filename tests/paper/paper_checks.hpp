@@ -3,6 +3,7 @@
 // every table cell that names its source equals that part's summary.json (or part.json), every
 // file study.json names exists, the claims have one of the four verdicts.
 
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -95,8 +96,22 @@ inline int check_tables_against_parts(const std::filesystem::path& dir) {
       }
     }
   }
-  for (const auto& f : study["figures"])
+  // the paper's figures in the paper's order (fig3, fig4, ..., fig15), and the potential on a log
+  // scale (Fig. 13: a linear scale is one colour but the obstacle's peak)
+  int last_number = 0;
+  for (const auto& f : study["figures"]) {
     EXPECT_TRUE(std::filesystem::exists(dir / f["csv"].get<std::string>())) << f["id"];
+    const std::string id = f["id"];
+    if (id.size() > 3 && id.rfind("fig", 0) == 0 &&
+        std::isdigit(static_cast<unsigned char>(id[3]))) {
+      const int number = std::stoi(id.substr(3));
+      EXPECT_GT(number, last_number) << id << " after fig" << last_number;
+      last_number = number;
+    }
+    if (id == "fig13") {
+      EXPECT_TRUE(f.value("log_z", false)) << "Fig. 13 on a linear scale";
+    }
+  }
   for (const auto& p : study["parts"])
     EXPECT_TRUE(std::filesystem::exists(dir / p["dir"].get<std::string>() / "part.json"))
         << p["name"];

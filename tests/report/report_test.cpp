@@ -520,6 +520,17 @@ TEST(Report, StudyPageFromAContractStudy) {
   EXPECT_NE(html.find("data-source=\"parts/pdc/summary.json#/metrics/ec_max_m\""),
             std::string::npos);
   EXPECT_NE(html.find("verdict-partly"), std::string::npos);
+  // the claims come first, in one short table; the settings, machine and run time last
+  const std::size_t claims = html.find("<section id=\"claims\">"),
+                    summary = html.find("id=\"claims-summary\""),
+                    tables = html.find("<section id=\"tables\">"),
+                    overview = html.find("<section id=\"overview\">");
+  ASSERT_NE(claims, std::string::npos);
+  ASSERT_NE(overview, std::string::npos);
+  EXPECT_LT(claims, summary);
+  EXPECT_LT(summary, html.find("id=\"claims\"", summary));
+  EXPECT_LT(summary, tables);
+  EXPECT_GT(overview, html.find("<section id=\"parts\">"));
   const json data = page_data(html);
   EXPECT_EQ(figure(data, "fig3")["traces"].size(), 6u);  // low, high, median per case
   EXPECT_EQ(figure(data, "fig8")["traces"].size(), 2u);
