@@ -378,6 +378,22 @@ Figure csv_figure(const fs::path& dir, const json& entry, const std::string& whe
   return f;
 }
 
+// a claim's verdict, coloured by its class (verdict-holds, verdict-does-not-hold, ...)
+Cell verdict_cell(const json& claim) {
+  const std::string verdict = opt_string(claim, "verdict");
+  std::string css = "verdict-";
+  for (char ch : verdict) css += ch == ' ' ? '-' : ch;
+  return text_cell(verdict, css);
+}
+
+// claim i's number `key` (times `scale`), traced to its place in study.json; a dash if absent
+Cell claim_number(const json& claims, std::size_t i, const char* key, double scale = 1) {
+  const json& c = claims[i];
+  if (!c.contains(key) || !c[key].is_number()) return text_cell("—");
+  return number_cell(c[key].get<double>(), scale, 3,
+                     std::string(kStudy) + "#/claims/" + std::to_string(i) + "/" + key);
+}
+
 // the claims in one screen: each claim's verdict, effect and observations; the whole evidence is
 // in claims_table below it
 Table claims_summary_table(const json& claims, const std::string& csv) {
@@ -390,19 +406,10 @@ Table claims_summary_table(const json& claims, const std::string& csv) {
       "p-values and reasons are in the table below.";
   t.csv = csv.empty() ? kStudy : csv;
   t.head = {"claim", "verdict", "effect [%]", "n"};
-  for (std::size_t i = 0; i < claims.size(); ++i) {
-    const json& c = claims[i];
-    const std::string p = std::string(kStudy) + "#/claims/" + std::to_string(i) + "/";
-    const std::string verdict = opt_string(c, "verdict");
-    std::string css = "verdict-";
-    for (char ch : verdict) css += ch == ' ' ? '-' : ch;
-    auto cell = [&](const char* key, double scale) {
-      if (!c.contains(key) || !c[key].is_number()) return text_cell("—");
-      return number_cell(c[key].get<double>(), scale, 3, p + key);
-    };
-    t.rows.push_back({text_cell(opt_string(c, "id") + " " + opt_string(c, "claim")),
-                      text_cell(verdict, css), cell("effect_rel", 100), cell("n", 1)});
-  }
+  for (std::size_t i = 0; i < claims.size(); ++i)
+    t.rows.push_back({text_cell(opt_string(claims[i], "id") + " " + opt_string(claims[i], "claim")),
+                      verdict_cell(claims[i]), claim_number(claims, i, "effect_rel", 100),
+                      claim_number(claims, i, "n")});
   return t;
 }
 
@@ -412,35 +419,25 @@ Table claims_table(const json& claims, const std::string& csv) {
   t.title = "The paper's claims, tested";
   t.caption =
       "Every claim of the paper (its §1–4) with urtrace's evidence, the test, its p-value (raw: "
-      "the "
-      "largest of its tests', and Holm-corrected over the claims), its effect (the median of the "
-      "paired differences, in % of the better arm) with the bootstrap confidence interval of "
+      "the largest of its tests', and Holm-corrected over the claims), its effect (the median of "
+      "the paired differences, in % of the better arm) with the bootstrap confidence interval of "
       "that difference, and the verdict.";
   t.csv = kStudy;
   t.head = {"claim", "section",  "figures",    "urtrace's figures",    "test",    "n",
             "p",     "p (Holm)", "effect [%]", "CI of the difference", "verdict", "reason"};
   for (std::size_t i = 0; i < claims.size(); ++i) {
     const json& c = claims[i];
-    const std::string p = "/claims/" + std::to_string(i);
-    const std::string verdict = opt_string(c, "verdict");
-    std::string css = "verdict-";
-    for (char ch : verdict) css += ch == ' ' ? '-' : ch;
     const json ci = c.value("ci", json());
     std::string ci_text = "—";
     if (ci.is_array() && ci.size() == 2 && ci[0].is_number() && ci[1].is_number())
       ci_text = "[" + format_sig(ci[0].get<double>(), 4) + ", " +
                 format_sig(ci[1].get<double>(), 4) + "]";
-    // the p-values name their place in study.json
-    auto p_cell = [&](const char* key, double scale = 1) {
-      if (!c.contains(key) || !c[key].is_number()) return text_cell("—");
-      return number_cell(c[key].get<double>(), scale, 3, std::string(kStudy) + "#" + p + "/" + key);
-    };
     t.rows.push_back({text_cell(opt_string(c, "claim")), text_cell(opt_string(c, "section")),
                       text_cell(text_of(c.value("figures", json("")))),
                       text_cell(opt_string(c, "urtrace")), text_cell(opt_string(c, "test")),
-                      p_cell("n"), p_cell("p"), p_cell("p_holm"), p_cell("effect_rel", 100),
-                      text_cell(ci_text), text_cell(verdict, css),
-                      text_cell(opt_string(c, "reason"))});
+                      claim_number(claims, i, "n"), claim_number(claims, i, "p"),
+                      claim_number(claims, i, "p_holm"), claim_number(claims, i, "effect_rel", 100),
+                      text_cell(ci_text), verdict_cell(c), text_cell(opt_string(c, "reason"))});
   }
   if (!csv.empty()) t.csv = csv;
   return t;
