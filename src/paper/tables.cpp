@@ -154,6 +154,21 @@ json deviations() {
 
 // ---- tables and figures ----------------------------------------------------------------
 
+// the tuned gains of a tuning's summary within 5 % of its box's width of a bound: "kp2 upper"
+std::string gains_at_bound(const json& s) {
+  std::string out;
+  const json& box = s["tuning"]["bounds"];
+  for (const char* g : {"kp", "kd", "ki"})
+    for (int j = 0; j < 6; ++j) {
+      const double v = s["gains"][g][j].get<double>(), lo = box["lower"][g][j].get<double>(),
+                   hi = box["upper"][g][j].get<double>(), margin = 0.05 * (hi - lo);
+      const char* side = v >= hi - margin ? "upper" : v <= lo + margin ? "lower" : nullptr;
+      if (side)
+        out += (out.empty() ? "" : "; ") + std::string(g) + std::to_string(j + 1) + " " + side;
+    }
+  return out;
+}
+
 // Tables 4-5 and 6: the DE-tuned PDC-PID gains, contour errors and mean torques per seed
 void gain_tables(Study& st, Evidence& ev) {
   const int S = st.seeds;
@@ -174,6 +189,7 @@ void gain_tables(Study& st, Evidence& ev) {
     Table t;
     t.header = {"fitness", "seed"};
     for (const auto& [column, pointer] : gain_sources) t.header.push_back(column);
+    t.header.push_back("at_bound");
     t.header.push_back("part");
     for (const std::string& f : fitnesses)
       for (int seed = 1; seed <= S; ++seed) {
@@ -183,6 +199,7 @@ void gain_tables(Study& st, Evidence& ev) {
                                      num(s["tuning"]["best_fitness"].get<double>())};
         for (const char* g : {"kp", "kd", "ki"})
           for (int j = 0; j < 6; ++j) row.push_back(num(s["gains"][g][j].get<double>()));
+        row.push_back(gains_at_bound(s));
         row.push_back(part);
         t.rows.push_back(row);
         const json& m = s["metrics"];
@@ -206,7 +223,9 @@ void gain_tables(Study& st, Evidence& ev) {
              std::string("Table ") + (linear ? "4" : "5") + ": DE-tuned PDC-PID gains, " + contour +
                  " contour",
              "kp, kd, ki of every joint (the paper prints three diagonal entries) tuned by the "
-             "paper's DE under ISE, IAE and MSDAE, one row per seed; best_fitness in m^2 s, m s, m",
+             "paper's DE under ISE, IAE and MSDAE, one row per seed; best_fitness in m^2 s, m s, "
+             "m; at_bound: the gains within 5 % of the box's width of one of its bounds (the box "
+             "may have held the tuner back there)",
              st.command(tune_name(contour, "iae", "de", "pdc", 1)), t,
              {{"part_column", "part"}, {"sources", sources_for(gain_sources)}});
   }

@@ -3,6 +3,7 @@
 // every table cell that names its source equals that part's summary.json (or part.json), every
 // file study.json names exists, the claims have one of the four verdicts.
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
@@ -115,6 +116,33 @@ inline int check_tables_against_parts(const std::filesystem::path& dir) {
   for (const auto& p : study["parts"])
     EXPECT_TRUE(std::filesystem::exists(dir / p["dir"].get<std::string>() / "part.json"))
         << p["name"];
+  // Tables 4-5's at_bound, recomputed from each row's part: the gains within 5 % of the box's
+  // width of a bound, as the part's summary records gains and box
+  for (const char* id : {"table4", "table5"}) {
+    const auto rows = read_csv_cells(dir / "tables" / (std::string(id) + ".csv"));
+    const auto& head = rows.at(0);
+    const auto col = [&](const char* name) {
+      return std::size_t(std::find(head.begin(), head.end(), name) - head.begin());
+    };
+    for (std::size_t r = 1; r < rows.size(); ++r) {
+      const nlohmann::json s = nlohmann::json::parse(
+          file_text(dir / "parts" / rows[r].at(col("part")) / "summary.json"));
+      std::vector<std::string> expected;
+      for (const char* g : {"kp", "kd", "ki"})
+        for (int j = 0; j < 6; ++j) {
+          const double v = s["gains"][g][j], lo = s["tuning"]["bounds"]["lower"][g][j],
+                       hi = s["tuning"]["bounds"]["upper"][g][j];
+          if (hi - v <= 0.05 * (hi - lo))
+            expected.push_back(std::string(g) + std::to_string(j + 1) + " upper");
+          else if (v - lo <= 0.05 * (hi - lo))
+            expected.push_back(std::string(g) + std::to_string(j + 1) + " lower");
+        }
+      std::string joined;
+      for (const auto& e : expected) joined += (joined.empty() ? "" : "; ") + e;
+      EXPECT_EQ(rows[r].at(col("at_bound")), joined) << id << " row " << r;
+      ++checked;
+    }
+  }
   // Holm over the claims' p, recomputed here from study.json's own p column: a claim's p_holm is
   // the step-down adjusted p of its p among the claims with tests, and null for the others
   std::vector<double> ps;
