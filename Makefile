@@ -58,8 +58,9 @@ test-release: build
 # corner rounding; the export's arm check runs sanitized in the refusal test), the tuned and the
 # tracked contour plans (30-40 s; the contour field and the arm's clearance along a tool path run
 # sanitized in ContourField's and WholeArm's tests) and Ctrl-C during a full tuning (32 s; resume
-# runs sanitized in CliTune's other tests); the examples are not built. The release run keeps
-# them all.
+# runs sanitized in CliTune's other tests); the examples are not built, nor the core-only package
+# test (label package: it builds its own unoptimised, uninstrumented core from a copy of the
+# sources, so it checks nothing the sanitizers add). The release run keeps them all.
 SANITIZE_FLAGS ?= -O1 -g1
 SANITIZE_SKIP  ?= CliExport.TheBentContourKeeps|CliPlan.TheTunedContourField|CliPlan.TheTrackedArmKeeps|CliTune.CtrlCCheckpoints
 

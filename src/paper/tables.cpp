@@ -157,11 +157,13 @@ json deviations() {
 // the tuned gains of a tuning's summary within 5 % of its box's width of a bound: "kp2 upper"
 std::string gains_at_bound(const json& s) {
   std::string out;
-  const json& box = s["tuning"]["bounds"];
+  // at(): a part's summary without a field is an error that names it, not undefined behaviour
+  const json& box = s.at("tuning").at("bounds");
   for (const char* g : {"kp", "kd", "ki"})
-    for (int j = 0; j < 6; ++j) {
-      const double v = s["gains"][g][j].get<double>(), lo = box["lower"][g][j].get<double>(),
-                   hi = box["upper"][g][j].get<double>(), margin = 0.05 * (hi - lo);
+    for (std::size_t j = 0; j < 6; ++j) {
+      const double v = s.at("gains").at(g).at(j).get<double>(),
+                   lo = box.at("lower").at(g).at(j).get<double>(),
+                   hi = box.at("upper").at(g).at(j).get<double>(), margin = 0.05 * (hi - lo);
       const char* side = v >= hi - margin ? "upper" : v <= lo + margin ? "lower" : nullptr;
       if (side)
         out += (out.empty() ? "" : "; ") + std::string(g) + std::to_string(j + 1) + " " + side;
