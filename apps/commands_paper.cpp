@@ -26,6 +26,8 @@ void write_study_report(const std::string& dir) {
   const report::ReportInfo info = report::write_report(dir);
   std::printf("report: %d tables, %d figures, %.1f MB in %.2f s -> %s\n", info.tables, info.figures,
               double(info.bytes) / 1e6, info.seconds, info.path.string().c_str());
+  std::printf("and its parts' pages: %d, %.1f MB (the assets shared in report-assets/)\n",
+              info.part_pages, double(info.part_bytes) / 1e6);
 }
 
 }  // namespace

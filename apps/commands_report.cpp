@@ -22,6 +22,9 @@ void add_report_commands(CLI::App& app) {
     std::printf("%s report: %d tables, %d figures, %.1f MB in %.2f s -> %s\n", to_string(info.kind),
                 info.tables, info.figures, double(info.bytes) / 1e6, info.seconds,
                 info.path.string().c_str());
+    if (info.part_pages > 0)
+      std::printf("and its parts' pages: %d, %.1f MB (the assets shared in report-assets/)\n",
+                  info.part_pages, double(info.part_bytes) / 1e6);
   });
 }
 

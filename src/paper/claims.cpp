@@ -114,6 +114,9 @@ namespace {
 
 struct PendingTest {
   std::string what;
+  // the arms' values per replicate (a paired test; arm_b empty for a test of differences alone)
+  std::string arm_a, arm_b;
+  std::vector<double> a, b;
   double p = 1, p_reverse = 1;
   int n = 0;
   bool deterministic = false, satisfied = false;
@@ -123,6 +126,8 @@ struct PendingTest {
 
 struct PendingClaim {
   std::string id, claim, section, figures, urtrace, test;
+  std::string replicate = "seed";  ///< what the tests' observations are: seeds, scenes, ...
+  std::string unit;                ///< the arms' values' unit, for the spread figure
   std::vector<PendingTest> tests;
 };
 
@@ -149,15 +154,19 @@ PendingTest wilcoxon_less(const std::string& what, const std::vector<double>& d,
 // the same draws to every fitness and tuner), so their differences are tested, not the two
 // samples as if independent
 PendingTest paired_less(const std::string& what, const std::vector<double>& a,
-                        const std::vector<double>& b) {
+                        const std::vector<double>& b, const std::string& arm_a = "a",
+                        const std::string& arm_b = "b") {
   std::vector<double> d;
   for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) d.push_back(a[i] - b[i]);
-  return wilcoxon_less(what, d, std::min(std::abs(median(a)), std::abs(median(b))));
+  PendingTest t = wilcoxon_less(what, d, std::min(std::abs(median(a)), std::abs(median(b))));
+  t.arm_a = arm_a, t.arm_b = arm_b, t.a = a, t.b = b;
+  return t;
 }
 
 // a < the constant `value`, seed by seed
-PendingTest paired_less(const std::string& what, const std::vector<double>& a, double value) {
-  return paired_less(what, a, std::vector<double>(a.size(), value));
+PendingTest paired_less(const std::string& what, const std::vector<double>& a, double value,
+                        const std::string& arm_a = "a", const std::string& arm_b = "b") {
+  return paired_less(what, a, std::vector<double>(a.size(), value), arm_a, arm_b);
 }
 
 PendingTest condition(const std::string& what, bool satisfied) {
@@ -196,30 +205,50 @@ PendingClaim least_error(Evidence& ev, const std::string& id, const std::string&
     figs += (figs.empty() ? "" : ", ") + upper(g) + " " + um(median(cells[contour][g].ec_mean));
     if (g != f)
       c.tests.push_back(paired_less(upper(f) + " < " + upper(g), cells[contour][f].ec_mean,
-                                    cells[contour][g].ec_mean));
+                                    cells[contour][g].ec_mean, upper(f), upper(g)));
   }
   c.urtrace = "median e_c mean: " + figs + note;
+  c.unit = "mean e_c [m]";
   return c;
 }
 
-// c3: PDC-PID shows no overshoot
+// c3: PDC-PID shows no overshoot (and settles: a joint still moving at the end is no clean step)
 PendingClaim no_overshoot(Evidence& ev) {
   const std::vector<std::string>& contours = kContours;
-  auto& hand_overshoot = ev.hand_overshoot;
-  auto& tuned_overshoot = ev.tuned_overshoot;
   PendingClaim c;
   c.id = "c3", c.section = "§3", c.figures = "steps, fig9, fig10";
   c.claim = "PDC-PID shows no overshoot in its step response, and none once DE-tuned";
-  c.test = "largest overshoot of any joint over configurations 1-2 (and seeds) <= 0.1 %";
-  c.tests.push_back(
-      condition("hand-gain PDC " + fmt("%.3g", hand_overshoot) + " %", hand_overshoot <= 0.1));
+  c.test =
+      "largest overshoot of any joint <= 0.1 % over the paper's configurations (ramps and true "
+      "steps), over further targets and over the seeds' tuned gains; and no PDC joint still "
+      "moving faster than 0.05 rad/s at the end";
+  c.tests.push_back(condition("hand-gain PDC ramps " + fmt("%.3g", ev.hand_overshoot) + " %",
+                              ev.hand_overshoot <= 0.1));
+  c.tests.push_back(condition("hand-gain PDC true steps " + fmt("%.3g", ev.true_overshoot) + " %",
+                              ev.true_overshoot <= 0.1));
+  double targets = 0;
+  for (double v : ev.target_overshoot) targets = std::max(targets, v);
+  if (!ev.target_overshoot.empty())
+    c.tests.push_back(condition("hand-gain PDC ramps to " +
+                                    std::to_string(ev.target_overshoot.size()) +
+                                    " further targets " + fmt("%.3g", targets) + " %",
+                                targets <= 0.1));
   for (int k = 0; k < 2; ++k)
     c.tests.push_back(
-        condition("DE-tuned (" + contours[k] + ") PDC " + fmt("%.3g", tuned_overshoot[k]) + " %",
-                  tuned_overshoot[k] <= 0.1));
-  c.urtrace = "largest PDC overshoot: hand " + fmt("%.3g", hand_overshoot) +
-              " %, DE-tuned linear " + fmt("%.3g", tuned_overshoot[0]) + " %, circular " +
-              fmt("%.3g", tuned_overshoot[1]) + " % (TDC in the steps table)";
+        condition("DE-tuned (" + contours[k] + ") PDC " + fmt("%.3g", ev.tuned_overshoot[k]) + " %",
+                  ev.tuned_overshoot[k] <= 0.1));
+  c.tests.push_back(condition(std::to_string(ev.residual_rows) + " of " +
+                                  std::to_string(ev.pdc_step_rows) +
+                                  " PDC joint responses still moving at the end (largest " +
+                                  fmt("%.3g", ev.residual_max) + " rad/s)",
+                              ev.residual_rows == 0));
+  c.urtrace = "largest PDC overshoot: hand ramps " + fmt("%.3g", ev.hand_overshoot) +
+              " %, true steps " + fmt("%.3g", ev.true_overshoot) + " %, further targets " +
+              fmt("%.3g", targets) + " %, DE-tuned linear " + fmt("%.3g", ev.tuned_overshoot[0]) +
+              " %, circular " + fmt("%.3g", ev.tuned_overshoot[1]) + " %; " +
+              std::to_string(ev.residual_rows) +
+              " PDC joint responses still moving (TDC in the "
+              "steps table)";
   return c;
 }
 
@@ -244,11 +273,13 @@ PendingClaim least_error_least_torque(Evidence& ev) {
               fmt("%.4g", median(cells[contour][f].tau_sum)) + " N m";
       if (f != best)
         c.tests.push_back(paired_less(contour + ": torque " + upper(best) + " < " + upper(f),
-                                      cells[contour][best].tau_sum, cells[contour][f].tau_sum));
+                                      cells[contour][best].tau_sum, cells[contour][f].tau_sum,
+                                      upper(best), upper(f)));
     }
     c.urtrace += (c.urtrace.empty() ? "" : "; ") + contour + ": least e_c " + upper(best) +
                  ", summed mean |tau| " + figs;
   }
+  c.unit = "summed mean |τ| [N·m]";
   return c;
 }
 
@@ -268,7 +299,8 @@ PendingClaim beats_traditional(Evidence& ev) {
   for (const std::string& contour : contours) {
     for (const auto& [name, value] : std::vector<std::pair<std::string, double>>{
              {"Ziegler-Nichols", zn_iae[contour]}, {"hand gains", hand_iae[contour]}}) {
-      c.tests.push_back(paired_less(contour + ": DE < " + name, cells[contour]["iae"].iae, value));
+      c.tests.push_back(
+          paired_less(contour + ": DE < " + name, cells[contour]["iae"].iae, value, "DE", name));
     }
     const double traditional = std::min(zn_iae[contour], hand_iae[contour]);
     for (double v : cells[contour]["iae"].iae) gain[contour].push_back(1 - v / traditional);
@@ -278,12 +310,13 @@ PendingClaim beats_traditional(Evidence& ev) {
   }
   // "especially on the non-linear contour": the seeds' relative gains, the line's below the
   // circle's (a difference of ratios: no further scale)
-  c.tests.push_back(
-      paired_less("DE's gain larger on the circle", gain["linear"], gain["circular"]));
+  c.tests.push_back(paired_less("DE's gain larger on the circle", gain["linear"], gain["circular"],
+                                "linear", "circular"));
   c.tests.back().scale = NAN;
   c.urtrace += "; DE's median gain over the better traditional method: linear " +
                fmt("%.3g", 100 * median(gain["linear"])) + " %, circular " +
                fmt("%.3g", 100 * median(gain["circular"])) + " %";
+  c.unit = "IAE [m s] (the last: DE's relative gain)";
   return c;
 }
 
@@ -295,8 +328,9 @@ PendingClaim de_pso_ga(Evidence& ev) {
   c.id = "c6", c.section = "§1 (after ref. [8])", c.figures = "compare_tuners, fig_tuners";
   c.claim = "DE gives better PDC-PID gains than PSO and GA";
   c.test = "Wilcoxon signed-rank of the per-seed differences of the best IAE, one-sided";
-  c.tests.push_back(paired_less("DE < PSO", by_tuner["de"], by_tuner["pagmo-pso"]));
-  c.tests.push_back(paired_less("DE < GA", by_tuner["de"], by_tuner["pagmo-sga"]));
+  c.tests.push_back(paired_less("DE < PSO", by_tuner["de"], by_tuner["pagmo-pso"], "DE", "PSO"));
+  c.tests.push_back(paired_less("DE < GA", by_tuner["de"], by_tuner["pagmo-sga"], "DE", "GA"));
+  c.unit = "best IAE [m s]";
   for (const std::string& a : paper_compared_tuners())
     c.urtrace += (c.urtrace.empty() ? "median best IAE: " : ", ") + a + " " +
                  fmt("%.3g", median(by_tuner[a]));
@@ -315,6 +349,8 @@ PendingClaim smoothest_path(Evidence& ev) {
       "a path that collides or stops short counts as infinitely rough), one-sided; "
       "and every DE path collision-free";
   c.tests.push_back(wilcoxon_less("DE smoother than Table 7", energy_diff));
+  c.tests.back().arm_a = "DE - Table 7", c.tests.back().a = energy_diff;
+  c.replicate = "scene", c.unit = "bending energy [rad²/m]";
   c.tests.push_back(condition("every DE-tuned path reaches its goal collision-free", de_scenes_ok));
   std::vector<double> finite;
   for (double v : energy_diff)
@@ -349,35 +385,56 @@ PendingClaim cheap_apf_tuning(Study& st) {
   return c;
 }
 
-// c9: PDC-APF follows the contour more closely than the APF alone
+// c9: PDC-APF follows the contour more closely than the APF alone, over placements of the sphere
 PendingClaim pdc_apf_closer(Evidence& ev) {
-  auto& pdcapf_arc_mean = ev.pdcapf_arc_mean;
-  auto& pdcapf_clearance = ev.pdcapf_clearance;
-  auto& apf_arc_mean = ev.apf_arc_mean;
-  auto& ignore_clearance = ev.ignore_clearance;
+  const std::vector<double>& clearance = ev.pdcapf_clearance;
   PendingClaim c;
   c.id = "c9", c.section = "§3 (Figs. 14-15)", c.figures = "fig14_15_cases, fig14, fig15";
   c.claim =
       "PDC-APF follows the contour more closely than the APF alone while avoiding the "
       "obstacle";
   c.test =
-      "Wilcoxon signed-rank over seeds of PDC-APF's mean deviation over the arc minus the "
-      "APF's, one-sided; and the whole arm clear of the sphere in every seed";
-  c.tests.push_back(
-      paired_less("PDC-APF closer than the APF alone", pdcapf_arc_mean, apf_arc_mean));
-  const double cmin = *std::min_element(pdcapf_clearance.begin(), pdcapf_clearance.end());
-  const long clear = std::count_if(pdcapf_clearance.begin(), pdcapf_clearance.end(),
-                                   [](double v) { return v > 0; });
-  c.tests.push_back(condition("PDC-APF's whole arm clear of the sphere in " +
-                                  std::to_string(clear) + " of " +
-                                  std::to_string(pdcapf_clearance.size()) + " seeds (min " +
-                                  fmt("%.3g", cmin * 1e3) + " mm)",
-                              clear == long(pdcapf_clearance.size())));
-  c.urtrace = "mean deviation over 0-135 deg: PDC-APF median " +
-              fmt("%.3g", median(pdcapf_arc_mean) * 1e3) + " mm, APF alone " +
-              fmt("%.3g", apf_arc_mean * 1e3) + " mm; whole-arm clearance PDC-APF min " +
-              fmt("%.3g", cmin * 1e3) + " mm, PDC ignoring the sphere " +
-              fmt("%.3g", ignore_clearance * 1e3) + " mm";
+      "Wilcoxon signed-rank over the sphere's placements of PDC-APF's mean deviation over the "
+      "APF's arc minus the APF's, one-sided; and the whole arm clear of the sphere at every "
+      "placement";
+  c.replicate = "placement", c.unit = "mean deviation over the arc [m]";
+  c.tests.push_back(paired_less("PDC-APF closer than the APF alone", ev.pdcapf_arc_mean,
+                                ev.apf_arc_mean, "PDC-APF", "APF alone"));
+  const double cmin = *std::min_element(clearance.begin(), clearance.end());
+  const long clear =
+      std::count_if(clearance.begin(), clearance.end(), [](double v) { return v > 0; });
+  c.tests.push_back(condition(
+      "PDC-APF's whole arm clear of the sphere at " + std::to_string(clear) + " of " +
+          std::to_string(clearance.size()) + " placements (min " + fmt("%.3g", cmin * 1e3) + " mm)",
+      clear == long(clearance.size())));
+  c.urtrace = "mean deviation over the arc: PDC-APF median " +
+              fmt("%.3g", median(ev.pdcapf_arc_mean) * 1e3) + " mm, APF alone " +
+              fmt("%.3g", median(ev.apf_arc_mean) * 1e3) + " mm, over " +
+              std::to_string(clearance.size()) + " placements; whole-arm clearance PDC-APF min " +
+              fmt("%.3g", cmin * 1e3) + " mm";
+  return c;
+}
+
+// c10: Fig. 15's statement as the paper writes it: the obstacle's distance to the arm is largest
+// under PDC-PID, smaller under the APF, smallest under PDC-APF
+PendingClaim fig15_distances(Evidence& ev) {
+  PendingClaim c;
+  c.id = "c10", c.section = "§3 (Fig. 15)", c.figures = "fig14_15_cases, fig15";
+  c.claim =
+      "the arm's distance to the obstacle is larger under PDC-PID than under the APF, and "
+      "larger under the APF than under PDC-APF (Fig. 15's text)";
+  c.test =
+      "Wilcoxon signed-rank over the sphere's placements of the whole-arm clearances, "
+      "one-sided: APF below PDC-PID, PDC-APF below the APF";
+  c.replicate = "placement", c.unit = "whole-arm clearance [m]";
+  c.tests.push_back(paired_less("APF nearer than PDC-PID", ev.apf_clearance, ev.ignore_clearance,
+                                "APF alone", "PDC-PID"));
+  c.tests.push_back(paired_less("PDC-APF nearer than the APF", ev.pdcapf_clearance,
+                                ev.apf_clearance, "PDC-APF", "APF alone"));
+  c.urtrace = "median whole-arm clearance: PDC-PID ignoring the sphere " +
+              fmt("%.3g", median(ev.ignore_clearance) * 1e3) + " mm (below 0: through it), APF " +
+              fmt("%.3g", median(ev.apf_clearance) * 1e3) + " mm, PDC-APF " +
+              fmt("%.3g", median(ev.pdcapf_clearance) * 1e3) + " mm";
   return c;
 }
 
@@ -436,6 +493,37 @@ json write_claims(Study& st, Evidence& ev, double alpha, double min_effect) {
   claims.push_back(smoothest_path(ev));
   claims.push_back(cheap_apf_tuning(st));
   claims.push_back(pdc_apf_closer(ev));
+  claims.push_back(fig15_distances(ev));
+  // each claim's values per replicate and arm, as decided on (the spread figures)
+  for (const PendingClaim& c : claims) {
+    Table t;
+    t.header = {"test", "arm", "replicate", "value"};
+    json facet_labels = json::object();
+    for (const PendingTest& pt : c.tests) {
+      if (pt.deterministic || pt.a.empty()) continue;
+      facet_labels[pt.what] = pt.what + " (arms)";
+      for (std::size_t i = 0; i < pt.a.size(); ++i) {
+        const std::string rep = c.replicate + " " + std::to_string(i + 1);
+        t.rows.push_back({pt.what, pt.arm_a, rep, num(pt.a[i])});
+        if (i < pt.b.size()) t.rows.push_back({pt.what, pt.arm_b, rep, num(pt.b[i])});
+      }
+    }
+    if (t.rows.empty()) continue;
+    st.figure("spread_" + c.id, c.id + ": the values it is decided on",
+              "per " + c.replicate + " (one line each) the value of each arm of every test of " +
+                  c.id +
+                  ", paired as the test pairs them; a missing point is an infinite value "
+                  "(a path that collides or stops short)",
+              "urtrace paper --out DIR", t,
+              {{"type", "paired"},
+               {"x", "arm"},
+               {"y", {"value"}},
+               {"group", "replicate"},
+               {"facet", "test"},
+               {"facet_labels", facet_labels},
+               {"x_label", "arm"},
+               {"y_label", c.unit}});
+  }
   const std::vector<ClaimCorrection> holm = holm_over_claims(claims);
   int family = 0;
   for (const ClaimCorrection& h : holm) family += !std::isnan(h.p_holm);

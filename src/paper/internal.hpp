@@ -67,6 +67,12 @@ nlohmann::json write_study(const std::filesystem::path& root, const PaperRequest
                            const PaperBudget& budget, const std::vector<nlohmann::json>& parts,
                            const StudyTiming& timing);
 
+/// The sphere's angles on the circle [deg] of the obstacle claims' placements (Figs. 14-15's three
+/// cases each), the paper's scene (90) first; a study uses the first budget.obstacle_placements.
+extern const std::vector<int> kPlacementsDeg;
+/// The parts' name suffix of placement `deg`: "" for the paper's scene, else "-at<deg>".
+std::string placement_suffix(int deg);
+
 /// `text` with the first `from` replaced by `to` (Error(Internal) if absent).
 std::string replace_once(std::string text, const std::string& from, const std::string& to);
 

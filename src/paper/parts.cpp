@@ -174,9 +174,9 @@ json whole_arm_clearance(const RobotModel& robot, const RolloutLog& log,
 }
 
 // deviation of the flange (log x_m y_m z_m) from `contour`: over the whole run, and over the
-// samples whose angle about the circle's centre lies in [0, arc_end_rad]
-json deviation_from(const Contour& contour, const Vec3& center, double arc_end_rad,
-                    const std::vector<Vec3>& points) {
+// samples whose angle about the circle's centre lies in [arc_start_rad, arc_end_rad]
+json deviation_from(const Contour& contour, const Vec3& center, double arc_start_rad,
+                    double arc_end_rad, const std::vector<Vec3>& points) {
   double max_all = 0, sum_all = 0, max_arc = 0, sum_arc = 0;
   int n_arc = 0;
   for (const Vec3& x : points) {
@@ -184,12 +184,14 @@ json deviation_from(const Contour& contour, const Vec3& center, double arc_end_r
     max_all = std::max(max_all, d), sum_all += d;
     double angle = std::atan2(x.y() - center.y(), x.x() - center.x());
     if (angle < -1e-9) angle += 2 * std::numbers::pi;
-    if (angle <= arc_end_rad) max_arc = std::max(max_arc, d), sum_arc += d, ++n_arc;
+    if (angle >= arc_start_rad - 1e-9 && angle <= arc_end_rad)
+      max_arc = std::max(max_arc, d), sum_arc += d, ++n_arc;
   }
   return {{"deviation_max_m", max_all},
           {"deviation_mean_m", points.empty() ? 0.0 : sum_all / double(points.size())},
           {"arc_deviation_max_m", max_arc},
           {"arc_deviation_mean_m", n_arc ? sum_arc / n_arc : 0.0},
+          {"arc_start_deg", arc_start_rad / kDeg},
           {"arc_end_deg", arc_end_rad / kDeg}};
 }
 
@@ -201,8 +203,29 @@ std::vector<Vec3> flange_points(const RolloutLog& log) {
 
 }  // namespace
 
-// the arc the APF-alone case plans over: from the circle's start to 135°, past the obstacle
-constexpr double kApfArcEnd = 135 * kDeg;
+// the arc the APF-alone case plans over, about the obstacle's angle on the circle: from 90° before
+// it to 45° past it (the paper's scene: the circle's start to 135°)
+constexpr double kApfArcBefore = 90 * kDeg, kApfArcAfter = 45 * kDeg;
+
+// the angle of a scenario's first obstacle about its circle's centre, in [0, 2 pi)
+double obstacle_angle(const Scenario& s) {
+  if (s.plan.obstacles.empty())
+    throw Error(ErrorKind::Internal, "paper study: " + s.name + " has no obstacle");
+  const Vec3 d = s.plan.obstacles.front().center_m - s.contour.center_m;
+  double a = std::atan2(d.y(), d.x());
+  return a < 0 ? a + 2 * std::numbers::pi : a;
+}
+
+json arc_deviation(const Scenario& o, const std::vector<Vec3>& points) {
+  const double at = obstacle_angle(o);
+  return deviation_from(o.contour.build(), o.contour.center_m, at - kApfArcBefore,
+                        at + kApfArcAfter, points);
+}
+
+// a scenario named by the study: a built-in's name, or a file under the study's parts/
+std::string scenario_source(const fs::path& root, const std::string& name) {
+  return name.rfind("parts/", 0) == 0 ? (root / name).string() : name;
+}
 
 Vec3 circle_point(const Scenario& s, double angle) {
   return s.contour.center_m + s.contour.radius_m * Vec3(std::cos(angle), std::sin(angle), 0.0);
@@ -224,7 +247,8 @@ Part track_part(const std::string& name, const std::string& scenario, const std:
               (gains_of.empty() ? "" : " --gains parts/" + gains_of + "/gains.toml") +
               " --out parts/" + name;
   p.run = [=](const fs::path& dir, const fs::path& root, PartRun&) -> json {
-    const Scenario s = load_scenario(file_of.empty() ? scenario : (root / source).string());
+    const Scenario s =
+        load_scenario(file_of.empty() ? scenario_source(root, scenario) : (root / source).string());
     TrackRequest r;
     r.controller = controller;
     if (!gains_of.empty()) {
@@ -235,11 +259,9 @@ Part track_part(const std::string& name, const std::string& scenario, const std:
     write_track(dir, out);
     json extra = json::object();
     if (!obstacles_of.empty()) {
-      const Scenario o = load_scenario(obstacles_of);
-      const Contour circle = o.contour.build();
+      const Scenario o = load_scenario(scenario_source(root, obstacles_of));
       extra["clearance"] = whole_arm_clearance(robot_model(o.robot), out.run.log, o.plan.obstacles);
-      extra["deviation"] =
-          deviation_from(circle, o.contour.center_m, kApfArcEnd, flange_points(out.run.log));
+      extra["deviation"] = arc_deviation(o, flange_points(out.run.log));
       extra["margin_m"] = o.plan.descent.margin_m;
     }
     return extra;
@@ -261,7 +283,7 @@ Part plan_part(const std::string& name, const std::string& scenario, const std::
                           std::to_string(seed) + " --threads 1"
                     : std::string()) +
               " --out parts/" + name;
-  p.run = [=](const fs::path& dir, const fs::path&, PartRun& pr) -> json {
+  p.run = [=](const fs::path& dir, const fs::path& root, PartRun& pr) -> json {
     const Scenario s = scenario_in(dir, scenario, text);
     PlanRequest r;
     r.tune = tune;
@@ -282,9 +304,8 @@ Part plan_part(const std::string& name, const std::string& scenario, const std::
                   {"reached", out.result.status == PlanStatus::Reached},
                   {"collision_free", out.result.min_clearance_m >= s.plan.descent.margin_m}};
     if (!obstacles_of.empty()) {
-      const Scenario o = load_scenario(obstacles_of);
-      extra["deviation"] =
-          deviation_from(o.contour.build(), o.contour.center_m, kApfArcEnd, out.result.points);
+      const Scenario o = load_scenario(scenario_source(root, obstacles_of));
+      extra["deviation"] = arc_deviation(o, out.result.points);
       extra["clearance"] = {{"min_clearance_m", out.result.min_clearance_m}};
       extra["margin_m"] = o.plan.descent.margin_m;
     }
@@ -293,18 +314,20 @@ Part plan_part(const std::string& name, const std::string& scenario, const std::
   return p;
 }
 
-/// Step responses of configuration `config` (ramp), with the scenario's gains or with the PDC
-/// gains another part tuned (`gains_of`, then PDC only).
-Part step_part(const std::string& name, const std::string& scenario, int config,
-               const std::string& gains_of, const PaperBudget& b) {
+/// Step responses towards `target_deg` (`target_flag` its CLI option: "--config 1" or "--target
+/// a,b,...") of `shape`, with the scenario's gains under PDC and TDC, or with the PDC gains another
+/// part tuned (`gains_of`, then PDC only).
+Part step_part(const std::string& name, const std::string& scenario, const Joints& target_deg,
+               const std::string& target_flag, const std::string& gains_of, const PaperBudget& b,
+               StepShape shape = StepShape::Ramp) {
   Part p;
   p.name = name, p.kind = PartKind::Step;
   p.cost = b.step_duration_s * 1000 * (gains_of.empty() ? 2 : 1);
   if (!gains_of.empty()) p.deps.push_back(gains_of);
   const std::string source = gains_of.empty() ? scenario : "parts/" + name + "/scenario.toml";
-  p.command = "urtrace step --config " + std::to_string(config) + " --scenario " + source +
-              " --controller " + (gains_of.empty() ? "both" : "pdc") + " --duration-s " +
-              format_number(b.step_duration_s) + " --out parts/" + name;
+  p.command = "urtrace step " + target_flag + " --scenario " + source + " --controller " +
+              (gains_of.empty() ? "both" : "pdc") + " --shape " + to_string(shape) +
+              " --duration-s " + format_number(b.step_duration_s) + " --out parts/" + name;
   p.run = [=](const fs::path& dir, const fs::path& root, PartRun&) -> json {
     std::string text;
     if (!gains_of.empty()) {
@@ -313,15 +336,44 @@ Part step_part(const std::string& name, const std::string& scenario, int config,
     }
     const Scenario s = scenario_in(dir, scenario, text);
     const Joints start = step_start_deg() * kDeg;
-    const Joints target = paper_step_target_deg(config) * kDeg;
     std::vector<ControllerKind> kinds{ControllerKind::Pdc};
     if (gains_of.empty()) kinds.push_back(ControllerKind::Tdc);
     const auto runs =
-        run_step_responses(s, start, target, StepShape::Ramp, b.step_duration_s, kinds);
+        run_step_responses(s, start, target_deg * kDeg, shape, b.step_duration_s, kinds);
     write_step(dir, s, start, runs);
     return json::object();
   };
   return p;
+}
+
+/// The paper's configuration `config` (1 or 2) as a step part.
+Part step_part(const std::string& name, const std::string& scenario, int config,
+               const std::string& gains_of, const PaperBudget& b,
+               StepShape shape = StepShape::Ramp) {
+  return step_part(name, scenario, paper_step_target_deg(config),
+                   "--config " + std::to_string(config), gains_of, b, shape);
+}
+
+/// Step targets beyond the paper's two, for the overshoot claim replicated over targets: every
+/// joint uniform in a span of its limits (the shoulder above the base, the elbow short of
+/// folding), portable draws, seed 2027 [deg].
+std::vector<Joints> random_step_targets(int count) {
+  tune::Engine engine(2027);
+  const double lo[6] = {-170, -170, -150, -170, -170, -170}, hi[6] = {170, -10, 150, 170, 170, 170};
+  std::vector<Joints> targets;
+  for (int k = 0; k < count; ++k) {
+    Joints t;
+    for (int j = 0; j < 6; ++j)
+      t[j] = std::round(lo[j] + (hi[j] - lo[j]) * tune::uniform01(engine));
+    targets.push_back(t);
+  }
+  return targets;
+}
+
+std::string target_flag(const Joints& deg) {
+  std::string s = "--target ";
+  for (int j = 0; j < 6; ++j) s += (j ? "," : "") + format_number(deg[j]);
+  return s;
 }
 
 namespace {
@@ -460,6 +512,50 @@ std::vector<std::string> random_apf_scenes(int count) {
   return scenes;
 }
 
+/// The sphere's angles on the circle of the obstacle claims' placements [deg]: the paper's
+/// scene's first, then every 30 deg while the APF's arc (90 deg before it to 45 deg past it)
+/// stays within the tracked turn.
+const std::vector<int> kPlacementsDeg{90, 120, 150, 180, 210, 240, 270, 300};
+
+std::string placement_suffix(int deg) {
+  return deg == 90 ? "" : "-at" + std::to_string(deg);
+}
+
+/// Figs. 14-15's three cases with the sphere at `deg` on the circle: the contour-following field
+/// tuned by DE (seed `seed`) then tracked under PDC (pdc-apf-plan, pdc-apf), PDC on the circle
+/// ignoring the sphere (pdc-ignore) and the whole-arm APF alone over the arc (apf). The paper's
+/// scene (90 deg) keeps the names Figs. 14-15 use.
+void placement_parts(std::vector<Part>& parts, int deg, int seed, const PaperBudget& b) {
+  const std::string x = placement_suffix(deg);
+  const bool paper = deg == 90;
+  std::string text = builtin_scenario_text("paper-pdc-apf");
+  const Scenario base = load_scenario("paper-pdc-apf");
+  const Vec3 c = circle_point(base, deg * kDeg);
+  if (!paper)
+    text = replace_once(
+        text, "center_m = [0.1, 0.4, 0.27]",
+        "center_m = [" + format_double(c.x()) + ", " + format_double(c.y()) + ", 0.27]");
+  const std::string plan = paper ? "pdc-apf-plan-s1" : "pdc-apf-plan" + x;
+  const std::string scene = paper ? "paper-pdc-apf" : "parts/" + plan + "/scenario.toml";
+  parts.push_back(plan_part(plan, "paper-pdc-apf", paper ? "" : text, true, "de", seed, b,
+                            double(b.apf_np) * (b.apf_generations + 1) * 150, ""));
+  parts.push_back(track_part(paper ? "pdc-apf-s1" : "pdc-apf" + x, "", plan, "",
+                             ControllerKind::Pdc, scene, kCircularSteps * 1.04));
+  parts.push_back(
+      track_part("pdc-ignore" + x, scene, "", "", ControllerKind::Pdc, scene, kCircularSteps));
+  if (!paper) parts.back().deps.push_back(plan);
+  const Vec3 a = circle_point(base, deg * kDeg - kApfArcBefore),
+             g = circle_point(base, deg * kDeg + kApfArcAfter);
+  const std::string apf = "apf" + x;
+  const std::string apf_text = replace_once(
+      text, "mode = \"contour\"",
+      "mode = \"whole-arm\"\nstart_m = [" + format_double(a.x()) + ", " + format_double(a.y()) +
+          ", " + format_double(a.z()) + "]\ngoal_m = [" + format_double(g.x()) + ", " +
+          format_double(g.y()) + ", " + format_double(g.z()) + "]");
+  parts.push_back(plan_part(apf, "paper-pdc-apf", apf_text, false, "de", 1, b, 2000,
+                            "parts/" + apf + "/scenario.toml"));
+}
+
 std::vector<Part> study_parts(int seeds, const PaperBudget& b) {
   std::vector<Part> parts;
   const std::vector<std::pair<std::string, double>> contours{{"linear", kLinearSteps},
@@ -482,6 +578,13 @@ std::vector<Part> study_parts(int seeds, const PaperBudget& b) {
       if (a != "de")
         parts.push_back(tune_part("tune-linear-iae-" + a + "-pdc" + sx, "paper-linear", "",
                                   Fitness::Iae, a, ControllerKind::Pdc, seed, b, kLinearSteps));
+    // PDC's master-speed floor at 0.5 rad/s against the scenarios' 0.2, both contours
+    for (const auto& [contour, steps] : contours)
+      parts.push_back(tune_part(
+          "tune-" + contour + "-iae-de-pdc-floor05" + sx, sname(contour),
+          replace_once(builtin_scenario_text(sname(contour)), "master_speed_floor_rad_s = 0.2",
+                       "master_speed_floor_rad_s = 0.5"),
+          Fitness::Iae, "de", ControllerKind::Pdc, seed, b, steps));
     // the paper's law without gravity feed-forward
     parts.push_back(
         tune_part("tune-linear-iae-de-pdc-nogff" + sx, "paper-linear",
@@ -497,15 +600,19 @@ std::vector<Part> study_parts(int seeds, const PaperBudget& b) {
     // Table 7, Figs. 11-13: the APF tuned by DE
     parts.push_back(plan_part("apf-tune" + sx, "paper-apf", "", true, "de", seed, b,
                               double(b.apf_np) * (b.apf_generations + 1) * 40, ""));
-    // Figs. 14-15: the contour-following field tuned by DE, then tracked under PDC
-    parts.push_back(plan_part("pdc-apf-plan" + sx, "paper-pdc-apf", "", true, "de", seed, b,
-                              double(b.apf_np) * (b.apf_generations + 1) * 150, ""));
-    parts.push_back(track_part("pdc-apf" + sx, "", "pdc-apf-plan" + sx, "", ControllerKind::Pdc,
-                               "paper-pdc-apf", kCircularSteps * 1.04));
   }
-  // hand-gain step responses (Figs. 9-10)
-  for (int config : {1, 2})
+  // hand-gain step responses (Figs. 9-10): ramps and true steps
+  for (int config : {1, 2}) {
     parts.push_back(step_part("step-c" + std::to_string(config), "paper-linear", config, "", b));
+    parts.push_back(step_part("step-c" + std::to_string(config) + "-true", "paper-linear", config,
+                              "", b, StepShape::Step));
+  }
+  // the overshoot claim over more targets than the paper's two (a step response depends on its
+  // target, not on a seed)
+  const std::vector<Joints> targets = random_step_targets(b.step_targets);
+  for (std::size_t k = 0; k < targets.size(); ++k)
+    parts.push_back(step_part("step-target" + std::to_string(k + 1), "paper-linear", targets[k],
+                              target_flag(targets[k]), "", b));
   // Table 7's intensities as printed (Fig. 12's comparison)
   parts.push_back(plan_part("apf-table7", "paper-apf", "", false, "de", 1, b, 100, ""));
   // a traditional tuning: closed-loop Ziegler-Nichols per joint, then both contours
@@ -516,20 +623,11 @@ std::vector<Part> study_parts(int seeds, const PaperBudget& b) {
     parts.push_back(track_part("track-" + contour + "-hand", sname(contour), "", "",
                                ControllerKind::Pdc, "", steps));
   }
-  // Figs. 14-15's other two cases: PDC ignoring the obstacle, the whole-arm APF alone
-  parts.push_back(track_part("pdc-ignore", "paper-pdc-apf", "", "", ControllerKind::Pdc,
-                             "paper-pdc-apf", kCircularSteps));
-  {
-    const Scenario s = load_scenario("paper-pdc-apf");
-    const Vec3 a = circle_point(s, 0), g = circle_point(s, kApfArcEnd);
-    const std::string text = replace_once(
-        builtin_scenario_text("paper-pdc-apf"), "mode = \"contour\"",
-        "mode = \"whole-arm\"\nstart_m = [" + format_double(a.x()) + ", " + format_double(a.y()) +
-            ", " + format_double(a.z()) + "]\ngoal_m = [" + format_double(g.x()) + ", " +
-            format_double(g.y()) + ", " + format_double(g.z()) + "]");
-    parts.push_back(
-        plan_part("apf", "paper-pdc-apf", text, false, "de", 1, b, 2000, "paper-pdc-apf"));
-  }
+  // Figs. 14-15's three cases, in the paper's scene and with the sphere elsewhere on the circle
+  // (the claims c9 and c10 replicate over placements: the field's tuning gives one path whatever
+  // the seed)
+  for (int k = 0; k < std::min(b.obstacle_placements, int(kPlacementsDeg.size())); ++k)
+    placement_parts(parts, kPlacementsDeg[std::size_t(k)], k + 1, b);
   // the smoothness claim over random planar scenes: Table 7's intensities against DE-tuned ones
   const std::vector<std::string> scenes = random_apf_scenes(b.random_scenes);
   for (std::size_t k = 0; k < scenes.size(); ++k) {

@@ -39,6 +39,7 @@ PaperBudget PaperRequest::budget() const {
     b.apf_np = 8, b.apf_generations = 4;
     b.random_scenes = 4;
     b.step_duration_s = 2.0;
+    b.step_targets = 2, b.obstacle_placements = 2;
   }
   return b;
 }

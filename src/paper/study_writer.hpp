@@ -178,6 +178,9 @@ inline json sources_for(const std::vector<std::pair<std::string, std::string>>& 
   return s;
 }
 
+/// A joint faster than this over a step's last 0.2 s is still moving (not settled) [rad/s].
+constexpr double kResidualSpeedLimit = 0.05;
+
 /// The paper's contours and fitness functions, in the tables' order.
 inline const std::vector<std::string> kContours{"linear", "circular"};
 inline const std::vector<std::string> kFitnesses{"ise", "iae", "msdae"};
@@ -193,8 +196,14 @@ struct Evidence {
   std::map<std::string, std::map<std::string, GainCell>> cells;  ///< contour → fitness
   Table fig8;  ///< Fig. 8's bars, gathered with Table 6's medians
   double hand_overshoot = 0, tuned_overshoot[2] = {0, 0};  ///< PDC's largest, in %
-  std::vector<double> pdcapf_arc_mean, pdcapf_clearance;   ///< per seed
-  double apf_arc_mean = NAN, ignore_clearance = NAN;
+  double true_overshoot = 0;                 ///< PDC's largest over the true steps, in %
+  std::vector<double> target_overshoot;      ///< PDC's largest per further target, in %
+  int pdc_step_rows = 0, residual_rows = 0;  ///< PDC step rows, and those still moving
+  double residual_max = 0;                   ///< PDC's largest residual speed [rad/s]
+  /// per obstacle placement: the three cases' whole-arm clearances, and the mean deviations over
+  /// the APF's arc of PDC-APF and the APF alone
+  std::vector<double> pdcapf_arc_mean, pdcapf_clearance, apf_arc_mean, apf_clearance,
+      ignore_clearance;
   std::map<std::string, std::vector<double>> by_tuner;  ///< best IAE per seed
   std::map<std::string, double> zn_iae, hand_iae;       ///< per contour
   std::vector<double> energy_diff;                      ///< DE minus Table 7, per scene

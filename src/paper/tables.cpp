@@ -103,12 +103,14 @@ json deviations() {
          "Table 7's values reach the goal in this scene under the GNRON factor (gnron_n = 2) "
          "and stop short of it in the literal field (gnron_n = 0); only the ratios "
          "k_r:k_a:k_o shape a path of fixed-length steps"),
-       d("Figs. 14-15's cases", "PDC-PID, the APF alone, PDC-APF; no numbers",
-         "PDC on the circle ignoring the sphere; the whole-arm APF from the circle's start to "
-         "its point at 135 deg (past the sphere at 90 deg); PDC tracking the contour bent by the "
-         "DE-tuned contour-following field (lift)",
-         "deviations are compared over the APF's arc (0-135 deg); clearances are the whole "
-         "arm's capsules against the sphere"),
+       d("Figs. 14-15's cases", "PDC-PID, the APF alone, PDC-APF; one scene, no numbers",
+         "PDC on the circle ignoring the sphere; the whole-arm APF from 90 deg before the sphere "
+         "to 45 deg past it (the paper's scene: the circle's start to 135 deg); PDC tracking the "
+         "contour bent by the DE-tuned contour-following field (lift); the sphere at 90 deg and "
+         "at further places on the circle, the claims replicated over them",
+         "deviations are compared over the APF's arc; clearances are the whole arm's capsules "
+         "against the sphere; the field's tuning gives one path whatever the seed, so the "
+         "placements, not seeds, replicate"),
        d("Traditional tuning", "'traditional methods' (trial and error, Ziegler-Nichols)",
          "closed-loop Ziegler-Nichols per joint in simulation (classic PID rules), clipped to "
          "the PDC tuning box, and the hand gains (trial and error)",
@@ -127,16 +129,18 @@ json deviations() {
          "none (damping 0): joints 1, 5 and 6 need 0.005-0.4 N m, the inertia's alone",
          "those joints' torques are not comparable with Table 6; gravity sets joints 2 and 3's"),
        d("Steps in Figs. 9-10", "step responses to two configurations",
-         "ramps by default (every joint arriving together, the slowest at its speed limit); "
-         "`urtrace step --shape step` gives the true step, cut to the amplitude the robot can "
-         "take",
+         "ramps (every joint arriving together, the slowest at its speed limit) and true steps "
+         "(`urtrace step --shape step`), cut to the amplitude the robot can take; Figs. 9-10 "
+         "draw both",
          "a full-size true step saturates every joint's torque; a ramp's overshoot and settling "
-         "are not a step's, and the true step's small amplitude is not the paper's"),
+         "are not a step's, and the true step's small amplitude is not the paper's; under PDC "
+         "the true step does not settle (the master, at rest, floors the slaves' derivative)"),
        d("The master-speed floor",
          "the slaves' derivative relative to the master's speed "
          "(eq. 4), undefined where the master rests",
          "|q_m'| floored at 0.2 rad/s in q_s'/q_m'",
-         "near rest PDC's derivative term is bounded; the floor is a choice of urtrace's"),
+         "near rest PDC's derivative term is bounded; the floor is a choice of urtrace's, "
+         "compared with 0.5 rad/s in compare_master_floor"),
        d("The timing law", "unstated",
          "a quintic along the contour's length (zero speed and "
          "acceleration at both ends)",
@@ -154,114 +158,237 @@ json deviations() {
 
 // ---- tables and figures ----------------------------------------------------------------
 
-// the tuned gains of a tuning's summary within 5 % of its box's width of a bound: "kp2 upper"
-std::string gains_at_bound(const json& s) {
+// ---- the paper's printed values (its Tables 4-6, §3) -------------------------------------
+
+// Tables 4-5: diag{a, b, c} per gain, contour and fitness; "10.000" and "10,000" read as 10 000
+struct PaperGains {
+  const char* contour;
+  const char* fitness;
+  const char* kp;
+  const char* kd;
+  const char* ki;
+};
+constexpr PaperGains kPaperGains[] = {
+    {"linear", "ise", "100, 4785, 155", "90, 10000, 375", "90, 10000, 96"},
+    {"linear", "iae", "9766, 5676, 89", "8443, 10000, 1", "10000, 90, 10"},
+    {"linear", "msdae", "5436, 90, 490", "5849, 7671, 221", "5673, 2351, 87"},
+    {"circular", "ise", "9371, 6643, 9850", "10000, 1405, 2720", "4361, 183, 255"},
+    {"circular", "iae", "90, 10000, 8805", "100, 1062, 1110", "6330, 750, 352"},
+    {"circular", "msdae", "90, 8769, 9876", "4078, 1516, 2600", "1202, 127, 90"}};
+
+// Table 6: e_c [m] (mean or max: undefined) and T_m1..T_m6 [N m]; the circle's ISE e_c printed
+// as 2.32x10^6, read as 2.32x10^-6
+struct PaperTorques {
+  const char* contour;
+  const char* fitness;
+  double ec_m;
+  double tau[6];
+};
+constexpr PaperTorques kPaperTable6[] = {
+    {"linear", "ise", 3.72e-6, {0.94, 0.73, 0.63, 0.7, 0.9, 0.56}},
+    {"linear", "iae", 8.18e-6, {0.56, 0.78, 0.78, 0.7, 0.5, 0.7}},
+    {"linear", "msdae", 4.87e-6, {9.46, 0.73, 0.6, 0.67, 0.8, 0.5}},
+    {"circular", "ise", 2.32e-6, {5.56, 1.43, 0.79, 1.3, 5.4, 0.7}},
+    {"circular", "iae", 3.23e-6, {5.53, 1.74, 1.33, 1.6, 4.5, 0.9}},
+    {"circular", "msdae", 1.29e-6, {5.43, 1.30, 0.84, 1.0, 0.37, 1.6}}};
+
+const PaperGains& paper_gains(const std::string& contour, const std::string& fitness) {
+  for (const PaperGains& g : kPaperGains)
+    if (contour == g.contour && fitness == g.fitness) return g;
+  throw Error(ErrorKind::Internal, "paper study: no printed gains for " + contour + " " + fitness);
+}
+
+const PaperTorques& paper_torques(const std::string& contour, const std::string& fitness) {
+  for (const PaperTorques& t : kPaperTable6)
+    if (contour == t.contour && fitness == t.fitness) return t;
+  throw Error(ErrorKind::Internal, "paper study: no printed Table 6 row for " + contour);
+}
+
+// ---- tables and figures ----------------------------------------------------------------
+
+// the joints of gain `g` in a tuning's summary within 5 % of its box's width of a bound:
+// "2 upper, 5 lower"
+std::string gains_at_bound(const json& s, const std::string& g) {
   std::string out;
   // at(): a part's summary without a field is an error that names it, not undefined behaviour
   const json& box = s.at("tuning").at("bounds");
-  for (const char* g : {"kp", "kd", "ki"})
-    for (std::size_t j = 0; j < 6; ++j) {
-      const double v = s.at("gains").at(g).at(j).get<double>(),
-                   lo = box.at("lower").at(g).at(j).get<double>(),
-                   hi = box.at("upper").at(g).at(j).get<double>(), margin = 0.05 * (hi - lo);
-      const char* side = v >= hi - margin ? "upper" : v <= lo + margin ? "lower" : nullptr;
-      if (side)
-        out += (out.empty() ? "" : "; ") + std::string(g) + std::to_string(j + 1) + " " + side;
-    }
+  for (std::size_t j = 0; j < 6; ++j) {
+    const double v = s.at("gains").at(g).at(j).get<double>(),
+                 lo = box.at("lower").at(g).at(j).get<double>(),
+                 hi = box.at("upper").at(g).at(j).get<double>(), margin = 0.05 * (hi - lo);
+    const char* side = v >= hi - margin ? "upper" : v <= lo + margin ? "lower" : nullptr;
+    if (side) out += (out.empty() ? "" : ", ") + std::to_string(j + 1) + " " + side;
+  }
   return out;
 }
 
-// Tables 4-5 and 6: the DE-tuned PDC-PID gains, contour errors and mean torques per seed
+json joint_labels(const std::string& stem, int first_column = 1) {
+  json l = json::object();
+  for (int j = 1; j <= 6; ++j)
+    l[stem + std::to_string(j)] = "joint " + std::to_string(j + first_column - 1);
+  return l;
+}
+
+// Tables 4-5 and 6: the DE-tuned PDC-PID gains, contour errors and mean torques per seed, beside
+// the paper's printed values, and the paper's own law (no gravity feed-forward, linear IAE)
 void gain_tables(Study& st, Evidence& ev) {
   const int S = st.seeds;
   const std::vector<std::string>& contours = kContours;
   const std::vector<std::string>& fitnesses = kFitnesses;
   auto& cells = ev.cells;
-  Table t6;
-  t6.header = {"contour", "fitness", "seed", "ec_mean_m", "ec_max_m"};
-  for (int j = 1; j <= 6; ++j) t6.header.push_back("tau_mean_abs_Nm_j" + std::to_string(j));
-  t6.header.push_back("part");
-  std::vector<std::pair<std::string, std::string>> gain_sources{
-      {"best_fitness", "/tuning/best_fitness"}};
-  for (const char* g : {"kp", "kd", "ki"})
-    for (int j = 0; j < 6; ++j)
-      gain_sources.emplace_back(std::string(g) + "_j" + std::to_string(j + 1),
-                                "/gains/" + std::string(g) + "/" + std::to_string(j));
+  const char* const kGains[] = {"kp", "kd", "ki"};
+  // the seeds' tunings of a cell, with the paper's law's beside linear IAE
+  const auto tunings = [&](const std::string& contour, const std::string& f) {
+    std::vector<std::pair<std::string, std::string>> out;  // source label, part
+    for (int seed = 1; seed <= S; ++seed)
+      out.emplace_back("seed " + std::to_string(seed), tune_name(contour, f, "de", "pdc", seed));
+    if (contour == "linear" && f == "iae")
+      for (int seed = 1; seed <= S; ++seed)
+        out.emplace_back("seed " + std::to_string(seed) + ", no gravity feed-forward",
+                         tune_name(contour, f, "de", "pdc", seed, "-nogff"));
+    return out;
+  };
   for (const std::string& contour : contours) {
     Table t;
-    t.header = {"fitness", "seed"};
-    for (const auto& [column, pointer] : gain_sources) t.header.push_back(column);
-    t.header.push_back("at_bound");
-    t.header.push_back("part");
+    t.header = {"fitness", "gain", "source", "paper_diag"};
+    for (int j = 1; j <= 6; ++j) t.header.push_back("joint_" + std::to_string(j));
+    t.header.insert(t.header.end(), {"best_fitness", "at_bound", "part"});
+    json sources = {{"best_fitness", "/tuning/best_fitness"}};
+    for (int j = 0; j < 6; ++j)
+      sources["joint_" + std::to_string(j + 1)] = "/gains/{gain}/" + std::to_string(j);
     for (const std::string& f : fitnesses)
-      for (int seed = 1; seed <= S; ++seed) {
-        const std::string part = tune_name(contour, f, "de", "pdc", seed);
-        const json& s = st.summary(part);
-        std::vector<std::string> row{f, std::to_string(seed),
-                                     num(s["tuning"]["best_fitness"].get<double>())};
-        for (const char* g : {"kp", "kd", "ki"})
-          for (int j = 0; j < 6; ++j) row.push_back(num(s["gains"][g][j].get<double>()));
-        row.push_back(gains_at_bound(s));
-        row.push_back(part);
-        t.rows.push_back(row);
-        const json& m = s["metrics"];
-        GainCell& c = cells[contour][f];
-        c.best.push_back(s["tuning"]["best_fitness"].get<double>());
-        c.ec_mean.push_back(m["ec_mean_m"].get<double>());
-        c.ec_max.push_back(m["ec_max_m"].get<double>());
-        c.iae.push_back(m["iae"].get<double>());
-        Joints tau;
-        for (int j = 0; j < 6; ++j) tau[j] = m["tau_mean_abs_Nm"][j].get<double>();
-        c.tau.push_back(tau);
-        c.tau_sum.push_back(tau.sum());
-        std::vector<std::string> r6{contour, f, std::to_string(seed), num(c.ec_mean.back()),
-                                    num(c.ec_max.back())};
-        for (int j = 0; j < 6; ++j) r6.push_back(num(tau[j]));
-        r6.push_back(part);
-        t6.rows.push_back(r6);
+      for (const char* g : kGains) {
+        const PaperGains& pg = paper_gains(contour, f);
+        const std::string printed = std::string(g) == "kp" ? pg.kp : g[1] == 'd' ? pg.kd : pg.ki;
+        std::vector<std::string> paper_row{upper(f), g, "paper", printed};
+        paper_row.resize(t.header.size());
+        t.rows.push_back(paper_row);
+        for (const auto& [source, part] : tunings(contour, f)) {
+          const json& s = st.summary(part);
+          std::vector<std::string> row{upper(f), g, source, ""};
+          for (int j = 0; j < 6; ++j) row.push_back(num(s.at("gains").at(g).at(j).get<double>()));
+          row.push_back(num(s.at("tuning").at("best_fitness").get<double>()));
+          row.push_back(gains_at_bound(s, g));
+          row.push_back(part);
+          t.rows.push_back(row);
+        }
       }
+    json labels = joint_labels("joint_");
+    labels.update({{"fitness", "fitness"},
+                   {"gain", "gain"},
+                   {"source", "source"},
+                   {"paper_diag", "the paper's diag{...}"},
+                   {"best_fitness", "best fitness (ISE m² s, IAE m s, MSDAE m)"},
+                   {"at_bound", "joints within 5 % of a bound of the box"},
+                   {"part", "part"}});
     const bool linear = contour == "linear";
-    st.table(linear ? "table4" : "table5",
-             std::string("Table ") + (linear ? "4" : "5") + ": DE-tuned PDC-PID gains, " + contour +
-                 " contour",
-             "kp, kd, ki of every joint (the paper prints three diagonal entries) tuned by the "
-             "paper's DE under ISE, IAE and MSDAE, one row per seed; best_fitness in m^2 s, m s, "
-             "m; at_bound: the gains within 5 % of the box's width of one of its bounds (the box "
-             "may have held the tuner back there)",
-             st.command(tune_name(contour, "iae", "de", "pdc", 1)), t,
-             {{"part_column", "part"}, {"sources", sources_for(gain_sources)}});
+    st.table(
+        linear ? "table4" : "table5",
+        std::string("Table ") + (linear ? "4" : "5") + ": DE-tuned PDC-PID gains, " +
+            (linear ? "linear" : "non-linear (circular)") + " contour",
+        "Per fitness and gain: the paper's printed diag{...} (three entries for a six-joint arm: "
+        "which joints they are is not said) and urtrace's six joints, one row per seed" +
+            std::string(linear ? "; under IAE also the paper's own law (no gravity "
+                                 "feed-forward)"
+                               : "") +
+            ". Comparable: the order of magnitude and where a gain sits in its box (the paper "
+            "says its DE found 'gains at the specified bounds'); not comparable entry by entry: "
+            "the contour, the plant and the kd box differ (deviations). The last column flags "
+            "gains within 5 % of the box's width of a bound, where the box may have held the "
+            "tuner back.",
+        st.command(tune_name(contour, "iae", "de", "pdc", 1)), t,
+        {{"part_column", "part"}, {"sources", sources}, {"labels", labels}});
   }
-  std::vector<std::pair<std::string, std::string>> t6_sources{{"ec_mean_m", "/metrics/ec_mean_m"},
-                                                              {"ec_max_m", "/metrics/ec_max_m"}};
-  for (int j = 0; j < 6; ++j)
-    t6_sources.emplace_back("tau_mean_abs_Nm_j" + std::to_string(j + 1),
-                            "/metrics/tau_mean_abs_Nm/" + std::to_string(j));
-  st.table("table6", "Table 6: contour error and mean torque per joint",
-           "the DE-tuned gains' rollout: e_c is the exact distance of the flange from the contour, "
-           "its mean and its max over the run; mean |tau| per joint (gravity included)",
-           st.command(tune_name("linear", "ise", "de", "pdc", 1)), t6,
-           {{"part_column", "part"}, {"sources", sources_for(t6_sources)}});
-  Table t6m;
-  t6m.header = {"contour", "fitness", "seeds", "ec_mean_m", "ec_max_m"};
-  for (int j = 1; j <= 6; ++j) t6m.header.push_back("tau_mean_abs_Nm_j" + std::to_string(j));
+
+  // Table 6: the paper's row, each seed's, their median; linear IAE also without feed-forward
+  Table t6;
+  t6.header = {"contour", "fitness", "source", "ec_paper_m", "ec_mean_m", "ec_max_m"};
+  for (int j = 1; j <= 6; ++j) t6.header.push_back("tau_mean_abs_Nm_j" + std::to_string(j));
+  t6.header.push_back("part");
   Table& fig8 = ev.fig8;
-  fig8.header = {"case", "joint", "tau_mean_abs_Nm"};
+  fig8.header = {"contour", "case", "joint", "tau_mean_abs_Nm"};
   for (const std::string& contour : contours)
     for (const std::string& f : fitnesses) {
-      const GainCell& c = cells[contour][f];
-      std::vector<std::string> r{contour, f, std::to_string(S), num(median(c.ec_mean)),
-                                 num(median(c.ec_max))};
-      for (int j = 0; j < 6; ++j) {
-        std::vector<double> v;
-        for (const Joints& t : c.tau) v.push_back(t[j]);
-        r.push_back(num(median(v)));
-        fig8.rows.push_back({contour + " " + upper(f), std::to_string(j + 1), num(median(v))});
+      const PaperTorques& pt = paper_torques(contour, f);
+      std::vector<std::string> paper_row{contour, upper(f), "paper", num(pt.ec_m), "", ""};
+      for (double v : pt.tau) paper_row.push_back(num(v));
+      paper_row.push_back("");
+      t6.rows.push_back(paper_row);
+      GainCell& c = cells[contour][f];
+      std::map<std::string, std::vector<Joints>> tau_of;  // "" or the no-feed-forward label
+      std::map<std::string, std::vector<double>> ec_mean_of, ec_max_of;
+      for (const auto& [source, part] : tunings(contour, f)) {
+        const json& s = st.summary(part);
+        const json& m = s.at("metrics");
+        Joints tau;
+        for (int j = 0; j < 6; ++j) tau[j] = m.at("tau_mean_abs_Nm").at(j).get<double>();
+        const bool own = source.find("feed-forward") == std::string::npos;
+        if (own) {
+          c.best.push_back(s["tuning"]["best_fitness"].get<double>());
+          c.ec_mean.push_back(m["ec_mean_m"].get<double>());
+          c.ec_max.push_back(m["ec_max_m"].get<double>());
+          c.iae.push_back(m["iae"].get<double>());
+          c.tau.push_back(tau);
+          c.tau_sum.push_back(tau.sum());
+        }
+        const std::string key = own ? "" : ", no gravity feed-forward";
+        tau_of[key].push_back(tau);
+        ec_mean_of[key].push_back(m["ec_mean_m"].get<double>());
+        ec_max_of[key].push_back(m["ec_max_m"].get<double>());
+        std::vector<std::string> r{contour,
+                                   upper(f),
+                                   source,
+                                   "",
+                                   num(m["ec_mean_m"].get<double>()),
+                                   num(m["ec_max_m"].get<double>())};
+        for (int j = 0; j < 6; ++j) r.push_back(num(tau[j]));
+        r.push_back(part);
+        t6.rows.push_back(r);
       }
-      t6m.rows.push_back(r);
+      for (const auto& [key, taus] : tau_of) {
+        std::vector<std::string> r{contour,
+                                   upper(f),
+                                   "median of " + std::to_string(taus.size()) + " seeds" + key,
+                                   "",
+                                   num(median(ec_mean_of[key])),
+                                   num(median(ec_max_of[key]))};
+        for (int j = 0; j < 6; ++j) {
+          std::vector<double> v;
+          for (const Joints& t : taus) v.push_back(t[j]);
+          r.push_back(num(median(v)));
+          if (key.empty())
+            fig8.rows.push_back(
+                {contour, upper(f) + " urtrace (median)", std::to_string(j + 1), num(median(v))});
+        }
+        r.push_back("");
+        t6.rows.push_back(r);
+      }
+      for (int j = 0; j < 6; ++j)
+        fig8.rows.push_back({contour, upper(f) + " paper", std::to_string(j + 1), num(pt.tau[j])});
     }
-  st.table("table6_median", "Table 6, medians over the seeds",
-           "the median over the seeds of each column of table6",
-           st.command(tune_name("linear", "ise", "de", "pdc", 1)), t6m);
+  json t6_sources = {{"ec_mean_m", "/metrics/ec_mean_m"}, {"ec_max_m", "/metrics/ec_max_m"}};
+  json t6_labels = {{"contour", "contour"},    {"fitness", "fitness"},
+                    {"source", "source"},      {"ec_paper_m", "the paper's e_c"},
+                    {"ec_mean_m", "mean e_c"}, {"ec_max_m", "max e_c"},
+                    {"part", "part"}};
+  for (int j = 0; j < 6; ++j) {
+    t6_sources["tau_mean_abs_Nm_j" + std::to_string(j + 1)] =
+        "/metrics/tau_mean_abs_Nm/" + std::to_string(j);
+    t6_labels["tau_mean_abs_Nm_j" + std::to_string(j + 1)] =
+        "mean |τ| joint " + std::to_string(j + 1);
+  }
+  st.table("table6", "Table 6: contour error and mean torque per joint",
+           "Per contour and fitness: the paper's printed row, urtrace's per seed (the DE-tuned "
+           "gains' rollout) and their median; on the line under IAE also the paper's own law "
+           "without gravity feed-forward. e_c is the exact distance of the flange from the "
+           "contour, its mean and its max over the run (the paper's one e_c is either). "
+           "Comparable: which fitness gives the least e_c and torque on each contour. Not "
+           "comparable: the torques of joints 2-3 (urtrace's carry the arm's gravity, 14-16 N m; "
+           "the paper's 0.6-1.7 N m cannot, so they exclude it or are another arm's) and of "
+           "joints 1, 5, 6 (urtrace's plant has no friction); the errors' absolute size (another "
+           "contour and plant).",
+           st.command(tune_name("linear", "ise", "de", "pdc", 1)), t6,
+           {{"part_column", "part"}, {"sources", t6_sources}, {"labels", t6_labels}});
 }
 
 // Figs. 3-4: fitness against evaluations, median and band over the seeds
@@ -277,17 +404,21 @@ void convergence_figures(Study& st) {
       band = history_band(st, ps, "fitness", upper(f), "best", band);
     }
     const bool linear = contour == "linear";
-    st.figure(linear ? "fig3" : "fig4",
-              std::string("Fig. ") + (linear ? "3" : "4") + ": DE convergence, " + contour,
-              "best fitness so far against evaluations: median over " + std::to_string(S) +
-                  " seeds with the min-max band, per fitness (each in its own unit)",
-              st.command(tune_name(contour, "iae", "de", "pdc", 1)), band,
-              {{"type", "band"},
-               {"x", "evaluations"},
-               {"y", {"median"}},
-               {"band", {"lo", "hi"}},
-               {"group", "fitness"},
-               {"log_y", true}});
+    st.figure(
+        linear ? "fig3" : "fig4",
+        std::string("Fig. ") + (linear ? "3" : "4") + ": DE convergence, " + contour,
+        "best fitness so far against evaluations: median over " + std::to_string(S) +
+            " seeds with the min-max band, each fitness on its own axis in its own unit",
+        st.command(tune_name(contour, "iae", "de", "pdc", 1)), band,
+        {{"type", "band"},
+         {"x", "evaluations"},
+         {"y", {"median"}},
+         {"band", {"lo", "hi"}},
+         {"group", "fitness"},
+         {"facet", "fitness"},
+         {"facet_labels",
+          {{"ISE", "best ISE [m² s]"}, {"IAE", "best IAE [m s]"}, {"MSDAE", "best MSDAE [m]"}}},
+         {"log_y", true}});
   }
 }
 
@@ -299,18 +430,32 @@ void contour_figures(Study& st, const Evidence& ev) {
   {
     Table fig5;
     fig5.header = {"case", "t_s", "ec_m"};
-    std::map<std::string, Table> paths;  // Figs. 6-7, written after Fig. 5 (the paper's order)
+    std::map<std::string, Table> paths, along;  // Figs. 6-7, after Fig. 5 (the paper's order)
     for (const std::string& contour : contours) {
       Table& path = paths[contour];
       path.header = {"case", "x_m", "y_m", "z_m"};
+      along[contour].header = {"case", "s_m", "ec_m"};
       for (const std::string& f : fitnesses) {
         const std::string part = tune_name(contour, f, "de", "pdc", 1);
         const Table log = read_csv(root / "parts" / part / "log.csv", 10);
         const int t = log.column("t_s"), ec = log.column("ec_m"), x = log.column("x_m"),
                   xd = log.column("xd_m");
-        for (const auto& r : log.rows) {
+        // the error against the desired point's arc length along the contour
+        double s_m = 0;
+        for (std::size_t i = 0; i < log.rows.size(); ++i) {
+          const auto& r = log.rows[i];
           fig5.rows.push_back({contour + " " + upper(f), r[t], r[ec]});
           path.rows.push_back({upper(f), r[x], r[x + 1], r[x + 2]});
+          if (i > 0) {
+            const auto& q = log.rows[i - 1];
+            double d2 = 0;
+            for (int k = 0; k < 3; ++k) {
+              const double d = to_double(r[xd + k]) - to_double(q[xd + k]);
+              d2 += d * d;
+            }
+            s_m += std::sqrt(d2);
+          }
+          along[contour].rows.push_back({upper(f), num(s_m), r[ec]});
         }
         if (f == "ise")
           for (const auto& r : log.rows)
@@ -328,14 +473,37 @@ void contour_figures(Study& st, const Evidence& ev) {
                 std::string("Fig. ") + (linear ? "6" : "7") + ": desired and actual " + contour +
                     " contour",
                 "the flange (MuJoCo's site) under the DE-tuned gains of seed 1, every 10 ms; the "
-                "errors are micrometres, so the curves overlap at this scale",
+                "errors are micrometres, so the curves overlap at this scale: the figure below "
+                "draws the error along the path",
                 st.command(tune_name(contour, "ise", "de", "pdc", 1)), path,
                 {{"type", "path3d"}, {"x", "x_m"}, {"y", "y_m"}, {"z", "z_m"}, {"group", "case"}});
+      st.figure(linear ? "fig6_error" : "fig7_error",
+                std::string("Fig. ") + (linear ? "6" : "7") +
+                    ", magnified: the contour error "
+                    "along the " +
+                    contour + " contour",
+                "e_c of the DE-tuned gains of seed 1 against the desired point's arc length along "
+                "the contour (the 3D view above at micrometre scale)",
+                st.command(tune_name(contour, "ise", "de", "pdc", 1)), along[contour],
+                {{"type", "lines"},
+                 {"x", "s_m"},
+                 {"y", {"ec_m"}},
+                 {"group", "case"},
+                 {"x_label", "arc length along the contour [m]"},
+                 {"y_words", "contour error e_c"}});
     }
     st.figure("fig8", "Fig. 8: mean torques",
-              "median over the seeds of mean |tau| per joint for each contour and fitness",
+              "mean |tau| per joint, urtrace's median over the seeds beside the paper's Table 6, "
+              "per fitness, one panel per contour (urtrace's joints 2-3 carry the arm's gravity, "
+              "the paper's do not: see Table 6)",
               st.command(tune_name("linear", "iae", "de", "pdc", 1)), ev.fig8,
-              {{"type", "bars"}, {"x", "joint"}, {"y", {"tau_mean_abs_Nm"}}, {"group", "case"}});
+              {{"type", "bars"},
+               {"x", "joint"},
+               {"y", {"tau_mean_abs_Nm"}},
+               {"group", "case"},
+               {"facet", "contour"},
+               {"facet_labels",
+                {{"linear", "linear: mean |τ| [N·m]"}, {"circular", "circular: mean |τ| [N·m]"}}}});
   }
 }
 
@@ -345,63 +513,103 @@ void step_results(Study& st, Evidence& ev) {
   const fs::path& root = st.root;
   const std::vector<std::string>& contours = kContours;
   Table steps;
-  steps.header = {"part",           "config",          "gains",
-                  "controller",     "joint",           "overshoot_pct",
-                  "peak_error_rad", "settling_time_s", "residual_speed_rad_s"};
-  double& hand_overshoot = ev.hand_overshoot;
-  double* tuned_overshoot = ev.tuned_overshoot;
-  const auto step_rows = [&](const std::string& part, int config, const std::string& gains,
+  steps.header = {
+      "part",  "target",        "shape",          "gains",           "controller",
+      "joint", "overshoot_pct", "peak_error_rad", "settling_time_s", "residual_speed_rad_s"};
+  // a step part's rows; the largest PDC overshoot, and PDC's rows still moving at the end
+  const auto step_rows = [&](const std::string& part, const std::string& target,
+                             const std::string& gains,
                              const std::vector<std::string>& controllers) {
     const json& s = st.summary(part);
     double worst = 0;
     for (const std::string& c : controllers)
-      for (const json& j : s[c]["joints"]) {
+      for (const json& j : s.at(c).at("joints")) {
+        const double residual = j.at("residual_speed_rad_s").get<double>();
         steps.rows.push_back(
-            {part, std::to_string(config), gains, c, std::to_string(j["joint"].get<int>()),
-             num(j["overshoot_pct"].get<double>()), num(j["peak_error_rad"].get<double>()),
+            {part, target, s.at("shape").get<std::string>(), gains, c,
+             std::to_string(j["joint"].get<int>()), num(j["overshoot_pct"].get<double>()),
+             num(j["peak_error_rad"].get<double>()),
              j["settling_time_s"].is_null() ? std::string()
                                             : num(j["settling_time_s"].get<double>()),
-             num(j["residual_speed_rad_s"].get<double>())});
-        if (c == "pdc") worst = std::max(worst, j["overshoot_pct"].get<double>());
+             num(residual)});
+        if (c != "pdc") continue;
+        worst = std::max(worst, j["overshoot_pct"].get<double>());
+        ev.residual_max = std::max(ev.residual_max, residual);
+        ++ev.pdc_step_rows;
+        if (residual > kResidualSpeedLimit) ++ev.residual_rows;
       }
     return worst;
   };
-  for (int config : {1, 2})
-    hand_overshoot = std::max(hand_overshoot, step_rows("step-c" + std::to_string(config), config,
-                                                        "hand", {"pdc", "tdc"}));
+  for (int config : {1, 2}) {
+    const std::string c = std::to_string(config);
+    ev.hand_overshoot =
+        std::max(ev.hand_overshoot, step_rows("step-c" + c, "config " + c, "hand", {"pdc", "tdc"}));
+    ev.true_overshoot = std::max(ev.true_overshoot, step_rows("step-c" + c + "-true", "config " + c,
+                                                              "hand", {"pdc", "tdc"}));
+  }
+  for (int k = 1; k <= st.budget.step_targets; ++k)
+    ev.target_overshoot.push_back(step_rows("step-target" + std::to_string(k),
+                                            "target " + std::to_string(k), "hand", {"pdc", "tdc"}));
   for (int seed = 1; seed <= S; ++seed)
     for (int k = 0; k < 2; ++k)
       for (int config : {1, 2}) {
         const std::string part =
             seed_part("step-c" + std::to_string(config) + "-" + contours[k] + "-tuned", seed);
-        tuned_overshoot[k] =
-            std::max(tuned_overshoot[k],
-                     step_rows(part, config, "DE-tuned on " + contours[k] + " (IAE)", {"pdc"}));
+        ev.tuned_overshoot[k] = std::max(
+            ev.tuned_overshoot[k], step_rows(part, "config " + std::to_string(config),
+                                             "DE-tuned on " + contours[k] + " (IAE)", {"pdc"}));
       }
-  st.table("steps", "Step responses: overshoot, peak error, settling",
-           "configurations 1 and 2 of the paper (ramps the robot can follow) from the upright "
-           "pose; hand gains under PDC and TDC, and the PDC gains DE tuned (IAE) on each contour",
-           st.command("step-c1"), steps, {{"part_column", "part"}});
+  json labels = {{"part", "part"},
+                 {"target", "target"},
+                 {"shape", "shape"},
+                 {"gains", "gains"},
+                 {"controller", "controller"},
+                 {"joint", "joint"},
+                 {"overshoot_pct", "overshoot"},
+                 {"peak_error_rad", "peak tracking error"},
+                 {"settling_time_s", "settling time (2 % band)"},
+                 {"residual_speed_rad_s", "residual speed (last 0.2 s)"}};
+  st.table("steps", "Step responses: overshoot, peak error, settling, residual motion",
+           "From the upright pose to the paper's configurations 1 and 2, as ramps the robot can "
+           "follow and as true steps (cut to the amplitude the robot can take), and as ramps to " +
+               std::to_string(st.budget.step_targets) +
+               " more targets; hand gains under PDC and TDC, and the PDC gains DE tuned (IAE) on "
+               "each contour. A residual speed above 0.05 rad/s is a joint still moving at the "
+               "end (a limit cycle or an unsettled step): the overshoot claim counts it.",
+           st.command("step-c1"), steps, {{"part_column", "part"}, {"labels", labels}});
   for (int joint : {2, 3}) {
     Table fig;
-    fig.header = {"case", "t_s", "q_ref_rad", "q_rad"};
-    for (int config : {1, 2})
-      for (const char* c : {"pdc", "tdc"}) {
-        const Table log = read_csv(root / "parts" / ("step-c" + std::to_string(config)) /
-                                       ("step_" + std::string(c) + ".csv"),
-                                   5);
-        const int t = log.column("t_s"), qd = log.column("qd" + std::to_string(joint) + "_rad"),
-                  q = log.column("q" + std::to_string(joint) + "_rad");
-        for (const auto& r : log.rows)
-          fig.rows.push_back(
-              {"config " + std::to_string(config) + " " + upper(c), r[t], r[qd], r[q]});
-      }
+    fig.header = {"shape", "case", "t_s", "error_rad"};
+    for (const char* shape : {"", "-true"})
+      for (int config : {1, 2})
+        for (const char* c : {"pdc", "tdc"}) {
+          const Table log = read_csv(root / "parts" / ("step-c" + std::to_string(config) + shape) /
+                                         ("step_" + std::string(c) + ".csv"),
+                                     5);
+          const int t = log.column("t_s"), qd = log.column("qd" + std::to_string(joint) + "_rad"),
+                    q = log.column("q" + std::to_string(joint) + "_rad");
+          for (const auto& r : log.rows)
+            fig.rows.push_back({*shape ? "true step" : "ramp",
+                                "config " + std::to_string(config) + " " + upper(c), r[t],
+                                num(to_double(r[qd]) - to_double(r[q]))});
+        }
+    const std::string j = std::to_string(joint);
     st.figure(joint == 2 ? "fig9" : "fig10",
-              "Fig. " + std::string(joint == 2 ? "9" : "10") + ": step response of joint " +
-                  std::to_string(joint),
-              "reference and joint angle, configurations 1 and 2, hand gains, PDC and TDC",
+              "Fig. " + std::string(joint == 2 ? "9" : "10") + ": tracking error of joint " + j +
+                  " in its step responses",
+              "the reference minus joint " + j +
+                  "'s angle, configurations 1 and 2, hand gains, PDC against TDC: as ramps "
+                  "(above) and as true steps (below), as the paper's 'dif.' curves",
               st.command("step-c1"), fig,
-              {{"type", "step"}, {"x", "t_s"}, {"y", {"q_ref_rad", "q_rad"}}, {"group", "case"}});
+              {{"type", "lines"},
+               {"x", "t_s"},
+               {"y", {"error_rad"}},
+               {"group", "case"},
+               {"facet", "shape"},
+               {"x_label", "time [s]"},
+               {"facet_labels",
+                {{"ramp", "ramp: q_ref - q" + j + " [rad]"},
+                 {"true step", "true step: q_ref - q" + j + " [rad]"}}}});
   }
 }
 
@@ -447,12 +655,18 @@ void apf_results(Study& st) {
     fig11 = history_band(st, ps, "series", "best", "best");
     fig11 = history_band(st, ps, "series", "mean", "mean", fig11);
     st.figure("fig11", "Fig. 11: APF-DE best and mean fitness per generation",
-              "median over the seeds with the min-max band", st.command("apf-tune-s1"), fig11,
+              "median over the seeds with the min-max band; the best and the population's mean "
+              "each on its own axis (the mean is orders of magnitude above the best)",
+              st.command("apf-tune-s1"), fig11,
               {{"type", "band"},
                {"x", "generation"},
                {"y", {"median"}},
                {"band", {"lo", "hi"}},
                {"group", "series"},
+               {"facet", "series"},
+               {"facet_labels",
+                {{"best", "best APF fitness (dimensionless)"},
+                 {"mean", "mean APF fitness (dimensionless)"}}},
                {"log_y", true}});
     Table fig12;
     fig12.header = {"case", "s", "x_m", "y_m", "z_m"};
@@ -462,13 +676,15 @@ void apf_results(Study& st) {
       for (const auto& r : p.rows) fig12.rows.push_back({name, r[0], r[1], r[2], r[3]});
     }
     st.figure("fig12", "Fig. 12: the APF path and the obstacle",
-              "the planar path with DE's intensities (seed 1) and with Table 7's, in paper-apf",
+              "the planar path with DE's intensities (seed 1) and with Table 7's, in paper-apf's "
+              "plane z = 0.3 m, the obstacle the circle it cuts from it",
               st.command("apf-tune-s1"), fig12,
-              {{"type", "path3d"},
+              {{"type", "path2d"},
                {"x", "x_m"},
                {"y", "y_m"},
-               {"z", "z_m"},
                {"group", "case"},
+               {"x_label", "x [m]"},
+               {"y_label", "y [m]"},
                {"obstacles_from", "parts/apf-tune-s1"}});
     Table fig13 = read_csv(root / "parts" / "apf-tune-s1" / "potential.csv");
     st.figure(
@@ -480,87 +696,94 @@ void apf_results(Study& st) {
   }
 }
 
-// Figs. 14-15: the three cases on the circle with a sphere on it
+// Figs. 14-15: the three cases on the circle with a sphere on it, in the paper's scene and with
+// the sphere elsewhere on the circle
 void obstacle_cases(Study& st, Evidence& ev) {
-  const int S = st.seeds;
   const fs::path& root = st.root;
-  std::vector<double>& pdcapf_arc_mean = ev.pdcapf_arc_mean;
-  std::vector<double>& pdcapf_clearance = ev.pdcapf_clearance;
-  double& apf_arc_mean = ev.apf_arc_mean;
-  double& ignore_clearance = ev.ignore_clearance;
-  {
-    Table cases;
-    cases.header = {"case",
-                    "seed",
-                    "min_clearance_m",
-                    "deviation_max_m",
-                    "deviation_mean_m",
-                    "arc_deviation_max_m",
-                    "arc_deviation_mean_m",
-                    "part"};
-    const auto row = [&](const std::string& name, const std::string& part,
-                         const std::string& seed) {
-      const json& e = st.record(part)["extra"];
-      const json& d = e["deviation"];
-      cases.rows.push_back({name, seed, num(e["clearance"]["min_clearance_m"].get<double>()),
-                            num(d["deviation_max_m"].get<double>()),
-                            num(d["deviation_mean_m"].get<double>()),
-                            num(d["arc_deviation_max_m"].get<double>()),
-                            num(d["arc_deviation_mean_m"].get<double>()), part});
-      return e;
-    };
-    ignore_clearance =
-        row("PDC-PID ignoring the obstacle", "pdc-ignore", "")["clearance"]["min_clearance_m"];
-    apf_arc_mean = row("APF alone (whole arm)", "apf", "")["deviation"]["arc_deviation_mean_m"];
-    for (int seed = 1; seed <= S; ++seed) {
-      const json e =
-          row("PDC-APF (DE-tuned field)", seed_part("pdc-apf", seed), std::to_string(seed));
-      pdcapf_arc_mean.push_back(e["deviation"]["arc_deviation_mean_m"]);
-      pdcapf_clearance.push_back(e["clearance"]["min_clearance_m"]);
-    }
-    const std::string x = "part.json:/extra/";
-    st.table("fig14_15_cases", "Figs. 14-15: clearance and deviation of the three cases",
-             "whole-arm minimum clearance to the sphere (capsules, every sample) and the flange's "
-             "deviation from the circle, over the whole path and over the APF's arc 0-135 deg",
-             st.command("pdc-apf-s1"), cases,
-             {{"part_column", "part"},
-              {"sources",
-               sources_for({{"min_clearance_m", x + "clearance/min_clearance_m"},
-                            {"deviation_max_m", x + "deviation/deviation_max_m"},
-                            {"deviation_mean_m", x + "deviation/deviation_mean_m"},
-                            {"arc_deviation_max_m", x + "deviation/arc_deviation_max_m"},
-                            {"arc_deviation_mean_m", x + "deviation/arc_deviation_mean_m"}})}});
-    Table fig14;
-    fig14.header = {"case", "x_m", "y_m", "z_m"};
-    for (const auto& [name, part] : std::vector<std::pair<std::string, std::string>>{
-             {"PDC-PID ignoring the obstacle", "pdc-ignore"}, {"PDC-APF (seed 1)", "pdc-apf-s1"}}) {
-      const Table log = read_csv(root / "parts" / part / "log.csv", 10);
-      const int c = log.column("x_m");
-      for (const auto& r : log.rows) fig14.rows.push_back({name, r[c], r[c + 1], r[c + 2]});
-    }
-    const Table apf = read_csv(root / "parts" / "apf" / "path.csv");
-    for (const auto& r : apf.rows) fig14.rows.push_back({"APF alone", r[1], r[2], r[3]});
-    st.figure("fig14", "Fig. 14: the tool's paths in the three cases",
-              "PDC-PID on the circle through the sphere, the whole-arm APF to the point at 135 "
-              "deg, and PDC tracking the contour the DE-tuned field bent over the sphere",
-              st.command("pdc-apf-s1"), fig14,
-              {{"type", "path3d"},
-               {"x", "x_m"},
-               {"y", "y_m"},
-               {"z", "z_m"},
-               {"group", "case"},
-               {"obstacles_from", "parts/pdc-apf-plan-s1"}});
-    st.figure("fig15", "Fig. 15: the UR5 in the three cases (3D replay)",
-              "the arm's joint trajectories replayed; the table under the view gives each case's "
-              "whole-arm clearance and deviation",
-              st.command("pdc-apf-s1"), cases,
-              {{"type", "replay3d"},
-               {"csv", "tables/fig14_15_cases.csv"},
-               {"runs", {"parts/pdc-ignore", "parts/apf", "parts/pdc-apf-s1"}},
-               {"labels", {"PDC-PID ignoring the obstacle", "APF alone", "PDC-APF"}},
-               {"robot", "ur5"},
-               {"obstacles_from", "parts/pdc-apf-plan-s1"}});
+  Table cases;
+  cases.header = {"placement_deg",        "case",
+                  "min_clearance_m",      "deviation_max_m",
+                  "deviation_mean_m",     "arc_deviation_max_m",
+                  "arc_deviation_mean_m", "part"};
+  const auto row = [&](int deg, const std::string& name, const std::string& part) {
+    const json& e = st.record(part).at("extra");
+    const json& d = e.at("deviation");
+    cases.rows.push_back(
+        {std::to_string(deg), name, num(e.at("clearance").at("min_clearance_m").get<double>()),
+         num(d.at("deviation_max_m").get<double>()), num(d.at("deviation_mean_m").get<double>()),
+         num(d.at("arc_deviation_max_m").get<double>()),
+         num(d.at("arc_deviation_mean_m").get<double>()), part});
+    return std::make_pair(e["clearance"]["min_clearance_m"].get<double>(),
+                          d["arc_deviation_mean_m"].get<double>());
+  };
+  const int placements = std::min(st.budget.obstacle_placements, int(kPlacementsDeg.size()));
+  for (int k = 0; k < placements; ++k) {
+    const int deg = kPlacementsDeg[std::size_t(k)];
+    const std::string x = placement_suffix(deg);
+    ev.ignore_clearance.push_back(
+        row(deg, "PDC-PID ignoring the obstacle", "pdc-ignore" + x).first);
+    const auto apf = row(deg, "APF alone (whole arm)", "apf" + x);
+    ev.apf_clearance.push_back(apf.first);
+    ev.apf_arc_mean.push_back(apf.second);
+    const auto pa = row(deg, "PDC-APF (DE-tuned field)", deg == 90 ? "pdc-apf-s1" : "pdc-apf" + x);
+    ev.pdcapf_clearance.push_back(pa.first);
+    ev.pdcapf_arc_mean.push_back(pa.second);
   }
+  const std::string x = "part.json:/extra/";
+  st.table(
+      "fig14_15_cases", "Figs. 14-15: clearance and deviation of the three cases",
+      "With the sphere where the paper's scene has it (90 deg on the circle) and at " +
+          std::to_string(placements - 1) +
+          " other places: the whole arm's minimum clearance to the sphere (capsules, every "
+          "sample; below 0 it passes through) and the flange's deviation from the circle, "
+          "over the whole path and over the APF's arc (90 deg before the sphere to 45 deg "
+          "past it)",
+      st.command("pdc-apf-s1"), cases,
+      {{"part_column", "part"},
+       {"labels",
+        {{"placement_deg", "sphere at [deg]"},
+         {"case", "case"},
+         {"min_clearance_m", "whole-arm clearance"},
+         {"deviation_max_m", "max deviation"},
+         {"deviation_mean_m", "mean deviation"},
+         {"arc_deviation_max_m", "max deviation over the arc"},
+         {"arc_deviation_mean_m", "mean deviation over the arc"},
+         {"part", "part"}}},
+       {"sources", sources_for({{"min_clearance_m", x + "clearance/min_clearance_m"},
+                                {"deviation_max_m", x + "deviation/deviation_max_m"},
+                                {"deviation_mean_m", x + "deviation/deviation_mean_m"},
+                                {"arc_deviation_max_m", x + "deviation/arc_deviation_max_m"},
+                                {"arc_deviation_mean_m", x + "deviation/arc_deviation_mean_m"}})}});
+  Table fig14;
+  fig14.header = {"case", "x_m", "y_m", "z_m"};
+  for (const auto& [name, part] : std::vector<std::pair<std::string, std::string>>{
+           {"PDC-PID ignoring the obstacle", "pdc-ignore"}, {"PDC-APF", "pdc-apf-s1"}}) {
+    const Table log = read_csv(root / "parts" / part / "log.csv", 10);
+    const int c = log.column("x_m");
+    for (const auto& r : log.rows) fig14.rows.push_back({name, r[c], r[c + 1], r[c + 2]});
+  }
+  const Table apf = read_csv(root / "parts" / "apf" / "path.csv");
+  for (const auto& r : apf.rows) fig14.rows.push_back({"APF alone", r[1], r[2], r[3]});
+  st.figure("fig14", "Fig. 14: the tool's paths in the three cases",
+            "PDC-PID on the circle through the sphere, the whole-arm APF to the point at 135 "
+            "deg, and PDC tracking the contour the DE-tuned field bent over the sphere",
+            st.command("pdc-apf-s1"), fig14,
+            {{"type", "path3d"},
+             {"x", "x_m"},
+             {"y", "y_m"},
+             {"z", "z_m"},
+             {"group", "case"},
+             {"obstacles_from", "parts/pdc-apf-plan-s1"}});
+  st.figure("fig15", "Fig. 15: the UR5 in the three cases (3D replay)",
+            "the arm's joint trajectories replayed in the paper's scene; the table under the "
+            "view gives each case's whole-arm clearance and deviation at every placement",
+            st.command("pdc-apf-s1"), cases,
+            {{"type", "replay3d"},
+             {"csv", "tables/fig14_15_cases.csv"},
+             {"runs", {"parts/pdc-ignore", "parts/apf", "parts/pdc-apf-s1"}},
+             {"labels", {"PDC-PID ignoring the obstacle", "APF alone", "PDC-APF"}},
+             {"robot", "ur5"},
+             {"obstacles_from", "parts/pdc-apf-plan-s1"}});
 }
 
 // ---- comparisons over the seeds ----------------------------------------------------------
@@ -580,11 +803,14 @@ struct Comparisons {
     const MedianInterval ma = bootstrap_median_ci(xa), mb = bootstrap_median_ci(xb);
     std::string test;
     double p;
-    if (xb.size() == 1) {  // a deterministic method: the seeds' differences against its value
+    if (xb.size() == 1 || xb.size() == xa.size()) {
+      // against a deterministic method's value, or paired by seed: the arms of a seed share its
+      // initial population, so their differences are tested, not two samples
       std::vector<double> d;
-      for (double v : xa) d.push_back(v - xb[0]);
+      for (std::size_t i = 0; i < xa.size(); ++i) d.push_back(xa[i] - xb[xb.size() == 1 ? 0 : i]);
       p = wilcoxon_signed_rank(d, Alternative::TwoSided).p;
-      test = "Wilcoxon signed-rank of a - b";
+      test = xb.size() == 1 ? "Wilcoxon signed-rank of a - b"
+                            : "Wilcoxon signed-rank of a - b, paired by seed";
     } else {
       p = mann_whitney_u(xa, xb, Alternative::TwoSided).p;
       test = "Mann-Whitney U";
@@ -670,6 +896,7 @@ void compare_tuners(Study& st, Comparisons& cmp, Evidence& ev) {
              {"y", {"median"}},
              {"band", {"lo", "hi"}},
              {"group", "algorithm"},
+             {"y_label", "best IAE [m s]"},
              {"log_y", true}});
 }
 
@@ -691,6 +918,43 @@ void compare_gravity(Study& st, Comparisons& cmp) {
            "the paper's law (without) next to urtrace's default (with), both tuned by DE under "
            "IAE at the same budget",
            st.command(tune_name("linear", "iae", "de", "pdc", 1, "-nogff")), t,
+           {{"part_column", "part"}, {"sources", sources_for(run_sources())}});
+}
+
+// PDC's master-speed floor: the scenarios' 0.2 rad/s against 0.5, each tuned at the same budget
+void compare_master_floor(Study& st, Comparisons& cmp) {
+  const int S = st.seeds;
+  Table t;
+  t.header = {"contour",   "floor_rad_s", "seed",      "best_iae",
+              "ec_mean_m", "ec_max_m",    "elapsed_s", "part"};
+  std::string verdict;
+  for (const std::string& contour : kContours) {
+    std::vector<double> low, high;
+    for (int seed = 1; seed <= S; ++seed) {
+      low.push_back(tune_row(st, t, {contour, "0.2", std::to_string(seed)},
+                             tune_name(contour, "iae", "de", "pdc", seed)));
+      high.push_back(tune_row(st, t, {contour, "0.5", std::to_string(seed)},
+                              tune_name(contour, "iae", "de", "pdc", seed, "-floor05")));
+    }
+    cmp.compare("master-speed floor 0.2 vs 0.5, " + contour, "best IAE [m s]", "0.2", low, "0.5",
+                high);
+    int wins = 0;
+    for (int i = 0; i < S; ++i) wins += low[std::size_t(i)] <= high[std::size_t(i)];
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "%s%s: median best IAE %.4g (0.2) against %.4g (0.5), 0.2 as "
+                  "good or better in %d of %d seeds",
+                  verdict.empty() ? "" : "; ", contour.c_str(), median(low), median(high), wins, S);
+    verdict += buf;
+  }
+  st.table("compare_master_floor", "PDC's master-speed floor: 0.2 against 0.5 rad/s",
+           "The slaves' derivative divides by the master's speed, floored near rest (eq. 4 is "
+           "undefined there); the scenarios use 0.2 rad/s. Both floors tuned by DE under IAE at "
+           "the same budget, per seed: " +
+               verdict +
+               ". The scenarios keep 0.2 unless 0.5 is "
+               "better on both contours (the comparisons table gives the paired test).",
+           st.command(tune_name("linear", "iae", "de", "pdc", 1, "-floor05")), t,
            {{"part_column", "part"}, {"sources", sources_for(run_sources())}});
 }
 
@@ -831,11 +1095,13 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   compare_pdc_tdc(st, cmp);
   compare_tuners(st, cmp, ev);
   compare_gravity(st, cmp);
+  compare_master_floor(st, cmp);
   compare_traditional(st, cmp, ev);
   apf_scenes(st, ev);
   st.table("comparisons", "Comparisons over the seeds",
-           "medians with exact percentile-bootstrap 95 % intervals; two-sided rank tests, "
-           "uncorrected (the claims below are Holm-corrected over the claims)",
+           "medians with exact percentile-bootstrap 95 % intervals; two-sided rank tests, paired "
+           "by seed where both arms have the seeds, uncorrected (the claims are Holm-corrected "
+           "over the claims)",
            "urtrace paper --out DIR", cmp.table);
   const json claims_json = write_claims(st, ev, alpha, min_effect);
   const json devs = deviations();

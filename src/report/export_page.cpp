@@ -127,7 +127,7 @@ Figure peaks_figure(const Source& src) {
                     {"x", {"flange"}},
                     {"y", {round6(tool)}},
                     {"marker", {{"color", palette(k)}}}});
-  json layout = layout2d("", "peak / bound [%]");
+  json layout = layout2d("joint (and the flange)", "peak / bound [%]");
   layout["barmode"] = "group";
   layout["shapes"] = {{{"type", "line"},
                        {"xref", "paper"},

@@ -185,8 +185,11 @@ std::string render_table(const Table& t) {
         if (!c.source.empty()) h += " data-source=\"" + html_escape(c.source) + "\"";
         h += ">" + html_escape(c.text) + "</td>";
       } else {
-        h += "<td class=\"text" + (c.css.empty() ? "" : " " + html_escape(c.css)) + "\">" +
-             html_escape(c.text) + "</td>";
+        const std::string text = c.href.empty() ? html_escape(c.text)
+                                                : "<a href=\"" + html_escape(c.href) + "\">" +
+                                                      html_escape(c.text) + "</a>";
+        h += "<td class=\"text" + (c.css.empty() ? "" : " " + html_escape(c.css)) + "\">" + text +
+             "</td>";
       }
     }
     h += "</tr>";
@@ -208,7 +211,16 @@ std::string render_figure(const Figure& f) {
 
 }  // namespace
 
-std::string render_page(const Page& page) {
+namespace {
+constexpr const char* kAssets[] = {"report.css", "plotly.js", "viewer.js"};
+}  // namespace
+
+void write_assets(const std::filesystem::path& dir) {
+  ensure_directory(dir);
+  for (const char* name : kAssets) write_file_atomic(dir / name, std::string(report_asset(name)));
+}
+
+std::string render_page(const Page& page, const std::string& asset_dir) {
   nlohmann::json figures = nlohmann::json::array();
   std::string body;
   for (const Section& s : page.sections) {
@@ -237,14 +249,19 @@ std::string render_page(const Page& page) {
   h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n";
   h += "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
   h += "<meta name=\"generator\" content=\"urtrace " URTRACE_VERSION "\">\n";
-  h += "<title>" + html_escape(page.title) + "</title>\n<style>\n";
-  h += report_asset("report.css");
-  h += "</style>\n</head><body>\n<header class=\"page\"><h1>" + html_escape(page.title) + "</h1>" +
-       lead + "</header>\n" + toc + "<main>\n" + body + "</main>\n";
+  h += "<title>" + html_escape(page.title) + "</title>\n";
+  const std::string at = asset_dir.empty() ? "" : html_escape(asset_dir) + "/";
+  if (asset_dir.empty())
+    h += "<style>\n" + std::string(report_asset("report.css")) + "</style>\n";
+  else
+    h += "<link rel=\"stylesheet\" href=\"" + at + "report.css\">\n";
+  h += "</head><body>\n<header class=\"page\"><h1>" + html_escape(page.title) + "</h1>" + lead +
+       "</header>\n" + toc + "<main>\n" + body + "</main>\n";
   h += "<script id=\"urtrace-data\" type=\"application/json\">" + json_script_safe(data.dump()) +
        "</script>\n";
-  h += "<script>\n" + script_safe(report_asset("plotly.js")) + "\n</script>\n";
-  h += "<script>\n" + script_safe(report_asset("viewer.js")) + "\n</script>\n";
+  for (const char* js : {"plotly.js", "viewer.js"})
+    h += asset_dir.empty() ? "<script>\n" + script_safe(report_asset(js)) + "\n</script>\n"
+                           : "<script src=\"" + at + js + "\"></script>\n";
   h += "</body></html>\n";
   return h;
 }

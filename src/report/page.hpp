@@ -26,7 +26,8 @@ struct Cell {
   double scale = 1;
   int digits = 4;
   std::string source;
-  std::string css;  ///< extra class
+  std::string css;   ///< extra class
+  std::string href;  ///< a text cell's link (a relative path), if any
 };
 Cell text_cell(std::string text, std::string css = "");
 Cell number_cell(double value, double scale, int digits, std::string source);
@@ -66,8 +67,13 @@ struct Page {
   int figures() const;
 };
 
-/// The whole page: the HTML skeleton with the CSS, plotly, the viewer and the data inlined.
-std::string render_page(const Page& page);
+/// The whole page: the HTML skeleton with the data inlined, and the CSS, plotly and the viewer
+/// inlined too, or, with `asset_dir` (a relative URL path), loaded from the copies there
+/// (write_assets), so that many pages of one study share one copy.
+std::string render_page(const Page& page, const std::string& asset_dir = "");
+
+/// Writes the CSS, plotly and the viewer into `dir` for pages rendered with an asset_dir.
+void write_assets(const std::filesystem::path& dir);
 
 std::string html_escape(std::string_view text);
 /// `v` with `digits` significant digits (%.*g), "—" for NaN.

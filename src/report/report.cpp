@@ -87,6 +87,27 @@ Page page_of(const fs::path& dir, RunKind kind) {
   throw Error(ErrorKind::Internal, "report: unknown run kind");
 }
 
+// a study's parts' own pages (parts/NAME/report.html), sharing one copy of the assets in
+// DIR/report-assets; a part whose directory records no run kind (the Ziegler-Nichols search's)
+// has no page
+void write_part_pages(const fs::path& dir, ReportInfo& info) {
+  const nlohmann::json study = read_json(dir / "study.json");
+  const fs::path assets = dir / "report-assets";
+  write_assets(assets);
+  for (const auto& p : study.value("parts", nlohmann::json::array())) {
+    if (!p.contains("dir") || !p["dir"].is_string()) continue;
+    const fs::path part = dir / p["dir"].get<std::string>();
+    const nlohmann::json s = read_json(part / "summary.json");
+    if (!s.is_object() || !s.contains("kind")) continue;
+    const RunKind kind = detect_run_kind(part);
+    const std::string html =
+        render_page(page_of(part, kind), fs::relative(assets, part).generic_string());
+    write_file_atomic(part / "report.html", html);
+    ++info.part_pages;
+    info.part_bytes += html.size();
+  }
+}
+
 }  // namespace
 
 fs::path report_path(const fs::path& dir, RunKind kind) {
@@ -103,13 +124,18 @@ ReportInfo write_report(const fs::path& dir) {
   const auto start = std::chrono::steady_clock::now();
   ReportInfo info;
   info.kind = detect_run_kind(dir);
+  // a study's parts' pages first: its parts table links those that exist
+  const bool study = info.kind == RunKind::Study;
+  if (study) write_part_pages(dir, info);
   Page page;
   try {
     page = page_of(dir, info.kind);
   } catch (const nlohmann::json::exception& e) {
     throw_bad_input(summary_of(dir, info.kind).string() + ": " + e.what());
   }
-  const std::string html = render_page(page);
+  // a study's page shares the assets with its parts' pages: the directory travels whole anyway
+  // (its tables link their CSVs and its parts)
+  const std::string html = render_page(page, study ? "report-assets" : "");
   info.path = report_path(dir, info.kind);
   write_file_atomic(info.path, html);
   info.bytes = html.size();

@@ -176,7 +176,16 @@ Table settings_table(const json& obj, const std::string& pointer, const std::str
   return t;
 }
 
-Figure convergence_figure(const fs::path& dir, const std::string& command, bool log_y) {
+// a gain tuning's fitness with its unit, as an axis title
+std::string fitness_title(const std::string& fitness) {
+  if (fitness == "ise") return "ISE [m² s]";
+  if (fitness == "iae") return "IAE [m s]";
+  if (fitness == "msdae") return "MSDAE [m]";
+  return "fitness " + fitness + " (dimensionless)";
+}
+
+Figure convergence_figure(const fs::path& dir, const std::string& command, bool log_y,
+                          const std::string& y_title) {
   const Csv h = read_csv(dir / "history.csv", 1);
   const auto g = col(h, "generation");
   json best = line_trace("best", g, col(h, "best"));
@@ -190,7 +199,7 @@ Figure convergence_figure(const fs::path& dir, const std::string& command, bool 
       "the initial population) — the paper's Figs. 3–4 and 11 for one seed.";
   f.command = command;
   f.csv = "history.csv";
-  f.data = plotly({best, mean}, layout2d("generation", "fitness", log_y));
+  f.data = plotly({best, mean}, layout2d("generation", y_title, log_y));
   return f;
 }
 
@@ -319,7 +328,8 @@ Section tuning_section(const fs::path& dir, const json& s, const std::string& co
   Section tuning{"tuning", "Tuning", {}};
   tuning.items.push_back(tuning_table(s, command));
   tuning.items.push_back(gains_table(s, command));
-  tuning.items.push_back(convergence_figure(dir, command, true));
+  const json& tu = s.at("tuning");
+  tuning.items.push_back(convergence_figure(dir, command, true, fitness_title(str(tu, "fitness"))));
   return tuning;
 }
 
@@ -727,7 +737,8 @@ Section plan_figures(const fs::path& dir, const json& s, const std::string& mode
     add_whole_arm_figures(figs, path, sv, obstacles,
                           s.at("scenario").at("robot").get<std::string>(), command);
   if (fs::exists(dir / "history.csv"))
-    figs.items.push_back(convergence_figure(dir, command, false));
+    figs.items.push_back(
+        convergence_figure(dir, command, false, "APF fitness (dimensionless, eq. 19's stand-in)"));
   return figs;
 }
 

@@ -74,6 +74,27 @@ Unit unit_of(const std::string& column, const std::vector<double>& values) {
   return {column, 1};
 }
 
+// a header in words with the unit unit_of chose for its column: "mean e_c" and "ec_mean [µm]"
+// give "mean e_c [µm]"
+std::string with_unit(const std::string& words, const std::string& unit_label) {
+  const std::size_t at = unit_label.rfind(" [");
+  return at == std::string::npos ? words : words + unit_label.substr(at);
+}
+
+// a source pointer with "{column}" replaced by row r's cell of that column ("/gains/{gain}/0")
+std::string fill_row(std::string pointer, const Csv& csv, std::size_t r) {
+  for (std::size_t open = pointer.find('{'); open != std::string::npos;
+       open = pointer.find('{', open)) {
+    const std::size_t close = pointer.find('}', open);
+    if (close == std::string::npos) break;
+    const int c = csv.require(pointer.substr(open + 1, close - open - 1));
+    const std::string& cell = csv.cells[r][std::size_t(c)];
+    pointer.replace(open, close - open + 1, cell);
+    open += cell.size();
+  }
+  return pointer;
+}
+
 bool numeric_column(const Csv& csv, int c) {
   bool any = false;
   for (const auto& row : csv.cells) {
@@ -105,13 +126,16 @@ Table csv_table(const fs::path& dir, const json& entry, const std::string& where
   const std::string part_column = opt_string(entry, "part_column");
   const int pc = part_column.empty() ? -1 : csv.require(part_column);
   const json sources = entry.value("sources", json::object());
+  const json labels = entry.value("labels", json::object());
   std::vector<Unit> units;
   std::vector<bool> numeric;
   for (std::size_t c = 0; c < csv.header.size(); ++c) {
     numeric.push_back(numeric_column(csv, int(c)));
     units.push_back(numeric.back() ? unit_of(csv.header[c], csv.numbers(int(c)))
                                    : Unit{csv.header[c], 1});
-    t.head.push_back(units.back().label);
+    t.head.push_back(labels.contains(csv.header[c])
+                         ? with_unit(labels[csv.header[c]].get<std::string>(), units.back().label)
+                         : units.back().label);
   }
   for (std::size_t r = 0; r < csv.rows(); ++r) {
     std::vector<Cell> row;
@@ -132,7 +156,8 @@ Table csv_table(const fs::path& dir, const json& entry, const std::string& where
         if (it == parts.end())
           throw_bad_input(t.csv + ":" + std::to_string(r + 2) + ": column '" + part_column +
                           "': '" + part + "' is not a part of " + kStudy);
-        std::string pointer = sources[name].get<std::string>(), file = "summary.json";
+        std::string pointer = fill_row(sources[name].get<std::string>(), csv, r),
+                    file = "summary.json";
         if (pointer.rfind("part.json:", 0) == 0) {
           file = "part.json";
           pointer = pointer.substr(10);
@@ -146,28 +171,87 @@ Table csv_table(const fs::path& dir, const json& entry, const std::string& where
   return t;
 }
 
-// the series of a figure: one per distinct value of the group column (in order of appearance)
-std::vector<std::pair<std::string, std::vector<std::size_t>>> groups(const Csv& csv,
-                                                                     const std::string& group) {
-  std::vector<std::pair<std::string, std::vector<std::size_t>>> out;
-  if (group.empty()) {
-    std::vector<std::size_t> all(csv.rows());
-    for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-    out.push_back({"", all});
-    return out;
-  }
-  const int g = csv.require(group);
-  std::map<std::string, std::size_t> index;
+// the series of a figure: one per distinct value of the group column within each facet (in order
+// of appearance); a facet is one value of the facet column, drawn on its own y axis
+struct Series {
+  std::string name, facet;
+  std::vector<std::size_t> rows;
+};
+
+std::vector<Series> groups(const Csv& csv, const std::string& group, const std::string& facet) {
+  std::vector<Series> out;
+  const int g = group.empty() ? -1 : csv.require(group);
+  const int f = facet.empty() ? -1 : csv.require(facet);
+  std::map<std::pair<std::string, std::string>, std::size_t> index;
   for (std::size_t r = 0; r < csv.rows(); ++r) {
-    const std::string& key = csv.cells[r][std::size_t(g)];
-    auto it = index.find(key);
+    const std::string name = g < 0 ? "" : csv.cells[r][std::size_t(g)];
+    const std::string fv = f < 0 ? "" : csv.cells[r][std::size_t(f)];
+    auto it = index.find({fv, name});
     if (it == index.end()) {
-      it = index.emplace(key, out.size()).first;
-      out.push_back({key, {}});
+      it = index.emplace(std::make_pair(fv, name), out.size()).first;
+      out.push_back({name, fv, {}});
     }
-    out[it->second].second.push_back(r);
+    out[it->second].rows.push_back(r);
   }
   return out;
+}
+
+// the facets in order of appearance
+std::vector<std::string> facets_of(const std::vector<Series>& series) {
+  std::vector<std::string> out;
+  for (const Series& s : series)
+    if (std::find(out.begin(), out.end(), s.facet) == out.end()) out.push_back(s.facet);
+  return out;
+}
+
+// every trace of a facet on its own y axis, the facets stacked top to bottom over one x axis;
+// each axis titled by `labels[facet]` (or "facet: y_title"). Side by side instead (categorical
+// x axes, each facet its own categories): each facet its own x axis, titled by its label, and its
+// own y axis titled `y_title`.
+void stack_facets(json& traces, const std::vector<int>& facet_of, json& layout,
+                  const std::vector<std::string>& facets, const json& labels,
+                  const std::string& y_title, bool log_y, bool side_by_side = false) {
+  const std::size_t n = facets.size();
+  if (n < 2) return;
+  const double gap = 0.05;
+  const auto label = [&](std::size_t k) {
+    return labels.contains(facets[k]) ? labels[facets[k]].get<std::string>() : facets[k];
+  };
+  if (side_by_side) {
+    const json x0 = layout["xaxis"];
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::string i = k == 0 ? "" : std::to_string(k + 1);
+      json x = x0, y = {{"anchor", "x" + i}, {"title", {{"text", y_title}}}};
+      x["domain"] = {double(k) / double(n) + (k ? gap / 2 : 0),
+                     double(k + 1) / double(n) - (k + 1 < n ? gap / 2 : 0)};
+      x["anchor"] = "y" + i;
+      x["title"]["text"] = label(k);
+      if (log_y) y["type"] = "log";
+      layout["xaxis" + i] = x;
+      layout["yaxis" + i] = y;
+    }
+    for (std::size_t t = 0; t < traces.size(); ++t)
+      if (facet_of[t] > 0) {
+        traces[t]["xaxis"] = "x" + std::to_string(facet_of[t] + 1);
+        traces[t]["yaxis"] = "y" + std::to_string(facet_of[t] + 1);
+      }
+    return;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::string key = k == 0 ? "yaxis" : "yaxis" + std::to_string(k + 1);
+    json axis = {
+        {"domain",
+         {std::max(0.0, 1 - double(k + 1) / double(n) + gap / 2),
+          std::min(1.0, 1 - double(k) / double(n) - gap / 2)}},
+        {"anchor", "x"},
+        {"title", {{"text", labels.contains(facets[k]) ? label(k) : facets[k] + ": " + y_title}}}};
+    if (log_y) axis["type"] = "log";
+    layout[key] = axis;
+  }
+  for (std::size_t i = 0; i < traces.size(); ++i)
+    if (facet_of[i] > 0) traces[i]["yaxis"] = "y" + std::to_string(facet_of[i] + 1);
+  layout["xaxis"]["anchor"] = "y" + std::to_string(n);
+  layout["height"] = int(230 * n + 90);
 }
 
 std::vector<double> pick(const std::vector<double>& v, const std::vector<std::size_t>& rows) {
@@ -244,10 +328,28 @@ Figure csv_figure(const fs::path& dir, const json& entry, const std::string& whe
   const std::string csv_name = need_string(entry, where, "csv");
   const Csv csv = read_csv(dir / csv_name);
   const std::string group = opt_string(entry, "group");
-  const auto series = groups(csv, group);
+  const auto series = groups(csv, group, opt_string(entry, "facet"));
+  const std::vector<std::string> facets = facets_of(series);
   const bool log_y = entry.value("log_y", false);
   json traces = json::array();
   json layout;
+  // 2D figures: each trace's facet, one colour and one legend entry per series name
+  std::vector<int> facet_of;
+  std::map<std::string, int> colour_of;
+  std::string y_title;
+  const auto add = [&](json trace, const Series& s, const std::string& label, int colour = -1) {
+    const auto known = colour_of.find(label);
+    const bool first = known == colour_of.end();
+    const int c = colour >= 0 ? colour : first ? int(colour_of.size()) : known->second;
+    if (first) colour_of[label] = c;
+    if (!trace.contains("line") || !trace["line"].contains("color"))
+      trace["line"]["color"] = palette(c);
+    if (trace.contains("marker")) trace["marker"]["color"] = trace["line"]["color"];
+    if (!first || facets.size() > 1) trace["legendgroup"] = label;
+    if (!first) trace["showlegend"] = false;
+    traces.push_back(std::move(trace));
+    facet_of.push_back(int(std::find(facets.begin(), facets.end(), s.facet) - facets.begin()));
+  };
 
   if (type == "lines" || type == "step" || type == "band") {
     const std::string xc = need_string(entry, where, "x");
@@ -256,67 +358,123 @@ Figure csv_figure(const fs::path& dir, const json& entry, const std::string& whe
     const Unit xu = unit_of(xc, x);
     std::vector<double> first = csv.numbers(ys[0]);
     const Unit yu = unit_of(ys[0], first);
+    y_title = entry.contains("y_words") ? with_unit(entry["y_words"].get<std::string>(), yu.label)
+                                        : entry.value("y_label", yu.label);
     std::vector<double> xs = x;
     for (double& v : xs) v *= xu.scale;
-    int k = 0;
-    for (const auto& [name, rows] : series) {
-      const std::string color = palette(k++);
+    for (const Series& s : series) {
       if (type == "band") {
         if (!entry.contains("band") || !entry["band"].is_array() || entry["band"].size() != 2)
           missing(where, "band");
         const auto lo = csv.numbers(entry["band"][0].get<std::string>());
         const auto hi = csv.numbers(entry["band"][1].get<std::string>());
-        json l = line_trace(name + " low", pick(xs, rows), pick(lo, rows), yu.scale);
-        json h = line_trace(name + " high", pick(xs, rows), pick(hi, rows), yu.scale);
-        l["line"] = h["line"] = {{"width", 0}, {"color", color}};
+        const std::string label = s.name.empty() ? ys[0] : s.name;
+        const int c = colour_of.count(label) ? colour_of[label] : int(colour_of.size());
+        json l = line_trace(label + " low", pick(xs, s.rows), pick(lo, s.rows), yu.scale);
+        json h = line_trace(label + " high", pick(xs, s.rows), pick(hi, s.rows), yu.scale);
+        l["line"] = h["line"] = {{"width", 0}, {"color", palette(c)}};
         l["showlegend"] = h["showlegend"] = false;
         h["fill"] = "tonexty";
-        h["fillcolor"] = rgba(color, 0.2);
+        h["fillcolor"] = rgba(palette(c), 0.2);
         traces.push_back(l);
+        facet_of.push_back(int(std::find(facets.begin(), facets.end(), s.facet) - facets.begin()));
         traces.push_back(h);
-        json m =
-            line_trace(name.empty() ? ys[0] : name, pick(xs, rows), pick(first, rows), yu.scale);
-        m["line"] = {{"color", color}};
-        traces.push_back(m);
+        facet_of.push_back(facet_of.back());
+        add(line_trace(label, pick(xs, s.rows), pick(first, s.rows), yu.scale), s, label, c);
       } else {
         int dash = 0;
         for (const std::string& yc : ys) {
-          const std::string label = name.empty() ? yc : ys.size() > 1 ? name + " " + yc : name;
-          json tr = line_trace(label, pick(xs, rows), pick(csv.numbers(yc), rows), yu.scale);
-          tr["line"] = {{"color", ys.size() > 1 && series.size() == 1 ? palette(dash) : color}};
+          const std::string label = s.name.empty()  ? yc
+                                    : ys.size() > 1 ? s.name + " " + yc
+                                                    : s.name;
+          json tr = line_trace(label, pick(xs, s.rows), pick(csv.numbers(yc), s.rows), yu.scale);
           if (ys.size() > 1 && series.size() > 1 && dash)
             tr["line"]["dash"] = dash == 1 ? "dot" : "dash";
           ++dash;
-          traces.push_back(tr);
+          add(tr, s, label);
         }
       }
     }
-    layout = layout2d(entry.value("x_label", xu.label), entry.value("y_label", yu.label), log_y);
+    layout = layout2d(entry.value("x_label", xu.label), y_title, log_y);
   } else if (type == "bars") {
     const std::string xc = need_string(entry, where, "x");
     const auto ys = y_columns(entry, where);
     const int xi = csv.require(xc);
     const Unit yu = unit_of(ys[0], csv.numbers(ys[0]));
-    int k = 0;
-    for (const auto& [name, rows] : series)
+    y_title = entry.value("y_label", yu.label);
+    for (const Series& s : series)
       for (const std::string& yc : ys) {
         const auto v = csv.numbers(yc);
         json xs = json::array(), vs = json::array();
-        for (std::size_t r : rows) {
+        for (std::size_t r : s.rows) {
           xs.push_back(csv.cells[r][std::size_t(xi)]);
           vs.push_back(round6(v[r] * yu.scale));
         }
-        traces.push_back({{"type", "bar"},
-                          {"name", name.empty()    ? yc
-                                   : ys.size() > 1 ? name + " " + yc
-                                                   : name},
-                          {"x", xs},
-                          {"y", vs},
-                          {"marker", {{"color", palette(k++)}}}});
+        const std::string label = s.name.empty() ? yc : ys.size() > 1 ? s.name + " " + yc : s.name;
+        add({{"type", "bar"}, {"name", label}, {"x", xs}, {"y", vs}, {"marker", json::object()}}, s,
+            label);
+        traces.back().erase("line");
       }
-    layout = layout2d(entry.value("x_label", xc), entry.value("y_label", yu.label), log_y);
+    layout = layout2d(entry.value("x_label", xc), y_title, log_y);
     layout["barmode"] = "group";
     layout["xaxis"]["type"] = "category";
+  } else if (type == "paired") {
+    // per-seed values of the arms of a paired comparison: one line per seed across the arms
+    const std::string xc = need_string(entry, where, "x");
+    const auto ys = y_columns(entry, where);
+    const int xi = csv.require(xc);
+    const auto v = csv.numbers(ys[0]);
+    const Unit yu = unit_of(ys[0], v);
+    y_title = entry.value("y_label", yu.label);
+    for (const Series& s : series) {
+      json xs = json::array(), vs = json::array();
+      for (std::size_t r : s.rows) {
+        xs.push_back(csv.cells[r][std::size_t(xi)]);
+        vs.push_back(std::isfinite(v[r]) ? json(round6(v[r] * yu.scale)) : json());
+      }
+      add({{"type", "scatter"},
+           {"mode", "lines+markers"},
+           {"name", s.name},
+           {"x", xs},
+           {"y", vs},
+           {"line", {{"width", 1}}},
+           {"marker", {{"size", 7}}}},
+          s, s.name);
+    }
+    layout = layout2d(entry.value("x_label", xc), y_title, log_y);
+    layout["xaxis"]["type"] = "category";
+  } else if (type == "path2d") {
+    // a planar path in its plane, equal axes, the obstacles as circles
+    const std::string xc = need_string(entry, where, "x"), yc = need_string(entry, where, "y");
+    const auto x = csv.numbers(xc), y = csv.numbers(yc);
+    y_title = yc;
+    for (const Series& s : series) {
+      json tr = line_trace(s.name.empty() ? "path" : s.name, pick(x, s.rows), pick(y, s.rows));
+      tr["line"]["width"] = 2;
+      add(tr, s, s.name);
+    }
+    layout = layout2d(entry.value("x_label", xc), entry.value("y_label", yc));
+    layout["yaxis"]["scaleanchor"] = "x";
+    layout["yaxis"]["scaleratio"] = 1;
+    layout["xaxis"]["constrain"] = "domain";  // equal axes shrink the plot, not pad its range
+    layout["height"] = 520;
+    json shapes = json::array();
+    for (const auto& o : obstacles_for(dir, entry)) {
+      if (o.value("type", "sphere") != "sphere") continue;
+      const double cx = o.at("center_m").at(0).get<double>(),
+                   cy = o.at("center_m").at(1).get<double>(), r = o.at("radius_m").get<double>();
+      shapes.push_back({{"type", "circle"},
+                        {"xref", "x"},
+                        {"yref", "y"},
+                        {"x0", round6(cx - r)},
+                        {"x1", round6(cx + r)},
+                        {"y0", round6(cy - r)},
+                        {"y1", round6(cy + r)},
+                        {"fillcolor", "rgba(208,64,64,0.35)"},
+                        {"line", {{"color", "#d04040"}}}});
+    }
+    layout["shapes"] = shapes;
+
   } else if (type == "path3d") {
     const std::string xc = need_string(entry, where, "x"), zc = need_string(entry, where, "z");
     const std::string yc = entry.contains("y") && entry["y"].is_array()
@@ -324,10 +482,10 @@ Figure csv_figure(const fs::path& dir, const json& entry, const std::string& whe
                                : need_string(entry, where, "y");
     const auto x = csv.numbers(xc), y = csv.numbers(yc), z = csv.numbers(zc);
     int k = 0;
-    for (const auto& [name, rows] : series) {
+    for (const Series& sr : series) {
       std::vector<std::size_t> idx;
-      for (std::size_t i : stride_indices(rows.size(), 2000)) idx.push_back(rows[i]);
-      json tr = line3d_trace(name.empty() ? "path" : name, x, y, z, idx);
+      for (std::size_t i : stride_indices(sr.rows.size(), 2000)) idx.push_back(sr.rows[i]);
+      json tr = line3d_trace(sr.name.empty() ? "path" : sr.name, x, y, z, idx);
       tr["line"] = {{"color", palette(k++)}, {"width", 4}};
       traces.push_back(tr);
     }
@@ -370,9 +528,13 @@ Figure csv_figure(const fs::path& dir, const json& entry, const std::string& whe
     layout["scene"]["aspectratio"] = {{"x", 1}, {"y", 1}, {"z", 0.6}};
     layout["scene"]["zaxis"]["title"]["text"] = log_z ? "log10 " + zc : zc;
   } else {
-    throw_bad_input(std::string(kStudy) + ": " + where + ": type '" + type +
-                    "' is none of lines, step, band, bars, path3d, surface, replay3d");
+    throw_bad_input(
+        std::string(kStudy) + ": " + where + ": type '" + type +
+        "' is none of lines, step, band, bars, paired, path2d, path3d, surface, replay3d");
   }
+  if (!facet_of.empty())
+    stack_facets(traces, facet_of, layout, facets, entry.value("facet_labels", json::object()),
+                 y_title, log_y, type == "paired");
   Figure f;
   f.data = plotly(traces, layout);
   return f;
@@ -515,12 +677,18 @@ Section tables_section(const fs::path& dir, const json& study,
   return tables;
 }
 
+// the study's figures; the claims' spread figures ("spread_<claim>") go with the claims instead
+bool spread_figure(const json& entry) {
+  return entry.value("id", "").rfind("spread_", 0) == 0;
+}
+
 Section figures_section(const fs::path& dir, const json& study,
-                        const std::map<std::string, std::string>& parts) {
+                        const std::map<std::string, std::string>& parts, bool spread) {
   Section figures{"figures", "Figures", {}};
   const json figure_list = study.value("figures", json::array());
   for (std::size_t i = 0; i < figure_list.size(); ++i) {
     const json& entry = figure_list[i];
+    if (spread_figure(entry) != spread) continue;
     const std::string where = "figures[" + entry.value("id", std::to_string(i)) + "]";
     Figure f = csv_figure(dir, entry, where);
     f.id = need_string(entry, where, "id");
@@ -557,13 +725,13 @@ Table deviations_table(const json& study, const std::string& csv) {
   return t;
 }
 
-Table parts_table(const json& study, const std::string& csv) {
+Table parts_table(const fs::path& dir, const json& study, const std::string& csv) {
   Table t;
   t.id = "parts-table";
   t.title = "The study's runs";
   t.caption =
-      "Every part's run directory (each one what track, tune, plan or step writes; "
-      "`urtrace report` on it draws its own page), the command and its wall time.";
+      "Every part's run directory (each one what track, tune, plan or step writes), linked to "
+      "its own page where the study's report wrote one, the command and its wall time.";
   t.csv = kStudy;
   t.head = {"part", "kind", "directory", "command", "wall time [s]"};
   const json list = study.value("parts", json::array());
@@ -573,9 +741,13 @@ Table parts_table(const json& study, const std::string& csv) {
     if (p.contains("seconds") && p["seconds"].is_number())
       seconds = number_cell(p["seconds"].get<double>(), 1, 4,
                             std::string(kStudy) + "#/parts/" + std::to_string(i) + "/seconds");
-    t.rows.push_back({text_cell(opt_string(p, "name")), text_cell(opt_string(p, "kind")),
-                      text_cell(opt_string(p, "dir")), text_cell(opt_string(p, "command")),
-                      seconds});
+    // the part's own page, where `urtrace report` wrote one (the directory links it)
+    Cell where = text_cell(opt_string(p, "dir"));
+    std::error_code ec;
+    if (!where.text.empty() && fs::exists(dir / where.text / "report.html", ec))
+      where.href = "./" + where.text + "/report.html";
+    t.rows.push_back({text_cell(opt_string(p, "name")), text_cell(opt_string(p, "kind")), where,
+                      text_cell(opt_string(p, "command")), seconds});
   }
   if (!csv.empty()) t.csv = csv;
   return t;
@@ -605,14 +777,16 @@ Page study_page(const fs::path& dir, const json& study) {
   Section claims{"claims", "Claims", {}};
   claims.items.push_back(claims_summary_table(claims_json, own_csv["claims"]));
   claims.items.push_back(claims_table(claims_json, own_csv["claims"]));
+  for (auto& item : figures_section(dir, study, parts, true).items)
+    claims.items.push_back(std::move(item));
   page.sections.push_back(claims);
   page.sections.push_back(std::move(tables));
-  page.sections.push_back(figures_section(dir, study, parts));
+  page.sections.push_back(figures_section(dir, study, parts, false));
   Section deviations{"deviations", "Deviations from the paper", {}};
   deviations.items.push_back(deviations_table(study, own_csv["deviations"]));
   page.sections.push_back(deviations);
   Section runs{"parts", "Parts: every run of the study", {}};
-  runs.items.push_back(parts_table(study, own_csv["parts"]));
+  runs.items.push_back(parts_table(dir, study, own_csv["parts"]));
   page.sections.push_back(runs);
   page.sections.push_back(overview_section(study));
   return page;

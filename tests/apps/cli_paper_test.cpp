@@ -81,8 +81,8 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
   EXPECT_FALSE(fs::exists(cut / "study.json"));
   const auto finished = run_cli("paper --quick --resume --quiet --out " + cut.string());
   ASSERT_EQ(finished.exit_code, 0) << finished.out;
-  for (const char* t : {"table4", "table5", "table6", "table6_median", "table7", "apf_scenes",
-                        "fig14_15_cases", "steps"})
+  for (const char* t :
+       {"table4", "table5", "table6", "table7", "apf_scenes", "fig14_15_cases", "steps"})
     EXPECT_EQ(testing::file_text(dir / "tables" / (std::string(t) + ".csv")),
               testing::file_text(cut / "tables" / (std::string(t) + ".csv")))
         << t;

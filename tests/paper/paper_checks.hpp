@@ -83,6 +83,13 @@ inline int check_tables_against_parts(const std::filesystem::path& dir) {
       if (part.empty()) continue;  // a row of the paper's own figures
       for (const auto& [name, pointer_json] : t["sources"].items()) {
         std::string pointer = pointer_json.get<std::string>();
+        // "{column}": the row's cell of that column ("/gains/{gain}/0")
+        for (std::size_t open = pointer.find('{'); open != std::string::npos;
+             open = pointer.find('{')) {
+          const std::size_t close = pointer.find('}', open);
+          pointer.replace(open, close - open + 1,
+                          rows[r][column(pointer.substr(open + 1, close - open - 1))]);
+        }
         std::filesystem::path file = dir / "parts" / part / "summary.json";
         if (pointer.rfind("part.json:", 0) == 0)
           file = dir / "parts" / part / "part.json", pointer = pointer.substr(10);
@@ -105,8 +112,13 @@ inline int check_tables_against_parts(const std::filesystem::path& dir) {
     const std::string id = f["id"];
     if (id.size() > 3 && id.rfind("fig", 0) == 0 &&
         std::isdigit(static_cast<unsigned char>(id[3]))) {
+      // a figure's own panels ("fig6_error") follow it; the figures themselves ascend
       const int number = std::stoi(id.substr(3));
-      EXPECT_GT(number, last_number) << id << " after fig" << last_number;
+      const bool panel = id.find_first_not_of("0123456789", 3) != std::string::npos;
+      if (panel)
+        EXPECT_EQ(number, last_number) << id << " not right after fig" << number;
+      else
+        EXPECT_GT(number, last_number) << id << " after fig" << last_number;
       last_number = number;
     }
     if (id == "fig13") {
@@ -116,32 +128,44 @@ inline int check_tables_against_parts(const std::filesystem::path& dir) {
   for (const auto& p : study["parts"])
     EXPECT_TRUE(std::filesystem::exists(dir / p["dir"].get<std::string>() / "part.json"))
         << p["name"];
-  // Tables 4-5's at_bound, recomputed from each row's part: the gains within 5 % of the box's
-  // width of a bound, as the part's summary records gains and box
+  // Tables 4-5's at_bound, recomputed from each row's part: the joints of the row's gain within
+  // 5 % of the box's width of a bound, as the part's summary records gains and box; the paper's
+  // rows (no part) carry its printed diag{...}
   for (const char* id : {"table4", "table5"}) {
     const auto rows = read_csv_cells(dir / "tables" / (std::string(id) + ".csv"));
     const auto& head = rows.at(0);
     const auto col = [&](const char* name) {
-      return std::size_t(std::find(head.begin(), head.end(), name) - head.begin());
+      const auto it = std::find(head.begin(), head.end(), name);
+      EXPECT_NE(it, head.end()) << id << " has no column " << name;
+      return std::size_t(it - head.begin());
     };
+    int paper_rows = 0;
     for (std::size_t r = 1; r < rows.size(); ++r) {
+      if (rows[r].at(col("part")).empty()) {
+        EXPECT_EQ(rows[r].at(col("source")), "paper") << id << " row " << r;
+        EXPECT_EQ(std::count(rows[r].at(col("paper_diag")).begin(),
+                             rows[r].at(col("paper_diag")).end(), ','),
+                  2)
+            << id << " row " << r << ": the paper prints three entries";
+        ++paper_rows;
+        continue;
+      }
       const nlohmann::json s = nlohmann::json::parse(
           file_text(dir / "parts" / rows[r].at(col("part")) / "summary.json"));
-      std::vector<std::string> expected;
-      for (const char* g : {"kp", "kd", "ki"})
-        for (int j = 0; j < 6; ++j) {
-          const double v = s["gains"][g][j], lo = s["tuning"]["bounds"]["lower"][g][j],
-                       hi = s["tuning"]["bounds"]["upper"][g][j];
-          if (hi - v <= 0.05 * (hi - lo))
-            expected.push_back(std::string(g) + std::to_string(j + 1) + " upper");
-          else if (v - lo <= 0.05 * (hi - lo))
-            expected.push_back(std::string(g) + std::to_string(j + 1) + " lower");
-        }
+      const std::string g = rows[r].at(col("gain"));
       std::string joined;
-      for (const auto& e : expected) joined += (joined.empty() ? "" : "; ") + e;
+      for (int j = 0; j < 6; ++j) {
+        const double v = s["gains"][g][j], lo = s["tuning"]["bounds"]["lower"][g][j],
+                     hi = s["tuning"]["bounds"]["upper"][g][j];
+        const char* side = hi - v <= 0.05 * (hi - lo)   ? "upper"
+                           : v - lo <= 0.05 * (hi - lo) ? "lower"
+                                                        : nullptr;
+        if (side) joined += (joined.empty() ? "" : ", ") + std::to_string(j + 1) + " " + side;
+      }
       EXPECT_EQ(rows[r].at(col("at_bound")), joined) << id << " row " << r;
       ++checked;
     }
+    EXPECT_EQ(paper_rows, 9) << id << ": three gains of three fitnesses";
   }
   // Holm over the claims' p, recomputed here from study.json's own p column: a claim's p_holm is
   // the step-down adjusted p of its p among the claims with tests, and null for the others

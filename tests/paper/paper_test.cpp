@@ -27,6 +27,7 @@ PaperRequest tiny(const fs::path& out) {
   PaperBudget b;
   b.np = 4, b.generations = 1, b.apf_np = 4, b.apf_generations = 1;
   b.random_scenes = 2, b.step_duration_s = 0.5;
+  b.step_targets = 1, b.obstacle_placements = 2;
   r.budget_override = b;
   return r;
 }
@@ -38,7 +39,7 @@ TEST(PaperStudy, TablesEqualTheirPartsAndResumeSkipsFinishedParts) {
   EXPECT_EQ(first.parts_run, first.parts_total);
   EXPECT_EQ(first.parts_skipped, 0);
   EXPECT_GT(testing::check_tables_against_parts(dir), 100);
-  EXPECT_EQ(first.study["claims"].size(), 9u);
+  EXPECT_EQ(first.study["claims"].size(), 10u);
   EXPECT_GT(first.study["timing"]["floor_s"].get<double>(), 0);
   EXPECT_GT(first.study["timing"]["rollout_steps"].get<long long>(), 0);
 

@@ -153,9 +153,33 @@ async function testReport(context, target, shots) {
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('request', (r) => { if (!r.url().startsWith('file://') && !r.url().startsWith('data:')) requests.push(r.url()); });
   await page.setViewportSize({ width: 1280, height: 900 });
+  const opened = Date.now();
   await page.goto('file://' + path.resolve(file));
   await page.waitForFunction(() => window.urtraceReport && window.urtraceReport.ready, null,
                              { timeout: 120000 });
+  const firstScreenS = (Date.now() - opened) / 1000;
+
+  // the figures are drawn as they come into view (report.js): scroll to each in turn and wait for
+  // it, as a reader would; the time to the first screen and to the last figure is measured
+  const ids = await page.evaluate(() =>
+    JSON.parse(document.getElementById('urtrace-data').textContent).figures.map((f) => f.id));
+  for (const id of ids) {
+    const el = await page.$('[data-figure="' + id + '"]');
+    if (!el) continue;
+    await el.scrollIntoViewIfNeeded();
+    await page.waitForFunction((i) => window.urtraceReport.drawMs[i] !== undefined, id,
+                               { timeout: 60000 }).catch(() => {});
+  }
+  const allS = (Date.now() - opened) / 1000;
+  const timing = await page.evaluate(() => {
+    const ms = Object.values(window.urtraceReport.drawMs);
+    return { drawn: ms.length, sumMs: ms.reduce((a, b) => a + b, 0), maxMs: Math.max(0, ...ms) };
+  });
+  const bytes = fs.statSync(file).size;
+  console.log(name + ': load ' + (bytes / 1e6).toFixed(2) + ' MB; first screen drawn in ' +
+              firstScreenS.toFixed(2) + ' s, every figure (' + timing.drawn + ') after scrolling in ' +
+              allS.toFixed(2) + ' s; drawing itself ' + (timing.sumMs / 1000).toFixed(2) +
+              ' s, the slowest figure ' + (timing.maxMs / 1000).toFixed(2) + ' s');
 
   // every figure on the page is drawn, with data
   const figures = await page.evaluate(() => {
@@ -172,7 +196,19 @@ async function testReport(context, target, shots) {
       for (const t of traces) points += (t.x ? t.x.length : 0) + (t.z && !t.x ? t.z.length : 0);
       const svgPaths = el ? el.querySelectorAll('.scatterlayer path, .barlayer path').length : 0;
       const gl = el ? el.querySelectorAll('canvas').length : 0;
-      return { id: f.id, kind: f.kind, drawn: !!el, traces: traces.length, points, svgPaths, gl };
+      // every axis's title as drawn: a 2D plot's x and y axes (yaxis2... for stacked facets), a
+      // 3D scene's x, y and z
+      const titles = [];
+      const layout = el ? el.layout : {};
+      for (const [key, axis] of Object.entries(layout || {}))
+        if (/^[xy]axis\d*$/.test(key) && !layout.scene)
+          titles.push([key, (axis.title && axis.title.text) || '']);
+      if (layout && layout.scene)
+        for (const k of ['xaxis', 'yaxis', 'zaxis'])
+          titles.push(['scene.' + k, (layout.scene[k] && layout.scene[k].title &&
+                                      layout.scene[k].title.text) || '']);
+      return { id: f.id, kind: f.kind, drawn: !!el, traces: traces.length, points, svgPaths, gl,
+               titles };
     });
   });
   check(figures.length > 0, name, 'the page has figures');
@@ -181,7 +217,14 @@ async function testReport(context, target, shots) {
     if (f.kind === 'replay3d') check(f.frames > 1, name, f.id + ' has frames');
     else check(f.traces > 0 && f.points > 0 && (f.svgPaths > 0 || f.gl > 0), name,
                f.id + ' has data (' + f.traces + ' traces, ' + f.points + ' points)');
+    // an axis title names its quantity and its unit ("[m]"), unless it counts (generations,
+    // evaluations, joints) or is dimensionless and says so
+    for (const [axis, title] of f.titles || [])
+      check(title !== '' && (/\[.+\]/.test(title) || /dimensionless|generation|evaluations|joint|arm|log10/i.test(title)),
+            name, f.id + ' ' + axis + ' titled with its unit ("' + title + '")');
   }
+  check((await page.evaluate(() => window.urtraceReport.contextsLost)) === 0, name,
+        'no WebGL context lost');
   check((await page.evaluate(() => window.urtraceReport.errors.length)) === 0, name,
         'no drawing errors: ' + (await page.evaluate(() => window.urtraceReport.errors.join('; '))));
 

@@ -412,11 +412,11 @@ TEST(Report, StudyPageFromAContractStudy) {
   const json pdc = testing::read_json(dir / "parts/pdc/summary.json");
   const json tdc = testing::read_json(dir / "parts/tdc/summary.json");
   std::ofstream(dir / "tables/table6.csv")
-      << "part,controller,ec_max_m,ec_mean_m,tau1_Nm,median_iae\n"
-      << "pdc,PDC," << format_double(pdc["metrics"]["ec_max_m"]) << ","
+      << "part,controller,stat,ec_max_m,ec_mean_m,tau1_Nm,median_iae\n"
+      << "pdc,PDC,mean," << format_double(pdc["metrics"]["ec_max_m"]) << ","
       << format_double(pdc["metrics"]["ec_mean_m"]) << ","
       << format_double(pdc["metrics"]["tau_mean_abs_Nm"][0]) << ",1.5e-05\n"
-      << "tdc,TDC," << format_double(tdc["metrics"]["ec_max_m"]) << ","
+      << "tdc,TDC,mean," << format_double(tdc["metrics"]["ec_max_m"]) << ","
       << format_double(tdc["metrics"]["ec_mean_m"]) << ","
       << format_double(tdc["metrics"]["tau_mean_abs_Nm"][0]) << ",\"1.7e-05\"\n";
   std::ofstream(dir / "figures/fig3.csv") << "generation,case,median,lo,hi\n"
@@ -425,95 +425,143 @@ TEST(Report, StudyPageFromAContractStudy) {
   std::ofstream(dir / "figures/fig8.csv") << "joint,controller,tau_Nm\n1,pdc,0.4\n2,pdc,15\n"
                                           << "1,tdc,0.5\n2,tdc,16\n";
   std::ofstream(dir / "figures/fig13.csv") << "x_m,y_m,potential\n0,0,1\n0,1,2\n1,0,3\n1,1,\n";
-  const json study = {{"kind", "paper-study"},
-                      {"urtrace_version", "test"},
-                      {"settings", {{"seeds", 2}, {"quick", true}, {"budgets", {{"np", 8}}}}},
-                      {"environment", {{"machine", "test"}, {"cores", 2}, {"mujoco", "2.2.2"}}},
-                      {"timing", {{"wall_s", 12.5}, {"floor_s", 11.0}, {"ratio", 12.5 / 11.0}}},
-                      {"parts",
-                       {{{"name", "pdc"},
-                         {"kind", "track"},
-                         {"dir", "parts/pdc"},
-                         {"command", "urtrace track"},
-                         {"seconds", 0.1}},
-                        {{"name", "tdc"},
-                         {"kind", "track"},
-                         {"dir", "parts/tdc"},
-                         {"command", "urtrace track"},
-                         {"seconds", 0.1}}}},
-                      {"tables",
-                       {{{"id", "table6"},
-                         {"title", "Table 6"},
-                         {"caption", "contour error and torque"},
-                         {"command", "urtrace paper"},
-                         {"csv", "tables/table6.csv"},
-                         {"part_column", "part"},
-                         {"sources",
-                          {{"ec_max_m", "/metrics/ec_max_m"},
-                           {"ec_mean_m", "/metrics/ec_mean_m"},
-                           {"tau1_Nm", "/metrics/tau_mean_abs_Nm/0"}}}}}},
-                      {"figures",
-                       {{{"id", "fig3"},
-                         {"title", "Fig. 3"},
-                         {"caption", "fitness"},
-                         {"command", "urtrace paper"},
-                         {"csv", "figures/fig3.csv"},
-                         {"type", "band"},
-                         {"x", "generation"},
-                         {"y", {"median"}},
-                         {"band", {"lo", "hi"}},
-                         {"group", "case"},
-                         {"log_y", true}},
-                        {{"id", "fig8"},
-                         {"title", "Fig. 8"},
-                         {"caption", "torques"},
-                         {"csv", "figures/fig8.csv"},
-                         {"type", "bars"},
-                         {"x", "joint"},
-                         {"y", {"tau_Nm"}},
-                         {"group", "controller"}},
-                        {{"id", "fig13"},
-                         {"title", "Fig. 13"},
-                         {"caption", "potential"},
-                         {"csv", "figures/fig13.csv"},
-                         {"type", "surface"},
-                         {"x", "x_m"},
-                         {"y", "y_m"},
-                         {"z", "potential"}},
-                        {{"id", "fig14"},
-                         {"title", "Fig. 14"},
-                         {"caption", "the arm"},
-                         {"type", "replay3d"},
-                         {"runs", {"parts/pdc", "parts/tdc"}},
-                         {"labels", {"PDC", "TDC"}},
-                         {"csv", "tables/table6.csv"},
-                         {"part_column", "part"}}}},
-                      {"claims",
-                       {{{"claim", "DE-ISE gives the least contour error on the linear contour"},
-                         {"section", "§4"},
-                         {"figures", "Table 6"},
-                         {"test", "Mann–Whitney U, Holm"},
-                         {"p", 0.03},
-                         {"p_holm", 0.09},
-                         {"ci", {1e-6, 2e-6}},
-                         {"verdict", "partly"},
-                         {"reason", "r"}},
-                        {{"claim", "c2"},
-                         {"p", nullptr},
-                         {"p_holm", nullptr},
-                         {"ci", nullptr},
-                         {"verdict", "undetermined"}}}},
-                      {"deviations",
-                       {{{"topic", "Table 1"},
-                         {"paper", "out of reach"},
-                         {"urtrace", "placed in reach"},
-                         {"consequence", "other contours"}}}}};
+  std::ofstream(dir / "figures/fig12.csv") << "case,x_m,y_m\nDE,0,0\nDE,1,0.5\nDE,2,0\n";
+  std::ofstream(dir / "figures/spread_c1.csv")
+      << "test,arm,replicate,value\nA < B,A,seed 1,1\nA < B,B,seed 1,2\nA < B,A,seed 2,1.5\n"
+      << "A < B,B,seed 2,2.5\nA < C,A,seed 1,1\nA < C,C,seed 1,3\n";
+  const json study = {
+      {"kind", "paper-study"},
+      {"urtrace_version", "test"},
+      {"settings", {{"seeds", 2}, {"quick", true}, {"budgets", {{"np", 8}}}}},
+      {"environment", {{"machine", "test"}, {"cores", 2}, {"mujoco", "2.2.2"}}},
+      {"timing", {{"wall_s", 12.5}, {"floor_s", 11.0}, {"ratio", 12.5 / 11.0}}},
+      {"parts",
+       {{{"name", "pdc"},
+         {"kind", "track"},
+         {"dir", "parts/pdc"},
+         {"command", "urtrace track"},
+         {"seconds", 0.1}},
+        {{"name", "tdc"},
+         {"kind", "track"},
+         {"dir", "parts/tdc"},
+         {"command", "urtrace track"},
+         {"seconds", 0.1}}}},
+      {"tables",
+       {{{"id", "table6"},
+         {"title", "Table 6"},
+         {"caption", "contour error and torque"},
+         {"command", "urtrace paper"},
+         {"csv", "tables/table6.csv"},
+         {"part_column", "part"},
+         {"labels", {{"ec_max_m", "max contour error"}, {"median_iae", "IAE"}}},
+         {"sources",
+          {{"ec_max_m", "/metrics/ec_max_m"},
+           {"ec_mean_m", "/metrics/ec_{stat}_m"},
+           {"tau1_Nm", "/metrics/tau_mean_abs_Nm/0"}}}}}},
+      {"figures",
+       {{{"id", "fig3"},
+         {"title", "Fig. 3"},
+         {"caption", "fitness"},
+         {"command", "urtrace paper"},
+         {"csv", "figures/fig3.csv"},
+         {"type", "band"},
+         {"x", "generation"},
+         {"y", {"median"}},
+         {"band", {"lo", "hi"}},
+         {"group", "case"},
+         {"facet", "case"},
+         {"facet_labels", {{"iae", "IAE [m s]"}}},
+         {"log_y", true}},
+        {{"id", "fig12"},
+         {"title", "Fig. 12"},
+         {"caption", "the plane"},
+         {"csv", "figures/fig12.csv"},
+         {"type", "path2d"},
+         {"x", "x_m"},
+         {"y", "y_m"},
+         {"group", "case"},
+         {"obstacles", {{{"type", "sphere"}, {"center_m", {1, 0.2, 0.3}}, {"radius_m", 0.1}}}}},
+        {{"id", "spread_c1"},
+         {"title", "c1's values"},
+         {"caption", "per seed"},
+         {"csv", "figures/spread_c1.csv"},
+         {"type", "paired"},
+         {"x", "arm"},
+         {"y", {"value"}},
+         {"group", "replicate"},
+         {"facet", "test"}},
+        {{"id", "fig8"},
+         {"title", "Fig. 8"},
+         {"caption", "torques"},
+         {"csv", "figures/fig8.csv"},
+         {"type", "bars"},
+         {"x", "joint"},
+         {"y", {"tau_Nm"}},
+         {"group", "controller"}},
+        {{"id", "fig13"},
+         {"title", "Fig. 13"},
+         {"caption", "potential"},
+         {"csv", "figures/fig13.csv"},
+         {"type", "surface"},
+         {"x", "x_m"},
+         {"y", "y_m"},
+         {"z", "potential"}},
+        {{"id", "fig14"},
+         {"title", "Fig. 14"},
+         {"caption", "the arm"},
+         {"type", "replay3d"},
+         {"runs", {"parts/pdc", "parts/tdc"}},
+         {"labels", {"PDC", "TDC"}},
+         {"csv", "tables/table6.csv"},
+         {"part_column", "part"}}}},
+      {"claims",
+       {{{"claim", "DE-ISE gives the least contour error on the linear contour"},
+         {"section", "§4"},
+         {"figures", "Table 6"},
+         {"test", "Mann–Whitney U, Holm"},
+         {"p", 0.03},
+         {"p_holm", 0.09},
+         {"ci", {1e-6, 2e-6}},
+         {"verdict", "partly"},
+         {"reason", "r"}},
+        {{"claim", "c2"},
+         {"p", nullptr},
+         {"p_holm", nullptr},
+         {"ci", nullptr},
+         {"verdict", "undetermined"}}}},
+      {"deviations",
+       {{{"topic", "Table 1"},
+         {"paper", "out of reach"},
+         {"urtrace", "placed in reach"},
+         {"consequence", "other contours"}}}}};
   std::ofstream(dir / "study.json") << study.dump(2);
   ASSERT_EQ(detect_run_kind(dir), RunKind::Study);
   const ReportInfo info = write_report(dir);
-  EXPECT_EQ(info.figures, 4);
+  EXPECT_EQ(info.figures, 6);
   const std::string html = read_file(info.path);
-  expect_self_contained(html);
+  // the study's page and its parts' share one copy of the assets, in report-assets/
+  for (const char* asset : {"report.css", "plotly.js", "viewer.js"})
+    EXPECT_EQ(read_file(dir / "report-assets" / asset), std::string(report_asset(asset))) << asset;
+  EXPECT_NE(html.find("<script src=\"report-assets/plotly.js\"></script>"), std::string::npos);
+  EXPECT_NE(html.find("<link rel=\"stylesheet\" href=\"report-assets/report.css\">"),
+            std::string::npos);
+  EXPECT_EQ(html.find("type=\"module\""), std::string::npos);
+  // each part has its own page, linked from the parts table, loading the shared assets
+  EXPECT_EQ(info.part_pages, 2);
+  for (const char* part : {"pdc", "tdc"}) {
+    const std::string page = read_file(dir / "parts" / part / "report.html");
+    EXPECT_NE(page.find("<script src=\"../../report-assets/viewer.js\"></script>"),
+              std::string::npos)
+        << part;
+    EXPECT_NE(html.find("<a href=\"./parts/" + std::string(part) + "/report.html\">"),
+              std::string::npos)
+        << part;
+  }
+  // headers in words with the unit the column's values chose; a source filled from its row
+  EXPECT_NE(html.find("<th>max contour error [µm]</th>"), std::string::npos);
+  EXPECT_NE(html.find("<th>IAE</th>"), std::string::npos);
+  EXPECT_NE(html.find("data-source=\"parts/tdc/summary.json#/metrics/ec_mean_m\""),
+            std::string::npos);
   // 2 rows × 4 numbers of table 6 (and again under the replay), the timing, cores, p-values,
   // seconds: every one traced, table 6's to the parts' summaries
   EXPECT_GE(check_cells(dir, html), 20);
@@ -533,6 +581,33 @@ TEST(Report, StudyPageFromAContractStudy) {
   EXPECT_GT(overview, html.find("<section id=\"parts\">"));
   const json data = page_data(html);
   EXPECT_EQ(figure(data, "fig3")["traces"].size(), 6u);  // low, high, median per case
+  // one axis per facet, stacked, each titled (its label, or the facet and the column's)
+  const json& f3 = figure(data, "fig3");
+  EXPECT_EQ(f3["layout"]["yaxis"]["title"]["text"], "IAE [m s]");
+  EXPECT_EQ(f3["layout"]["yaxis2"]["title"]["text"], "ise: median");
+  EXPECT_EQ(f3["layout"]["yaxis2"]["type"], "log");
+  EXPECT_EQ(f3["layout"]["xaxis"]["anchor"], "y2");
+  EXPECT_EQ(f3["traces"][5]["yaxis"], "y2");
+  EXPECT_FALSE(f3["traces"][2].contains("yaxis"));
+  // the plane as a plane: equal axes, the sphere as the circle it cuts
+  const json& f12 = figure(data, "fig12");
+  EXPECT_EQ(f12["layout"]["yaxis"]["scaleanchor"], "x");
+  ASSERT_EQ(f12["layout"]["shapes"].size(), 1u);
+  EXPECT_EQ(f12["layout"]["shapes"][0]["type"], "circle");
+  EXPECT_DOUBLE_EQ(f12["layout"]["shapes"][0]["x0"].get<double>(), 0.9);
+  EXPECT_DOUBLE_EQ(f12["layout"]["shapes"][0]["y1"].get<double>(), 0.3);
+  // a claim's values per seed, one line per seed across the arms, goes with the claims
+  const json& spread = figure(data, "spread_c1");
+  ASSERT_EQ(spread["traces"].size(), 3u);  // A < B: seeds 1, 2; A < C: seed 1
+  EXPECT_EQ(spread["traces"][0]["x"], json({"A", "B"}));
+  EXPECT_EQ(spread["traces"][0]["y"], json({1, 2}));
+  EXPECT_EQ(spread["traces"][2]["yaxis"], "y2");  // side by side: each test its own arms
+  EXPECT_EQ(spread["traces"][2]["xaxis"], "x2");
+  EXPECT_EQ(spread["layout"]["xaxis2"]["anchor"], "y2");
+  EXPECT_EQ(spread["layout"]["xaxis2"]["title"]["text"], "A < C");
+  EXPECT_EQ(spread["traces"][2]["name"], "seed 1");
+  EXPECT_EQ(spread["traces"][2]["showlegend"], false);
+  EXPECT_LT(html.find("data-figure=\"spread_c1\""), html.find("<section id=\"tables\">"));
   EXPECT_EQ(figure(data, "fig8")["traces"].size(), 2u);
   EXPECT_EQ(figure(data, "fig14")["runs"].size(), 2u);
   const json& z = figure(data, "fig13")["traces"][0]["z"];

@@ -29,6 +29,8 @@ struct PaperBudget {
   int apf_np = 30, apf_generations = 50;  ///< every APF tuning (paper §4)
   int random_scenes = 10;                 ///< planar scenes of the smoothness claim
   double step_duration_s = 3.0;           ///< step responses (Figs. 9-10)
+  int step_targets = 6;         ///< step targets beyond the paper's two (the overshoot claim)
+  int obstacle_placements = 8;  ///< the sphere's places on the circle (Figs. 14-15's claims), <= 8
 };
 
 struct PaperRequest {

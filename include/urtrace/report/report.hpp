@@ -31,14 +31,18 @@ std::string report_html(const std::filesystem::path& dir);
 struct ReportInfo {
   std::filesystem::path path;  ///< DIR/report.html (OUT.report.html for an export)
   RunKind kind = RunKind::Track;
-  std::size_t bytes = 0;  ///< the page's size
-  int figures = 0;        ///< plots and 3D views on it
-  int tables = 0;         ///< tables on it
-  double seconds = 0;     ///< time to read the run and write the page
+  std::size_t bytes = 0;       ///< the page's size
+  int figures = 0;             ///< plots and 3D views on it
+  int tables = 0;              ///< tables on it
+  double seconds = 0;          ///< time to read the run and write the page
+  int part_pages = 0;          ///< a study's: its parts' own pages written (parts/NAME/report.html)
+  std::size_t part_bytes = 0;  ///< their size together (the assets shared, not counted)
 };
 
 /// Writes DIR/report.html, or an export's OUT.report.html (through a temporary and a rename, so a
-/// failed run leaves the old page).
+/// failed run leaves the old page). For a study, first each part's own page
+/// (parts/NAME/report.html), which the study's parts table links; the study's page and its
+/// parts' load the CSS, plotly and the viewer from one copy in DIR/report-assets.
 ReportInfo write_report(const std::filesystem::path& dir);
 
 /// An asset the page inlines: "plotly.js", "viewer.js" (three and the viewer, bundled at build

@@ -26,9 +26,12 @@ import {
 } from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 
-// what the browser test reads: every plot and viewer by figure id, and any error drawing them
-const state = { plots: {}, viewers: {}, errors: [], ready: false };
+// what the browser test reads: every plot and viewer by figure id, any error drawing them, each
+// figure's draw time [ms], the WebGL contexts the browser took back, and `ready` once the figures
+// on the first screen are drawn
+const state = { plots: {}, viewers: {}, errors: [], drawMs: {}, contextsLost: 0, ready: false };
 window.urtraceReport = state;
+document.addEventListener('webglcontextlost', () => { state.contextsLost += 1; }, true);
 
 const kPlotConfig = { responsive: true, displaylogo: false };
 
@@ -281,29 +284,61 @@ class Replay {
   }
 }
 
+// one figure, timed from its start to the end of its drawing
+function drawFigure(el, fig) {
+  const start = performance.now();
+  const done = () => { state.drawMs[fig.id] = performance.now() - start; };
+  try {
+    if (fig.kind === 'replay3d') {
+      state.viewers[fig.id] = new Replay(el, fig);
+      done();
+      return Promise.resolve();
+    }
+    return drawPlot(el, fig).then(done).catch((e) => state.errors.push(fig.id + ': ' + e));
+  } catch (e) {
+    state.errors.push(fig.id + ': ' + e);
+    console.error('urtrace report: figure ' + fig.id, e);
+    return Promise.resolve();
+  }
+}
+
+// Figures are drawn as they come near the screen: a long page (the study's) opens in a few
+// seconds instead of drawing every plot first, and the 3D views take their WebGL contexts (which
+// browsers cap) only when looked at. state.drawAll() draws the rest at once (printing, tests).
 function drawAll() {
   const data = JSON.parse(document.getElementById('urtrace-data').textContent);
-  const pending = [];
+  const pending = new Map();  // element -> figure, not drawn yet
   for (const fig of data.figures) {
     const el = document.querySelector('[data-figure="' + fig.id + '"]');
-    if (!el) {
-      state.errors.push('no element for figure ' + fig.id);
-      continue;
-    }
-    try {
-      if (fig.kind === 'replay3d') {
-        state.viewers[fig.id] = new Replay(el, fig);
-      } else {
-        pending.push(drawPlot(el, fig).catch((e) => state.errors.push(fig.id + ': ' + e)));
-      }
-    } catch (e) {
-      state.errors.push(fig.id + ': ' + e);
-      console.error('urtrace report: figure ' + fig.id, e);
-    }
+    if (el) pending.set(el, fig);
+    else state.errors.push('no element for figure ' + fig.id);
   }
-  Promise.all(pending).then(() => {
-    state.ready = true;
-  });
+  const draw = (el) => {
+    const fig = pending.get(el);
+    if (!fig) return Promise.resolve();
+    pending.delete(el);
+    return drawFigure(el, fig);
+  };
+  state.drawAll = () => Promise.all([...pending.keys()].map(draw));
+  if (!('IntersectionObserver' in window)) {
+    state.drawAll().then(() => { state.ready = true; });
+    return;
+  }
+  let first = true;
+  const observer = new IntersectionObserver((entries) => {
+    const drawn = [];
+    for (const e of entries)
+      if (e.isIntersecting) {
+        observer.unobserve(e.target);
+        drawn.push(draw(e.target));
+      }
+    if (first) {
+      first = false;
+      Promise.all(drawn).then(() => { state.ready = true; });
+    }
+  }, { rootMargin: '600px 0px' });
+  for (const el of pending.keys()) observer.observe(el);
+  if (pending.size === 0) state.ready = true;
 }
 
 if (document.readyState === 'loading') document.addEventListener('DOMContentLoaded', drawAll);
