@@ -1114,6 +1114,17 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
   part_tables(st, parts, timing);
 
   const double floor_s = timing.floor_s;
+  // where the CPU went beyond the rollouts' steps: the plans (no rollout steps), and the main
+  // thread (the probes, the schedule, the tables); the rollout parts' own CPU per simulated step
+  double rollout_cpu = 0, plan_cpu = 0, parts_cpu = 0;
+  long long rollout_part_steps = 0;
+  for (const json& p : parts) {
+    const double c = p.value("cpu_s", 0.0);
+    const long long n = p.value("rollout_steps", 0LL);
+    parts_cpu += c;
+    if (n > 0) rollout_cpu += c, rollout_part_steps += n;
+    if (p.value("kind", "") == "plan") plan_cpu += c;
+  }
   json study = {
       {"kind", to_string(RunKind::Study)},
       {"urtrace_version", URTRACE_VERSION},
@@ -1150,6 +1161,12 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
         {"cpu_s", timing.cpu_s},
         {"cpu_utilisation", timing.core_seconds > 0 ? timing.cpu_s / timing.core_seconds : 0.0},
         {"cpu_ratio", timing.bare_cpu_s > 0 ? timing.cpu_s / timing.bare_cpu_s : 0.0},
+        {"rollout_parts_cpu_ratio",
+         rollout_part_steps > 0 && timing.bare_step_s > 0
+             ? rollout_cpu / (double(rollout_part_steps) * timing.bare_step_s)
+             : 0.0},
+        {"plan_cpu_s", plan_cpu},
+        {"outside_parts_cpu_s", std::max(0.0, timing.cpu_s - parts_cpu)},
         {"cores", timing.cores},
         {"runs", timing.runs},
         {"this_run_wall_s", timing.this_run_wall_s},
@@ -1165,8 +1182,11 @@ json write_study(const fs::path& root, const PaperRequest& request, const PaperB
          "cores), below 1 where "
          "the "
          "parts waited or other processes held the cores; cpu_ratio = cpu_s / (rollout_steps x "
-         "bare_step_s), the study's CPU per simulated step against a bare mj_step; parts_run and "
-         "parts_skipped are this run's"}}},
+         "bare_step_s), the study's CPU per simulated step against a bare mj_step; "
+         "rollout_parts_cpu_ratio the same over the parts that step a rollout (their threads' "
+         "CPU), without plan_cpu_s (the plans' CPU: no rollout steps) and outside_parts_cpu_s "
+         "(the main thread: probes, schedule, tables); parts_run and parts_skipped are this "
+         "run's"}}},
       {"parts", parts},
       {"tables", st.tables},
       {"figures", st.figures},

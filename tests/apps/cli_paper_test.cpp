@@ -43,6 +43,7 @@ TEST(CliPaper, QuickStudyEndToEndAndResume) {
     EXPECT_TRUE(found) << id;
   }
   EXPECT_GT(testing::check_tables_against_parts(dir), 200);
+  EXPECT_GT(testing::check_figures_against_parts(dir), 200);
   // each tuning part is an ordinary tune run directory
   const fs::path tuned = dir / "parts" / "tune-linear-ise-de-pdc-s1";
   for (const char* f : {"summary.json", "history.csv", "gains.toml", "log.csv"})

@@ -8,8 +8,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -187,6 +189,142 @@ inline int check_tables_against_parts(const std::filesystem::path& dir) {
     } else {
       EXPECT_TRUE(c["p_holm"].is_null()) << c["id"];
     }
+  }
+  return checked;
+}
+
+/// The rows of a study CSV as maps from column to cell.
+inline std::vector<std::map<std::string, std::string>> csv_records(
+    const std::filesystem::path& path) {
+  const auto rows = read_csv_cells(path);
+  std::vector<std::map<std::string, std::string>> out;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    if (rows[r].size() == 1 && rows[r][0].empty()) continue;
+    std::map<std::string, std::string> m;
+    for (std::size_t c = 0; c < rows[0].size() && c < rows[r].size(); ++c)
+      m[rows[0][c]] = rows[r][c];
+    out.push_back(m);
+  }
+  return out;
+}
+
+/// The figures' data against what they are drawn from, recomputed here: the paper's printed
+/// values (transcribed from its §3 for this test, apart from the study's own copy), Fig. 8's
+/// medians from the parts' summaries, Figs. 9-10's tracking errors from the step logs, Figs. 6-7's
+/// arc length against the contours' lengths, and the claims' spread figures against the table of
+/// Figs. 14-15's cases. Returns the number of values checked.
+inline int check_figures_against_parts(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  const nlohmann::json study = nlohmann::json::parse(file_text(dir / "study.json"));
+  const int seeds = study["settings"]["seeds"];
+  int checked = 0;
+  // the paper's Table 6 (e_c, T_m1..T_m6), read off its page; the circle's ISE e_c is printed
+  // 2.32x10^6 and read as 10^-6
+  const std::map<std::string, std::vector<double>> table6{
+      {"linear ISE", {3.72e-6, 0.94, 0.73, 0.63, 0.7, 0.9, 0.56}},
+      {"linear IAE", {8.18e-6, 0.56, 0.78, 0.78, 0.7, 0.5, 0.7}},
+      {"linear MSDAE", {4.87e-6, 9.46, 0.73, 0.6, 0.67, 0.8, 0.5}},
+      {"circular ISE", {2.32e-6, 5.56, 1.43, 0.79, 1.3, 5.4, 0.7}},
+      {"circular IAE", {3.23e-6, 5.53, 1.74, 1.33, 1.6, 4.5, 0.9}},
+      {"circular MSDAE", {1.29e-6, 5.43, 1.30, 0.84, 1.0, 0.37, 1.6}}};
+  for (const auto& r : csv_records(dir / "tables" / "table6.csv")) {
+    if (r.at("source") != "paper") continue;
+    const auto& v = table6.at(r.at("contour") + " " + r.at("fitness"));
+    EXPECT_DOUBLE_EQ(std::stod(r.at("ec_paper_m")), v[0]) << r.at("contour") << r.at("fitness");
+    for (int j = 1; j <= 6; ++j)
+      EXPECT_DOUBLE_EQ(std::stod(r.at("tau_mean_abs_Nm_j" + std::to_string(j))), v[j]);
+    checked += 7;
+  }
+  // two of Tables 4-5's printed diagonals
+  for (const auto& [table, fitness, gain, diag] :
+       std::vector<std::tuple<std::string, std::string, std::string, std::string>>{
+           {"table4", "IAE", "kp", "9766, 5676, 89"}, {"table5", "MSDAE", "ki", "1202, 127, 90"}}) {
+    int found = 0;
+    for (const auto& r : csv_records(dir / "tables" / (table + ".csv")))
+      if (r.at("source") == "paper" && r.at("fitness") == fitness && r.at("gain") == gain) {
+        EXPECT_EQ(r.at("paper_diag"), diag) << table;
+        ++found;
+      }
+    EXPECT_EQ(found, 1) << table << " " << fitness << " " << gain;
+    ++checked;
+  }
+  // Fig. 8: urtrace's bars the median over the seeds of each part's mean |tau|, the paper's
+  // Table 6's
+  for (const auto& r : csv_records(dir / "figures" / "fig8.csv")) {
+    const std::string c = r.at("case"), contour = r.at("contour");
+    const int j = std::stoi(r.at("joint"));
+    const double v = std::stod(r.at("tau_mean_abs_Nm"));
+    const std::string f = c.substr(0, c.find(' '));
+    if (c.find("paper") != std::string::npos) {
+      EXPECT_DOUBLE_EQ(v, table6.at(contour + " " + f)[std::size_t(j)]) << c;
+    } else {
+      std::string lower = f;
+      for (char& ch : lower) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+      std::vector<double> tau;
+      for (int seed = 1; seed <= seeds; ++seed)
+        tau.push_back(nlohmann::json::parse(file_text(
+            dir / "parts" / ("tune-" + contour + "-" + lower + "-de-pdc-s" + std::to_string(seed)) /
+            "summary.json"))["metrics"]["tau_mean_abs_Nm"][j - 1]);
+      EXPECT_DOUBLE_EQ(v, median(tau)) << contour << " " << c << " joint " << j;
+    }
+    ++checked;
+  }
+  // Figs. 6-7 magnified: the arc length at the end is the contour's length (the line's 0.276 m,
+  // the circle's 2 pi 0.4 m), every case
+  for (const auto& [id, length] : std::vector<std::pair<std::string, double>>{
+           {"fig6_error", 0.276}, {"fig7_error", 2 * 3.14159265358979 * 0.4}}) {
+    std::map<std::string, double> last;
+    for (const auto& r : csv_records(dir / "figures" / (id + ".csv")))
+      last[r.at("case")] = std::stod(r.at("s_m"));
+    EXPECT_EQ(last.size(), 3u) << id;
+    for (const auto& [c, s_end] : last) EXPECT_NEAR(s_end, length, 1e-3 * length) << id << " " << c;
+    checked += int(last.size());
+  }
+  // Figs. 9-10: the reference minus the joint at every sampled row of the step logs
+  for (int joint : {2, 3}) {
+    const auto fig = csv_records(dir / "figures" / (joint == 2 ? "fig9.csv" : "fig10.csv"));
+    std::size_t at = 0;
+    for (const char* shape : {"", "-true"})
+      for (int config : {1, 2})
+        for (const char* c : {"pdc", "tdc"}) {
+          const auto log = csv_records(dir / "parts" / ("step-c" + std::to_string(config) + shape) /
+                                       ("step_" + std::string(c) + ".csv"));
+          for (std::size_t i = 0; i < log.size(); i += 5, ++at) {
+            if (at >= fig.size()) {
+              ADD_FAILURE() << "fig of joint " << joint << " has fewer rows than its logs";
+              return checked;
+            }
+            const double e = std::stod(log[i].at("qd" + std::to_string(joint) + "_rad")) -
+                             std::stod(log[i].at("q" + std::to_string(joint) + "_rad"));
+            EXPECT_NEAR(std::stod(fig[at].at("error_rad")), e, 1e-15 + 1e-12 * std::abs(e));
+            ++checked;
+          }
+        }
+    EXPECT_EQ(at, fig.size()) << "fig of joint " << joint;
+  }
+  // the spread of c9 and c10: each placement's values as the cases table has them
+  const auto cases = csv_records(dir / "tables" / "fig14_15_cases.csv");
+  const auto column_of = [&](const std::string& prefix, const std::string& column) {
+    std::vector<double> v;
+    for (const auto& r : cases)
+      if (r.at("case").rfind(prefix, 0) == 0) v.push_back(std::stod(r.at(column)));
+    return v;
+  };
+  for (const auto& [id, test, arm, prefix, column] :
+       std::vector<std::tuple<std::string, std::string, std::string, std::string, std::string>>{
+           {"spread_c9", "PDC-APF closer than the APF alone", "PDC-APF", "PDC-APF",
+            "arc_deviation_mean_m"},
+           {"spread_c9", "PDC-APF closer than the APF alone", "APF alone", "APF alone",
+            "arc_deviation_mean_m"},
+           {"spread_c10", "APF nearer than PDC-PID", "PDC-PID", "PDC-PID", "min_clearance_m"},
+           {"spread_c10", "PDC-APF nearer than the APF", "PDC-APF", "PDC-APF",
+            "min_clearance_m"}}) {
+    std::vector<double> shown;
+    for (const auto& r : csv_records(dir / "figures" / (id + ".csv")))
+      if (r.at("test") == test && r.at("arm") == arm) shown.push_back(std::stod(r.at("value")));
+    EXPECT_EQ(shown, column_of(prefix, column)) << id << " " << arm;
+    EXPECT_FALSE(shown.empty()) << id << " " << arm;
+    checked += int(shown.size());
   }
   return checked;
 }

@@ -39,6 +39,7 @@ TEST(PaperStudy, TablesEqualTheirPartsAndResumeSkipsFinishedParts) {
   EXPECT_EQ(first.parts_run, first.parts_total);
   EXPECT_EQ(first.parts_skipped, 0);
   EXPECT_GT(testing::check_tables_against_parts(dir), 100);
+  EXPECT_GT(testing::check_figures_against_parts(dir), 100);
   EXPECT_EQ(first.study["claims"].size(), 10u);
   EXPECT_GT(first.study["timing"]["floor_s"].get<double>(), 0);
   EXPECT_GT(first.study["timing"]["rollout_steps"].get<long long>(), 0);

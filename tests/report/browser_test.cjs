@@ -279,7 +279,14 @@ async function testReport(context, target, shots) {
   for (const c of cells) {
     const value = Number(c.value);
     const shown = Number((value * Number(c.scale)).toPrecision(Number(c.digits)));
-    check(Number(c.text) === shown, name, 'cell "' + c.text + '" shows ' + shown);
+    // the text is the value rounded to its digits (a tie, such as 0.03125 to 3 digits, may
+    // round either way: C's printf rounds to even, JavaScript's toPrecision up)
+    const scaled = value * Number(c.scale);
+    const half = scaled === 0 ? 0 : 0.5 * Math.pow(10, Math.floor(Math.log10(Math.abs(scaled))) -
+                                                   Number(c.digits) + 1);
+    check(Number(c.text) === shown ||
+          Math.abs(Number(c.text) - scaled) <= half * (1 + 1e-9), name,
+          'cell "' + c.text + '" shows ' + shown);
     check(c.source !== '', name, 'cell "' + c.text + '" names its source');
     if (!c.source) continue;
     const truth = resolve(dir, c.source);
