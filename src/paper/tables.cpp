@@ -391,6 +391,15 @@ void gain_tables(Study& st, Evidence& ev) {
            {{"part_column", "part"}, {"sources", t6_sources}, {"labels", t6_labels}});
 }
 
+// a band figure's spec: the median of `x` per `group` with its min-max band, on a log scale;
+// with `facet_labels`, each group on its own axis titled by its label
+json band_spec(const std::string& x, const std::string& group, const json& facet_labels = {}) {
+  json spec = {{"type", "band"},       {"x", x},         {"y", {"median"}},
+               {"band", {"lo", "hi"}}, {"group", group}, {"log_y", true}};
+  if (!facet_labels.is_null()) spec["facet"] = group, spec["facet_labels"] = facet_labels;
+  return spec;
+}
+
 // Figs. 3-4: fitness against evaluations, median and band over the seeds
 void convergence_figures(Study& st) {
   const int S = st.seeds;
@@ -410,15 +419,9 @@ void convergence_figures(Study& st) {
         "best fitness so far against evaluations: median over " + std::to_string(S) +
             " seeds with the min-max band, each fitness on its own axis in its own unit",
         st.command(tune_name(contour, "iae", "de", "pdc", 1)), band,
-        {{"type", "band"},
-         {"x", "evaluations"},
-         {"y", {"median"}},
-         {"band", {"lo", "hi"}},
-         {"group", "fitness"},
-         {"facet", "fitness"},
-         {"facet_labels",
-          {{"ISE", "best ISE [m² s]"}, {"IAE", "best IAE [m s]"}, {"MSDAE", "best MSDAE [m]"}}},
-         {"log_y", true}});
+        band_spec(
+            "evaluations", "fitness",
+            {{"ISE", "best ISE [m² s]"}, {"IAE", "best IAE [m s]"}, {"MSDAE", "best MSDAE [m]"}}));
   }
 }
 
@@ -658,16 +661,9 @@ void apf_results(Study& st) {
               "median over the seeds with the min-max band; the best and the population's mean "
               "each on its own axis (the mean is orders of magnitude above the best)",
               st.command("apf-tune-s1"), fig11,
-              {{"type", "band"},
-               {"x", "generation"},
-               {"y", {"median"}},
-               {"band", {"lo", "hi"}},
-               {"group", "series"},
-               {"facet", "series"},
-               {"facet_labels",
-                {{"best", "best APF fitness (dimensionless)"},
-                 {"mean", "mean APF fitness (dimensionless)"}}},
-               {"log_y", true}});
+              band_spec("generation", "series",
+                        {{"best", "best APF fitness (dimensionless)"},
+                         {"mean", "mean APF fitness (dimensionless)"}}));
     Table fig12;
     fig12.header = {"case", "s", "x_m", "y_m", "z_m"};
     for (const auto& [name, part] : std::vector<std::pair<std::string, std::string>>{
@@ -888,16 +884,11 @@ void compare_tuners(Study& st, Comparisons& cmp, Evidence& ev) {
            "another part ran on the other",
            st.command(tune_name("linear", "iae", "pagmo-pso", "pdc", 1)), t,
            {{"part_column", "part"}, {"sources", sources_for(run_sources())}});
+  json spec = band_spec("evaluations", "algorithm");
+  spec["y_label"] = "best IAE [m s]";
   st.figure("fig_tuners", "Convergence of the compared tuners",
             "best IAE so far against evaluations, median and min-max band over the seeds",
-            st.command(tune_name("linear", "iae", "lshade", "pdc", 1)), band,
-            {{"type", "band"},
-             {"x", "evaluations"},
-             {"y", {"median"}},
-             {"band", {"lo", "hi"}},
-             {"group", "algorithm"},
-             {"y_label", "best IAE [m s]"},
-             {"log_y", true}});
+            st.command(tune_name("linear", "iae", "lshade", "pdc", 1)), band, spec);
 }
 
 // the paper's law without gravity feed-forward
