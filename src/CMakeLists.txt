@@ -54,6 +54,7 @@ urtrace_component(core
   robot/kinematics.cpp
   robot/mjcf.cpp
   path/contour.cpp
+  path/gcode.cpp
   path/timing.cpp
   control/controllers.cpp
   sim/reference.cpp

@@ -34,12 +34,115 @@ const char* to_string(ContourType type) {
       return "circle";
     case ContourType::Polyline:
       return "polyline";
+    case ContourType::Path:
+      return "path";
   }
   return "unknown";
 }
 
+// ---- path pieces ------------------------------------------------------------------------------
+
+namespace {
+
+// the arc's in-plane axes: u from the centre towards its start, v = normal × u
+void arc_axes(const PathSegment& a, Vec3& u, Vec3& v) {
+  u = (a.from - a.center).normalized();
+  v = a.normal.cross(u);
+}
+
+}  // namespace
+
+double PathSegment::length_m() const {
+  return arc ? radius_m * std::abs(sweep_rad) : (to - from).norm();
+}
+
+Vec3 PathSegment::point(double f) const {
+  f = std::clamp(f, 0.0, 1.0);
+  if (!arc) return from + f * (to - from);
+  if (f >= 1) return to;
+  Vec3 u, v;
+  arc_axes(*this, u, v);
+  const double a = f * sweep_rad;
+  return center + radius_m * (std::cos(a) * u + std::sin(a) * v);
+}
+
+Vec3 PathSegment::tangent(double f) const {
+  if (!arc) return (to - from).normalized();
+  Vec3 u, v;
+  arc_axes(*this, u, v);
+  const double a = std::clamp(f, 0.0, 1.0) * sweep_rad;
+  return (sweep_rad >= 0 ? 1.0 : -1.0) * (-std::sin(a) * u + std::cos(a) * v);
+}
+
+double PathSegment::distance(const Vec3& p) const {
+  if (!arc) return segment_distance(p, from, to);
+  // the closest point of the circle is at p's angle about the centre: on the arc if that angle
+  // lies within the sweep, else the nearer end
+  Vec3 u, v;
+  arc_axes(*this, u, v);
+  const Vec3 q = p - center;
+  const double h = q.dot(normal);
+  const Vec3 w = q - h * normal;
+  const double rho = w.norm();
+  if (rho < 1e-15) return std::hypot(radius_m, h);
+  double a = std::atan2(w.dot(v), w.dot(u));  // (-π, π], counter-clockwise about the normal
+  const double sweep = std::abs(sweep_rad);
+  if (sweep_rad < 0) a = -a;             // measured the way the arc turns
+  if (a < 0) a += 2 * std::numbers::pi;  // [0, 2π)
+  if (a <= sweep + 1e-15) return std::hypot(rho - radius_m, h);
+  return std::min((p - from).norm(), (p - to).norm());
+}
+
+PathSegment line_segment(const Vec3& from, const Vec3& to) {
+  PathSegment s;
+  s.from = from, s.to = to;
+  return s;
+}
+
+PathSegment arc_segment(const Vec3& from, const Vec3& center, const Vec3& normal,
+                        double sweep_rad) {
+  PathSegment s;
+  s.arc = true;
+  s.from = from, s.center = center, s.normal = normal.normalized(), s.sweep_rad = sweep_rad;
+  const Vec3 r = from - center;
+  s.radius_m = (r - r.dot(s.normal) * s.normal).norm();
+  Vec3 u, v;
+  arc_axes(s, u, v);
+  s.to = center + s.radius_m * (std::cos(sweep_rad) * u + std::sin(sweep_rad) * v);
+  return s;
+}
+
+Contour make_path(const std::vector<PathSegment>& segments) {
+  if (segments.empty()) throw_bad_input("contour: a path needs at least one piece");
+  Contour c;
+  c.type_ = ContourType::Path;
+  c.segments_ = segments;
+  c.cumulative_.push_back(0);
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const PathSegment& g = segments[i];
+    const double len = g.length_m();
+    if (!(len > 1e-9) || !std::isfinite(len))
+      throw_bad_input("contour: piece " + std::to_string(i + 1) +
+                      " of the path has no length (a segment needs a positive length)");
+    if (g.arc && !(g.radius_m > 1e-9))
+      throw_bad_input("contour: arc " + std::to_string(i + 1) + " of the path has no radius");
+    if (i > 0 && (g.from - segments[i - 1].to).norm() > 1e-6)
+      throw_bad_input("contour: piece " + std::to_string(i + 1) + " of the path starts " +
+                      std::to_string((g.from - segments[i - 1].to).norm() * 1e3) +
+                      " mm away from where piece " + std::to_string(i) + " ends");
+    c.cumulative_.push_back(c.cumulative_.back() + len);
+  }
+  c.length_m_ = c.cumulative_.back();
+  c.points_ = {segments.front().from, segments.back().to};
+  return c;
+}
+
 Vec3 Contour::point_at(double s) const {
   s = std::clamp(s, 0.0, length_m_);
+  if (type_ == ContourType::Path) {
+    const std::size_t i = segment_at(cumulative_, s);
+    return segments_[i].point((s - cumulative_[i]) / (cumulative_[i + 1] - cumulative_[i]));
+  }
   if (type_ == ContourType::Circle) {
     const double a = start_angle_ + direction_ * s / radius_m_;
     return center_ + radius_m_ * (std::cos(a) * u_ + std::sin(a) * v_);
@@ -51,6 +154,10 @@ Vec3 Contour::point_at(double s) const {
 
 Vec3 Contour::tangent_at(double s) const {
   s = std::clamp(s, 0.0, length_m_);
+  if (type_ == ContourType::Path) {
+    const std::size_t i = segment_at(cumulative_, s);
+    return segments_[i].tangent((s - cumulative_[i]) / (cumulative_[i + 1] - cumulative_[i]));
+  }
   if (type_ == ContourType::Circle) {
     const double a = start_angle_ + direction_ * s / radius_m_;
     return direction_ * (-std::sin(a) * u_ + std::cos(a) * v_);
@@ -67,6 +174,10 @@ double Contour::distance(const Vec3& p) const {
     return std::hypot(rho - radius_m_, h);
   }
   double best = INFINITY;
+  if (type_ == ContourType::Path) {
+    for (const PathSegment& g : segments_) best = std::min(best, g.distance(p));
+    return best;
+  }
   for (std::size_t i = 0; i + 1 < points_.size(); ++i)
     best = std::min(best, segment_distance(p, points_[i], points_[i + 1]));
   return best;

@@ -9,6 +9,8 @@
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/io/json.hpp"
+#include "urtrace/path/gcode.hpp"
+#include "urtrace/robot/kinematics.hpp"
 #include "urtrace/tune/algorithm.hpp"
 
 namespace urtrace {
@@ -26,13 +28,72 @@ ControllerKind controller_from(const TomlReader& r, const toml::node* n, const s
   }
 }
 
-void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c) {
+// a gcode or waypoints contour's text: the inline `program`, or `file` relative to the scenario
+// file's directory (a built-in scenario has none); `where` names it in the file's messages
+std::string contour_text(const TomlReader& r, const toml::table& t, const std::string& ctx,
+                         const std::string& source, ContourSpec& c, std::string& where) {
+  const auto program = r.string(t, "program", ctx);
+  const auto file = r.string(t, "file", ctx);
+  if (program && file) r.fail(t.get("program"), ctx + " has both program and file: give one");
+  if (program) {
+    if (c.format != "gcode") r.fail(t.get("program"), ctx + ".program is for type \"gcode\"");
+    where = source + " [contour].program";
+    return *program;
+  }
+  if (!file) r.fail(&t, ctx + " needs file (a path relative to the scenario file)");
+  c.file = *file;
+  if (source.rfind("built-in", 0) == 0)
+    r.fail(t.get("file"), ctx + ".file: a built-in scenario holds its program inline");
+  const std::filesystem::path path = std::filesystem::path(*file).is_absolute()
+                                         ? std::filesystem::path(*file)
+                                         : std::filesystem::path(source).parent_path() / *file;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    r.fail(t.get("file"),
+           ctx + ".file '" + path.string() + "' is not a readable file (" + file_kind(path) + ")");
+  where = path.string();
+  return read_file(path, 64u << 20);
+}
+
+void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
+                  const std::string& source) {
   const std::string ctx = "[contour]";
-  r.only_keys(t, ctx,
-              {"type", "from_m", "to_m", "points_m", "center_m", "radius_m", "normal",
-               "start_angle_rad", "direction", "duration_s"});
+  r.only_keys(
+      t, ctx,
+      {"type", "from_m", "to_m", "points_m", "center_m", "radius_m", "normal", "start_angle_rad",
+       "direction", "duration_s", "file", "program", "origin_m", "rpy_rad"});
   const std::string type = r.string(t, "type", ctx).value_or("");
-  if (type == "line") {
+  if (type != "gcode" && type != "waypoints")
+    for (const char* key : {"file", "program", "origin_m", "rpy_rad"})
+      if (t.contains(key))
+        r.fail(t.get(key), ctx + "." + key + " is for type \"gcode\" or \"waypoints\"");
+  if (type == "gcode" || type == "waypoints") {
+    c.format = type;
+    std::string where;
+    const std::string text = contour_text(r, t, ctx, source, c, where);
+    c.file_fnv1a64 = text_fnv1a64(text);
+    c.origin_m = r.vec3(t, "origin_m", ctx).value_or(Vec3::Zero());
+    c.rpy_rad = r.vec3(t, "rpy_rad", ctx).value_or(Vec3::Zero());
+    const Mat3 R = rotation_from_rpy(c.rpy_rad);
+    const auto place = [&](const Vec3& p) { return Vec3(c.origin_m + R * p); };
+    if (type == "gcode") {
+      const GcodeProgram g = parse_gcode(text, where);
+      c.type = ContourType::Path;
+      for (const GcodeMove& m : g.moves) {
+        PathSegment p = m.segment;
+        p.from = place(p.from), p.to = place(p.to), p.center = place(p.center);
+        p.normal = R * p.normal;
+        c.segments_m.push_back(p);
+      }
+      c.notes = g.notes;
+      c.rapids = g.rapids;
+    } else {
+      const Waypoints w = parse_waypoints(text, where);
+      c.type = ContourType::Polyline;
+      for (const Vec3& p : w.points_m) c.points_m.push_back(place(p));
+      c.notes = w.notes;
+    }
+  } else if (type == "line") {
     c.type = ContourType::Line;
     c.points_m = {r.required_vec3(t, "from_m", ctx), r.required_vec3(t, "to_m", ctx)};
   } else if (type == "circle") {
@@ -59,7 +120,10 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c) {
     }
   } else {
     r.fail(t.get("type") ? t.get("type") : &t,
-           ctx + ".type must be \"line\", \"circle\" or \"polyline\", got \"" + type + "\"");
+           ctx +
+               ".type must be \"line\", \"circle\", \"polyline\", \"gcode\" or "
+               "\"waypoints\", got \"" +
+               type + "\"");
   }
   c.duration_s = r.positive(t, "duration_s", ctx);
   try {
@@ -389,6 +453,8 @@ Contour ContourSpec::build() const {
       return make_circle(center_m, radius_m, normal, start_angle_rad, ccw);
     case ContourType::Polyline:
       return make_polyline(points_m);
+    case ContourType::Path:
+      return make_path(segments_m);
   }
   throw Error(ErrorKind::Internal, "unknown contour type");
 }
@@ -428,7 +494,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   }
 
   if (const toml::table* c = r.table(doc, "contour", "the scenario", false)) {
-    read_contour(r, *c, s.contour);
+    read_contour(r, *c, s.contour, source);
     s.has_contour = true;
   }
 
@@ -488,6 +554,25 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 
 void to_json(nlohmann::json& j, const ContourSpec& c) {
   j = {{"type", to_string(c.type)}, {"duration_s", c.duration_s}};
+  if (!c.format.empty()) {
+    j["format"] = c.format;
+    j["file"] = c.file;
+    j["file_fnv1a64"] = c.file_fnv1a64;
+    j["origin_m"] = json_array(c.origin_m);
+    j["rpy_rad"] = json_array(c.rpy_rad);
+    j["notes"] = c.notes;
+    if (c.type == ContourType::Path) {
+      int arcs = 0;
+      for (const PathSegment& p : c.segments_m) arcs += p.arc;
+      j["pieces"] = {{"lines", int(c.segments_m.size()) - arcs - c.rapids},
+                     {"arcs", arcs},
+                     {"rapids", c.rapids}};
+    } else {
+      j["waypoints"] = c.points_m.size();
+    }
+    j["length_m"] = c.build().length_m();
+    return;
+  }
   if (c.type == ContourType::Circle) {
     j["center_m"] = json_array(c.center_m);
     j["radius_m"] = c.radius_m;

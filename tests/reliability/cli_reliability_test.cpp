@@ -307,6 +307,31 @@ TEST(Issue13, UserStringsAreEscapedInMessagesAndResultLines) {
   EXPECT_EQ(ok.out.find('\x1b'), std::string::npos);
 }
 
+TEST(Issue22, AGcodeFileNamedWithControlCharactersIsNamedEscaped) {
+  // the program's file name carries a newline, a quote and an escape; its error names it, its
+  // line and column, on one line with every control character escaped
+  const std::string name = "part\n\"x\x1b.nc";
+  testing::write_temp(name, "G0 X0 Y0\nG41 G1 X2 F100\n");
+  const std::string scene = scenario_file(
+      "gcode_evil.toml",
+      "[contour]\ntype = \"gcode\"\nfile = \"part\\n\\\"x\\u001b.nc\"\nduration_s = 2\n");
+  const auto r = run_cli("track " + scene + " --out " + fresh_dir("gcode_evil").string());
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("part\\n\"x\\x1b.nc:2:1: G41 (cutter radius compensation)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find('\x1b'), std::string::npos);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  // a control character inside the program is shown escaped too
+  testing::write_temp("ctl.nc", "G1 X1 F100 \x1b\n");
+  const std::string ctl = scenario_file(
+      "gcode_ctl.toml", "[contour]\ntype = \"gcode\"\nfile = \"ctl.nc\"\nduration_s = 2\n");
+  const auto c = run_cli("track " + ctl + " --out " + fresh_dir("gcode_ctl").string());
+  EXPECT_EQ(c.exit_code, 2) << c.out;
+  EXPECT_NE(c.out.find("ctl.nc:1:12: unexpected character '\\x1b'"), std::string::npos) << c.out;
+  EXPECT_EQ(c.out.find('\x1b'), std::string::npos);
+}
+
 TEST(Issue13, DenormalsAreFiniteNumbers) {
   const auto r = run_cli("fk --q 1e-320,0,0,0,0,0");
   EXPECT_EQ(r.exit_code, 0) << r.out;

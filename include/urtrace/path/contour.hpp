@@ -1,6 +1,7 @@
 #pragma once
-// Contours the tool follows (line, circle, polyline), parameterised by arc length, with the exact
-// closest-point distance used as the contour error (reference/methods.md §3.3).
+// Contours the tool follows (line, circle, polyline, and a path of lines and circular arcs, which a
+// G-code program gives), parameterised by arc length, with the exact closest-point distance used
+// as the contour error (reference/methods.md §3.3).
 
 #include <vector>
 
@@ -8,8 +9,29 @@
 
 namespace urtrace {
 
-enum class ContourType { Line, Circle, Polyline };
+enum class ContourType { Line, Circle, Polyline, Path };
 const char* to_string(ContourType type);
+
+/// One piece of a path: a straight segment from `from` to `to`, or a circular arc about `center`
+/// of radius `radius_m` in the plane of unit `normal`, starting at `from` and turning by
+/// `sweep_rad` about the normal (positive: counter-clockwise seen from the normal's tip; ±2π a
+/// full circle), ending at `to`.
+struct PathSegment {
+  bool arc = false;
+  Vec3 from = Vec3::Zero(), to = Vec3::Zero();
+  Vec3 center = Vec3::Zero(), normal = Vec3::UnitZ();
+  double radius_m = 0, sweep_rad = 0;
+  double length_m() const;
+  Vec3 point(double u) const;            ///< at fraction u ∈ [0, 1] of its length
+  Vec3 tangent(double u) const;          ///< unit direction of travel there
+  double distance(const Vec3& p) const;  ///< exact distance from p to the piece
+};
+
+/// A straight piece.
+PathSegment line_segment(const Vec3& from, const Vec3& to);
+/// An arc from `from` about `center` in the plane of `normal`, turning by `sweep_rad` (its end is
+/// computed); `from` must lie off the centre in that plane.
+PathSegment arc_segment(const Vec3& from, const Vec3& center, const Vec3& normal, double sweep_rad);
 
 /// An immutable contour in the robot's base frame [m]; build it with make_line(), make_circle()
 /// or make_polyline(), which validate their input.
@@ -32,11 +54,14 @@ class Contour {
   friend Contour make_line(const Vec3&, const Vec3&);
   friend Contour make_circle(const Vec3&, double, const Vec3&, double, bool);
   friend Contour make_polyline(const std::vector<Vec3>&);
+  friend Contour make_path(const std::vector<PathSegment>&);
+  const std::vector<PathSegment>& segments() const { return segments_; }  ///< a path's pieces
 
  private:
   ContourType type_ = ContourType::Line;
   std::vector<Vec3> points_;        // line and polyline vertices
-  std::vector<double> cumulative_;  // arc length at each vertex
+  std::vector<double> cumulative_;  // arc length at each vertex (a path's: at each piece's start)
+  std::vector<PathSegment> segments_;
   Vec3 center_ = Vec3::Zero(), normal_ = Vec3::UnitZ(), u_ = Vec3::UnitX(), v_ = Vec3::UnitY();
   double radius_m_ = 0, start_angle_ = 0, direction_ = 1, length_m_ = 0;
 };
@@ -54,5 +79,9 @@ Contour make_circle(const Vec3& center, double radius_m, const Vec3& normal, dou
 /// Polyline through `points` (at least two, consecutive ones distinct); corners are passed at
 /// speed, since one timing law spans the whole length.
 Contour make_polyline(const std::vector<Vec3>& points);
+
+/// A path through `segments` (at least one, each of positive length, each starting within 1 µm
+/// of where the previous one ends); throws Error(BadInput) naming the piece otherwise.
+Contour make_path(const std::vector<PathSegment>& segments);
 
 }  // namespace urtrace

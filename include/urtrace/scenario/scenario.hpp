@@ -23,6 +23,15 @@ namespace urtrace {
 
 struct ContourSpec {
   ContourType type = ContourType::Line;
+  /// "gcode" or "waypoints" for a contour read from a program or file (type Path or Polyline),
+  /// "" for one the scenario spells out
+  std::string format;
+  std::string file;          ///< the file as the scenario names it ("" for an inline program)
+  std::string file_fnv1a64;  ///< text_fnv1a64 of the program's or file's text
+  Vec3 origin_m = Vec3::Zero(), rpy_rad = Vec3::Zero();  ///< the file's frame in the base frame
+  std::vector<PathSegment> segments_m;                   ///< a path's pieces, in the base frame
+  std::vector<std::string> notes;                        ///< words ignored, waypoints dropped
+  int rapids = 0;              ///< a program's rapids (G0) that are part of the path
   std::vector<Vec3> points_m;  ///< line: from, to; polyline: every vertex
   Vec3 center_m = Vec3::Zero();
   double radius_m = 0;
@@ -34,7 +43,9 @@ struct ContourSpec {
 };
 
 /// {type, duration_s} and the type's own fields: a circle's center_m, radius_m, normal,
-/// start_angle_rad, direction (ccw/cw); a line's or polyline's points_m.
+/// start_angle_rad, direction (ccw/cw); a line's or polyline's points_m; for a contour read from
+/// G-code or waypoints, its format, file, file_fnv1a64, origin_m, rpy_rad, its pieces' counts,
+/// length_m and notes (not every point: the file holds them).
 void to_json(nlohmann::json& j, const ContourSpec& contour);
 
 /// A box for every gain of every joint.
