@@ -53,6 +53,7 @@ urtrace_component(core
   robot/robot_model.cpp
   robot/kinematics.cpp
   robot/mjcf.cpp
+  path/blend.cpp
   path/contour.cpp
   path/gcode.cpp
   path/timing.cpp

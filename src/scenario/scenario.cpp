@@ -61,7 +61,7 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
   r.only_keys(
       t, ctx,
       {"type", "from_m", "to_m", "points_m", "center_m", "radius_m", "normal", "start_angle_rad",
-       "direction", "duration_s", "file", "program", "origin_m", "rpy_rad"});
+       "direction", "duration_s", "file", "program", "origin_m", "rpy_rad", "blend_tolerance_m"});
   const std::string type = r.string(t, "type", ctx).value_or("");
   if (type != "gcode" && type != "waypoints")
     for (const char* key : {"file", "program", "origin_m", "rpy_rad"})
@@ -126,7 +126,30 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
                type + "\"");
   }
   c.duration_s = r.positive(t, "duration_s", ctx);
+  if (t.contains("blend_tolerance_m")) {
+    if (c.type != ContourType::Polyline && c.type != ContourType::Path)
+      r.fail(t.get("blend_tolerance_m"),
+             ctx + ".blend_tolerance_m is for corners: a polyline, gcode or waypoints contour");
+    c.blend_tolerance_m = r.positive(t, "blend_tolerance_m", ctx);
+  }
+  // repeated points of a polyline are dropped (noted), not refused
+  if (c.type == ContourType::Polyline) {
+    for (std::size_t i = 1, written = 2; i < c.points_m.size(); ++written) {
+      if ((c.points_m[i] - c.points_m[i - 1]).norm() < 1e-9) {
+        c.notes.push_back(ctx + ": point " + std::to_string(written) +
+                          " repeats the point before it: dropped");
+        c.points_m.erase(c.points_m.begin() + long(i));
+      } else {
+        ++i;
+      }
+    }
+  }
   try {
+    if (c.blend_tolerance_m > 0) {
+      c.blends.clear();
+      (void)blend_corners(c.type == ContourType::Path ? c.segments_m : polyline_pieces(c.points_m),
+                          c.blend_tolerance_m, &c.blends);
+    }
     (void)c.build();
   } catch (const Error& e) {
     r.fail(&t, e.what());
@@ -446,6 +469,10 @@ const GainBounds& TuneDefaults::bounds_for(ControllerKind kind) const {
 }
 
 Contour ContourSpec::build() const {
+  if (blend_tolerance_m > 0 && (type == ContourType::Polyline || type == ContourType::Path))
+    return make_path(
+        blend_corners(type == ContourType::Path ? segments_m : polyline_pieces(points_m),
+                      blend_tolerance_m, nullptr));
   switch (type) {
     case ContourType::Line:
       return make_line(points_m.at(0), points_m.at(1));
@@ -554,6 +581,11 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 
 void to_json(nlohmann::json& j, const ContourSpec& c) {
   j = {{"type", to_string(c.type)}, {"duration_s", c.duration_s}};
+  if (c.blend_tolerance_m > 0) {
+    j["blend_tolerance_m"] = c.blend_tolerance_m;
+    j["blends"] = c.blends;
+  }
+  if (!c.notes.empty()) j["notes"] = c.notes;
   if (!c.format.empty()) {
     j["format"] = c.format;
     j["file"] = c.file;

@@ -11,6 +11,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "urtrace/control/controllers.hpp"
+#include "urtrace/path/blend.hpp"
 #include "urtrace/path/contour.hpp"
 #include "urtrace/plan/potential_field.hpp"
 #include "urtrace/plan/scene.hpp"
@@ -31,7 +32,10 @@ struct ContourSpec {
   Vec3 origin_m = Vec3::Zero(), rpy_rad = Vec3::Zero();  ///< the file's frame in the base frame
   std::vector<PathSegment> segments_m;                   ///< a path's pieces, in the base frame
   std::vector<std::string> notes;                        ///< words ignored, waypoints dropped
-  int rapids = 0;              ///< a program's rapids (G0) that are part of the path
+  int rapids = 0;  ///< a program's rapids (G0) that are part of the path
+  /// corners rounded within this distance [m] (0: sharp); `blends` reports every corner
+  double blend_tolerance_m = 0;
+  std::vector<CornerBlend> blends;
   std::vector<Vec3> points_m;  ///< line: from, to; polyline: every vertex
   Vec3 center_m = Vec3::Zero();
   double radius_m = 0;
@@ -39,7 +43,7 @@ struct ContourSpec {
   double start_angle_rad = 0;
   bool ccw = true;
   double duration_s = 0;
-  Contour build() const;  ///< the validated contour
+  Contour build() const;  ///< the validated contour, its corners blended if asked
 };
 
 /// {type, duration_s} and the type's own fields: a circle's center_m, radius_m, normal,

@@ -1,0 +1,42 @@
+#pragma once
+// Corners rounded within a tolerance: at every corner where two straight pieces meet at an angle,
+// a circular arc tangent to both that leaves the corner by at most the tolerance.
+
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "urtrace/path/contour.hpp"
+
+namespace urtrace {
+
+/// One corner of a path and what blending it reached.
+struct CornerBlend {
+  int corner = 0;  ///< 1-based: the corner after piece `corner`
+  Vec3 point_m = Vec3::Zero();
+  double turn_rad = 0;      ///< the angle between the pieces' directions (π: a reversal)
+  double tolerance_m = 0;   ///< asked
+  double deviation_m = 0;   ///< reached: the corner's distance from the blend (0 if none)
+  double radius_m = 0;      ///< the blend's radius (0 if none)
+  double length_m = 0;      ///< the blend's length
+  bool shrunk = false;      ///< a piece was too short for the tolerance's blend
+  const char* status = "";  ///< "blended", "reversal" (a cusp: the tool stops), "not a line pair"
+};
+
+/// {corner, point_m, turn_deg, tolerance_m, deviation_m, radius_m, length_m, shrunk, status}.
+void to_json(nlohmann::json& j, const CornerBlend& blend);
+
+/// `pieces` with every corner between two straight pieces replaced by the circular arc tangent
+/// to both whose distance from the corner is `tolerance_m` (> 0): the tangent points lie
+/// d = r·tan(θ/2) from the corner, r = tolerance / (1/cos(θ/2) − 1) for the turn θ. Where a
+/// piece is too short, d is cut to half of it (so neighbouring blends never overlap) and the
+/// deviation reached is smaller. Corners of turn below 1e-9 rad (colinear pieces, tangent arcs)
+/// are left as they are; a reversal (turn π) stays a cusp; a corner at an arc is not blended
+/// (reported). Every corner is reported in `report`.
+std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, double tolerance_m,
+                                       std::vector<CornerBlend>* report);
+
+/// The straight pieces of a polyline (consecutive points distinct).
+std::vector<PathSegment> polyline_pieces(const std::vector<Vec3>& points);
+
+}  // namespace urtrace

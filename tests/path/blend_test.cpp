@@ -1,0 +1,138 @@
+// Corner blending against what it must reach, computed here and not by the blender: each
+// corner's distance from the blended path (Contour::distance, an exact closest-point distance),
+// the blended path's distance from the polyline it rounds (sampled), the lengths from the fillet's
+// closed forms, tangents continuous at every joint, and the mirrored turn.
+
+#include "urtrace/path/blend.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "urtrace/error.hpp"
+#include "urtrace/scenario/scenario.hpp"
+#include "urtrace/scenario/track.hpp"
+
+namespace urtrace {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// the largest distance of the blended path (sampled every 0.1 mm) from the original polyline
+double max_distance_from(const Contour& blended, const Contour& original) {
+  double worst = 0;
+  for (double s = 0; s <= blended.length_m(); s += 1e-4)
+    worst = std::max(worst, original.distance(blended.point_at(s)));
+  return worst;
+}
+
+// the largest jump of the unit tangent across the joints of a path's pieces
+double tangent_jump(const std::vector<PathSegment>& pieces) {
+  double worst = 0;
+  for (std::size_t i = 0; i + 1 < pieces.size(); ++i)
+    worst = std::max(worst, (pieces[i].tangent(1) - pieces[i + 1].tangent(0)).norm());
+  return worst;
+}
+
+TEST(Blend, ARightAngleCornerLeavesTheCornerByTheTolerance) {
+  const std::vector<Vec3> points{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}};
+  std::vector<CornerBlend> report;
+  const auto pieces = blend_corners(polyline_pieces(points), 0.01, &report);
+  ASSERT_EQ(report.size(), 1u);
+  const double r = 0.01 / (std::sqrt(2.0) - 1);  // tol / (1/cos 45° - 1)
+  EXPECT_NEAR(report[0].radius_m, r, 1e-15);
+  EXPECT_NEAR(report[0].deviation_m, 0.01, 1e-15);
+  EXPECT_NEAR(report[0].turn_rad, kPi / 2, 1e-15);
+  EXPECT_STREQ(report[0].status, "blended");
+  EXPECT_FALSE(report[0].shrunk);
+  const Contour c = make_path(pieces);
+  EXPECT_NEAR(c.distance(Vec3(1, 0, 0)), 0.01, 1e-14);  // the corner, off the path by tol
+  EXPECT_NEAR(c.length_m(), 2 - 2 * r + r * kPi / 2, 1e-14);
+  EXPECT_LT(tangent_jump(pieces), 1e-12);
+  EXPECT_LE(max_distance_from(c, make_polyline(points)), 0.01 + 1e-12);
+  // the arc's middle: on the bisector, r/cos45 - r from the corner
+  const Vec3 mid = c.point_at(c.length_m() / 2);
+  EXPECT_NEAR((mid - Vec3(1, 0, 0)).norm(), 0.01, 1e-14);
+}
+
+TEST(Blend, TheMirroredTurnGivesTheSameBlend) {
+  std::vector<CornerBlend> left, right;
+  blend_corners(polyline_pieces({{0, 0, 0}, {1, 0, 0}, {1.3, 0.4, 0}}), 0.005, &left);
+  blend_corners(polyline_pieces({{0, 0, 0}, {1, 0, 0}, {1.3, -0.4, 0}}), 0.005, &right);
+  ASSERT_EQ(left.size(), 1u);
+  ASSERT_EQ(right.size(), 1u);
+  EXPECT_NEAR(left[0].radius_m, right[0].radius_m, 1e-15);
+  EXPECT_NEAR(left[0].length_m, right[0].length_m, 1e-15);
+  // a turn of atan(4/3): r = tol / (1/cos(θ/2) - 1)
+  const double turn = std::atan2(0.4, 0.3);
+  EXPECT_NEAR(left[0].turn_rad, turn, 1e-14);
+  EXPECT_NEAR(left[0].radius_m, 0.005 / (1 / std::cos(turn / 2) - 1), 1e-14);
+}
+
+TEST(Blend, AShortPieceShrinksTheBlendToItsMiddle) {
+  const std::vector<Vec3> points{{0, 0, 0}, {0.01, 0, 0}, {0.01, 1, 0}};
+  std::vector<CornerBlend> report;
+  const auto pieces = blend_corners(polyline_pieces(points), 0.01, &report);
+  ASSERT_EQ(report.size(), 1u);
+  EXPECT_TRUE(report[0].shrunk);
+  EXPECT_NEAR(report[0].radius_m, 0.005, 1e-15);  // d = half of 10 mm, r = d / tan 45°
+  EXPECT_NEAR(report[0].deviation_m, 0.005 * (std::sqrt(2.0) - 1), 1e-15);
+  EXPECT_NEAR(make_path(pieces).distance(Vec3(0.01, 0, 0)), report[0].deviation_m, 1e-14);
+}
+
+TEST(Blend, ColinearPointsAndAReversalAreHandledNotRefused) {
+  std::vector<CornerBlend> report;
+  const auto straight =
+      blend_corners(polyline_pieces({{0, 0, 0}, {0.5, 0, 0}, {1, 0, 0}}), 0.01, &report);
+  EXPECT_TRUE(report.empty());
+  EXPECT_NEAR(make_path(straight).length_m(), 1, 1e-15);
+  const auto back =
+      blend_corners(polyline_pieces({{0, 0, 0}, {1, 0, 0}, {0.5, 0, 0}}), 0.01, &report);
+  ASSERT_EQ(report.size(), 1u);
+  EXPECT_STREQ(report[0].status, "reversal");
+  EXPECT_EQ(report[0].deviation_m, 0);
+  EXPECT_NEAR(make_path(back).length_m(), 1.5, 1e-15);
+  EXPECT_THROW(blend_corners(polyline_pieces({{0, 0, 0}, {1, 0, 0}}), 0, nullptr), Error);
+}
+
+TEST(Blend, EveryCornerOfAPolylineInSpaceWithinTheTolerance) {
+  // a zig-zag in 3D with corners of every sharpness, short and long pieces
+  const std::vector<Vec3> points{{0.4, -0.1, 0.3},   {0.45, -0.1, 0.3},  {0.45, -0.05, 0.32},
+                                 {0.5, -0.049, 0.3}, {0.502, 0.0, 0.3},  {0.4, 0.01, 0.35},
+                                 {0.41, 0.1, 0.3},   {0.41, 0.103, 0.3}, {0.5, 0.1, 0.25}};
+  const double tol = 0.002;
+  std::vector<CornerBlend> report;
+  const auto pieces = blend_corners(polyline_pieces(points), tol, &report);
+  ASSERT_EQ(report.size(), points.size() - 2);
+  const Contour c = make_path(pieces);
+  for (const CornerBlend& b : report) {
+    EXPECT_STREQ(b.status, "blended");
+    EXPECT_LE(b.deviation_m, tol + 1e-15) << "corner " << b.corner;
+    EXPECT_NEAR(c.distance(b.point_m), b.deviation_m, 1e-12) << "corner " << b.corner;
+    if (!b.shrunk) {
+      EXPECT_NEAR(b.deviation_m, tol, 1e-15) << "corner " << b.corner;
+    }
+  }
+  EXPECT_LT(tangent_jump(pieces), 1e-9);
+  EXPECT_LE(max_distance_from(c, make_polyline(points)), tol + 1e-12);
+}
+
+TEST(Blend, TheRectangleBlendedIsTrackedCloserAtItsCorners) {
+  Scenario sharp = load_scenario("ur5-rectangle");
+  Scenario round = sharp;
+  round.contour.blend_tolerance_m = 0.002;
+  const Contour blended = round.contour.build();
+  EXPECT_EQ(blended.type(), ContourType::Path);
+  EXPECT_LT(blended.length_m(), sharp.contour.build().length_m());
+  TrackRequest r;
+  r.controller = ControllerKind::Tdc;
+  const TrackResult a = track(sharp, r), b = track(round, r);
+  ASSERT_EQ(a.run.result.status, RolloutStatus::Completed);
+  ASSERT_EQ(b.run.result.status, RolloutStatus::Completed);
+  // against its own (blended) path, the rounded rectangle's worst error is smaller
+  EXPECT_LT(b.run.result.metrics.ec_max_m, a.run.result.metrics.ec_max_m);
+}
+
+}  // namespace
+}  // namespace urtrace
