@@ -118,6 +118,55 @@ TEST(Blend, EveryCornerOfAPolylineInSpaceWithinTheTolerance) {
   EXPECT_LE(max_distance_from(c, make_polyline(points)), tol + 1e-12);
 }
 
+// every corner of `pieces` blended within tol, checked from the outside: each corner's distance
+// from the blended path, the path's distance from the original one, tangents at every joint
+void expect_blended_within(const std::vector<PathSegment>& pieces, double tol, int corners) {
+  std::vector<CornerBlend> report;
+  const auto blended = blend_corners(pieces, tol, &report);
+  ASSERT_EQ(int(report.size()), corners);
+  const Contour c = make_path(blended), original = make_path(pieces);
+  for (const CornerBlend& b : report) {
+    EXPECT_STREQ(b.status, "blended") << "corner " << b.corner;
+    EXPECT_LE(b.deviation_m, tol * (1 + 1e-9)) << "corner " << b.corner;
+    EXPECT_NEAR(c.distance(b.point_m), b.deviation_m, 1e-9) << "corner " << b.corner;
+    if (!b.shrunk) {
+      EXPECT_NEAR(b.deviation_m, tol, 1e-9 * tol) << "corner " << b.corner;
+    }
+  }
+  EXPECT_LT(tangent_jump(blended), 1e-6);
+  EXPECT_LE(max_distance_from(c, original), tol * (1 + 1e-6));
+  EXPECT_LT(c.length_m(), original.length_m());
+}
+
+TEST(Blend, CornersAtArcsEitherWayRound) {
+  // the built-in part: four corners where a line meets an arc, turning both ways
+  const Scenario part = load_scenario("ur5-gcode-part");
+  expect_blended_within(part.contour.segments_m, 0.001, 4);
+  expect_blended_within(part.contour.segments_m, 0.004, 4);
+  // two arcs meeting at an angle, and the mirrored pair (y flipped): the same blend
+  const PathSegment a = arc_segment(Vec3(0, 0, 0), Vec3(0, 0.1, 0), Vec3::UnitZ(), kPi / 3);
+  const PathSegment b = arc_segment(a.to, a.to + Vec3(0.05, 0, 0), Vec3::UnitZ(), -kPi / 2);
+  expect_blended_within({a, b}, 0.002, 1);
+  const auto flip = [](PathSegment p) {
+    const auto f = [](const Vec3& v) { return Vec3(v.x(), -v.y(), v.z()); };
+    p.from = f(p.from), p.to = f(p.to), p.center = f(p.center), p.sweep_rad = -p.sweep_rad;
+    return p;
+  };
+  expect_blended_within({flip(a), flip(b)}, 0.002, 1);
+  std::vector<CornerBlend> ra, rb;
+  blend_corners({a, b}, 0.002, &ra);
+  blend_corners({flip(a), flip(b)}, 0.002, &rb);
+  EXPECT_NEAR(ra.at(0).radius_m, rb.at(0).radius_m, 1e-12);
+  // an arc leaving a line: equal to the line pair's closed form as the arc's radius grows
+  const PathSegment line = line_segment(Vec3(-1, 0, 0), Vec3(0, 0, 0));
+  const PathSegment wide = arc_segment(Vec3(0, 0, 0), Vec3(-1e4, 1e4, 0), Vec3::UnitZ(), 1e-4);
+  std::vector<CornerBlend> r;
+  blend_corners({line, wide}, 0.001, &r);
+  const double turn = r.at(0).turn_rad;
+  EXPECT_NEAR(turn, kPi / 4, 1e-4);
+  EXPECT_NEAR(r[0].radius_m, 0.001 / (1 / std::cos(turn / 2) - 1), 1e-6);
+}
+
 TEST(Blend, TheRectangleBlendedIsTrackedCloserAtItsCorners) {
   Scenario sharp = load_scenario("ur5-rectangle");
   Scenario round = sharp;

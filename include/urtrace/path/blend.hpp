@@ -1,6 +1,6 @@
 #pragma once
-// Corners rounded within a tolerance: at every corner where two straight pieces meet at an angle,
-// a circular arc tangent to both that leaves the corner by at most the tolerance.
+// Corners rounded within a tolerance: at every corner where two pieces (lines or arcs) meet at an
+// angle, a circular arc tangent to both that leaves the corner by at most the tolerance.
 
 #include <vector>
 
@@ -14,13 +14,14 @@ namespace urtrace {
 struct CornerBlend {
   int corner = 0;  ///< 1-based: the corner after piece `corner`
   Vec3 point_m = Vec3::Zero();
-  double turn_rad = 0;      ///< the angle between the pieces' directions (π: a reversal)
-  double tolerance_m = 0;   ///< asked
-  double deviation_m = 0;   ///< reached: the corner's distance from the blend (0 if none)
-  double radius_m = 0;      ///< the blend's radius (0 if none)
-  double length_m = 0;      ///< the blend's length
-  bool shrunk = false;      ///< a piece was too short for the tolerance's blend
-  const char* status = "";  ///< "blended", "reversal" (a cusp: the tool stops), "not a line pair"
+  double turn_rad = 0;     ///< the angle between the pieces' directions (π: a reversal)
+  double tolerance_m = 0;  ///< asked
+  double deviation_m = 0;  ///< reached: the corner's distance from the blend (0 if none)
+  double radius_m = 0;     ///< the blend's radius (0 if none)
+  double length_m = 0;     ///< the blend's length
+  bool shrunk = false;     ///< a piece was too short for the tolerance's blend
+  /// "blended", "reversal" (a cusp: the tool stops), "not in one plane", "no fillet fits"
+  const char* status = "";
 };
 
 /// {corner, point_m, turn_deg, tolerance_m, deviation_m, radius_m, length_m, shrunk, status}.
@@ -31,8 +32,10 @@ void to_json(nlohmann::json& j, const CornerBlend& blend);
 /// d = r·tan(θ/2) from the corner, r = tolerance / (1/cos(θ/2) − 1) for the turn θ. Where a
 /// piece is too short, d is cut to half of it (so neighbouring blends never overlap) and the
 /// deviation reached is smaller. Corners of turn below 1e-9 rad (colinear pieces, tangent arcs)
-/// are left as they are; a reversal (turn π) stays a cusp; a corner at an arc is not blended
-/// (reported). Every corner is reported in `report`.
+/// are left as they are; a reversal (turn π) stays a cusp. A corner at an arc gets the circle
+/// tangent to both pieces (an offset line or circle of each, intersected) whose distance from
+/// the corner is the tolerance, its radius found by bisection, under the same cut; a corner
+/// whose pieces are not in one plane is left sharp. Every corner is reported in `report`.
 std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, double tolerance_m,
                                        std::vector<CornerBlend>* report);
 
