@@ -2,7 +2,7 @@ find_package(benchmark REQUIRED)
 # OMPL 1.5.2: lower-case package name, no imported target (reference/platform.md pitfalls)
 find_package(ompl REQUIRED)
 add_executable(urtrace_bench bench_kinematics.cpp ik_previous.cpp bench_rollout.cpp bench_tune.cpp bench_plan.cpp
-                             bench_ompl.cpp)
+                             bench_ompl.cpp bench_contour.cpp)
 target_link_libraries(urtrace_bench PRIVATE urtrace benchmark::benchmark_main Pagmo::pagmo
                                             urtrace_warnings)
 target_include_directories(urtrace_bench SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
