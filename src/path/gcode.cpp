@@ -273,9 +273,11 @@ GcodeProgram parse_gcode(std::string_view text, const std::string& source) {
         case 'J':
         case 'K':
           offset[w.letter - 'I'] = w.value;
+          if (!first_axis_col) first_axis_col = w.column;
           break;
         case 'R':
           radius = w.value;
+          if (!first_axis_col) first_axis_col = w.column;
           break;
         case 'A':
         case 'B':

@@ -187,7 +187,8 @@ TEST(Gcode, RefusesWhatMovesOtherwiseWithItsPlace) {
       {"G1 X1 F-5", "part.nc:1:7: feed rate F-5 must be positive"},
       {"G93 G1 X1 F100", "G93 (inverse-time or per-revolution feed)"},
       {"G0 X1 Y1\nM30", "part.nc: no move that makes a path"},
-      {"G1 X1 F100 $", "part.nc:1:12: unexpected character '$'"}};
+      {"G1 X1 F100 $", "part.nc:1:12: unexpected character '$'"},
+      {"G0 X10 Y0\nG1 F100\nG3\nI-10 K5", "part.nc:4:1: K has no meaning"}};
   for (const auto& [text, expected] : cases)
     EXPECT_NE(refusal(text).find(expected), std::string::npos)
         << text << "\n  got: " << refusal(text);

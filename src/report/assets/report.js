@@ -320,6 +320,7 @@ function drawAll() {
     return drawFigure(el, fig);
   };
   state.drawAll = () => Promise.all([...pending.keys()].map(draw));
+  window.addEventListener('beforeprint', () => state.drawAll());  // a printout holds every figure
   if (!('IntersectionObserver' in window)) {
     state.drawAll().then(() => { state.ready = true; });
     return;
