@@ -24,10 +24,12 @@ function(urtrace_test name)
 endfunction()
 
 urtrace_test(test_robot robot/kinematics_test.cpp robot/mjcf_test.cpp robot/robot_model_test.cpp)
-urtrace_test(test_path path/blend_test.cpp path/contour_test.cpp path/gcode_test.cpp)
+urtrace_test(test_path path/blend_test.cpp path/contour_test.cpp path/gcode_test.cpp
+             path/timing_test.cpp)
 urtrace_test(test_control control/controllers_test.cpp)
 urtrace_test(test_metrics metrics/step_response_test.cpp metrics/statistics_test.cpp)
-urtrace_test(test_sim sim/reference_test.cpp sim/rollout_test.cpp sim/mujoco_guard_test.cpp)
+urtrace_test(test_sim sim/reference_test.cpp sim/rollout_test.cpp sim/mujoco_guard_test.cpp
+             sim/fastest_test.cpp)
 urtrace_test(test_scenario scenario/scenario_test.cpp scenario/settings_test.cpp scenario/step_test.cpp
              scenario/tuning_test.cpp)
 urtrace_test(test_paper paper/paper_test.cpp)

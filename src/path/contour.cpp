@@ -166,6 +166,19 @@ Vec3 Contour::tangent_at(double s) const {
   return (points_[i + 1] - points_[i]).normalized();
 }
 
+Vec3 Contour::curvature_at(double s) const {
+  s = std::clamp(s, 0.0, length_m_);
+  if (type_ == ContourType::Circle) return (center_ - point_at(s)) / (radius_m_ * radius_m_);
+  if (type_ != ContourType::Path) return Vec3::Zero();
+  const PathSegment& g = segments_[segment_at(cumulative_, s)];
+  return g.arc ? Vec3((g.center - point_at(s)) / (g.radius_m * g.radius_m)) : Vec3::Zero();
+}
+
+std::vector<double> Contour::breaks_m() const {
+  if (type_ == ContourType::Path || type_ == ContourType::Polyline) return cumulative_;
+  return {0.0, length_m_};
+}
+
 double Contour::distance(const Vec3& p) const {
   if (type_ == ContourType::Circle) {
     const Vec3 r = p - center_;

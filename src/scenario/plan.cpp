@@ -110,6 +110,11 @@ PlanOutput plan_unnamed(const Scenario& s, const PlanRequest& req) {
   if (s.has_contour && mode == PlanMode::Contour) inputs.contour = s.contour.build();
   if (mode == PlanMode::Contour && !s.has_contour)
     throw_bad_input("plan --mode contour: scenario '" + s.name + "' has no [contour]");
+  if (mode == PlanMode::Contour && s.contour.timing != "quintic")
+    throw_bad_input(scenario_key_location(s, "contour", "timing") +
+                    ": plan --mode contour times the bent contour over the scenario's "
+                    "duration_s with the quintic law; timing = \"" +
+                    s.contour.timing + "\" is for track and tune");
   const PlanScene scene = make_scene(s.plan, mode, inputs);
 
   PlanOutput out;

@@ -61,7 +61,8 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
   r.only_keys(
       t, ctx,
       {"type", "from_m", "to_m", "points_m", "center_m", "radius_m", "normal", "start_angle_rad",
-       "direction", "duration_s", "file", "program", "origin_m", "rpy_rad", "blend_tolerance_m"});
+       "direction", "duration_s", "file", "program", "origin_m", "rpy_rad", "blend_tolerance_m",
+       "timing", "speed_m_s", "accel_max_rad_s2", "limit_derating"});
   const std::string type = r.string(t, "type", ctx).value_or("");
   if (type != "gcode" && type != "waypoints")
     for (const char* key : {"file", "program", "origin_m", "rpy_rad"})
@@ -125,7 +126,24 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
                "\"waypoints\", got \"" +
                type + "\"");
   }
-  c.duration_s = r.positive(t, "duration_s", ctx);
+  c.timing = r.string(t, "timing", ctx).value_or("quintic");
+  if (c.timing != "quintic" && c.timing != "fastest")
+    r.fail(t.get("timing"),
+           ctx + ".timing must be \"quintic\" or \"fastest\", got \"" + c.timing + "\"");
+  if (c.timing == "fastest") {
+    // the duration stretches the fastest timing; without one it runs as fast as it may
+    if (t.contains("duration_s")) c.duration_s = r.positive(t, "duration_s", ctx);
+    if (t.contains("speed_m_s")) c.speed_m_s = r.positive(t, "speed_m_s", ctx);
+    c.accel_max_rad_s2 = r.positive(t, "accel_max_rad_s2", ctx, 5.0);
+    c.limit_derating = r.positive(t, "limit_derating", ctx, 0.8);
+    if (c.limit_derating > 1)
+      r.fail(t.get("limit_derating"),
+             ctx + ".limit_derating must lie in (0, 1], got " + num(c.limit_derating));
+  } else {
+    for (const char* key : {"speed_m_s", "accel_max_rad_s2", "limit_derating"})
+      if (t.contains(key)) r.fail(t.get(key), ctx + "." + key + " is for timing = \"fastest\"");
+    c.duration_s = r.positive(t, "duration_s", ctx);
+  }
   if (t.contains("blend_tolerance_m")) {
     if (c.type != ContourType::Polyline && c.type != ContourType::Path)
       r.fail(t.get("blend_tolerance_m"),
@@ -536,7 +554,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 
   read_sim(r, doc, s);
   // the samples a run holds, named where the user set the duration
-  if (s.has_contour) {
+  if (s.has_contour && s.contour.duration_s > 0) {
     const double samples = (s.contour.duration_s + s.rollout.settle_s) / s.plant.timestep_s + 1;
     const toml::table* c = doc.get("contour")->as_table();
     if (s.contour.duration_s < s.plant.timestep_s)
@@ -580,7 +598,12 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 }
 
 void to_json(nlohmann::json& j, const ContourSpec& c) {
-  j = {{"type", to_string(c.type)}, {"duration_s", c.duration_s}};
+  j = {{"type", to_string(c.type)}, {"duration_s", c.duration_s}, {"timing", c.timing}};
+  if (c.timing == "fastest") {
+    j["speed_m_s"] = c.speed_m_s;
+    j["accel_max_rad_s2"] = c.accel_max_rad_s2;
+    j["limit_derating"] = c.limit_derating;
+  }
   if (c.blend_tolerance_m > 0) {
     j["blend_tolerance_m"] = c.blend_tolerance_m;
     j["blends"] = c.blends;

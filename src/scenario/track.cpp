@@ -44,6 +44,55 @@ nlohmann::json masters_json(const Reference& ref) {
   return list;
 }
 
+namespace {
+
+// the scenario's fastest timing of p.contour on p.robot, stretched to its duration (or to a whole
+// number of control periods); fills p.timing_limits
+TabulatedTiming fastest_timing(const Scenario& s, TrackingModel& p) {
+  const ContourSpec& c = s.contour;
+  TimingLimits& lim = p.timing_limits;
+  lim.speed_rad_s = c.limit_derating * p.robot->speed_max;
+  lim.accel_rad_s2 = Joints::Constant(c.limit_derating * c.accel_max_rad_s2);
+  lim.path_speed_m_s = c.speed_m_s > 0 ? c.speed_m_s : INFINITY;
+  const PathDerivatives path =
+      contour_path_derivatives(*p.robot, p.contour, s.tool_rotation, s.start_q);
+  const TabulatedTiming fastest = time_optimal_timing(path, lim);
+  const double dt = s.plant.timestep_s;
+  const double optimum = fastest.duration_s();
+  if (c.duration_s > 0 && c.duration_s < optimum * (1 - 1e-12))
+    throw_infeasible(
+        scenario_key_location(s, "contour", "duration_s") + ": " + format_number(c.duration_s, 4) +
+        " s is shorter than the fastest timing of this contour, " + format_number(optimum, 4) +
+        " s, under joint speeds of " + format_number(c.limit_derating, 3) +
+        " x the robot's limits and accelerations of " + format_number(lim.accel_rad_s2[0], 4) +
+        " rad/s^2" +
+        (c.speed_m_s > 0 ? " and a path speed of " + format_number(c.speed_m_s, 4) + " m/s" : "") +
+        ": lengthen the duration, drop it to run at the optimum, or raise the limits");
+  // a whole number of periods, so that the last sample is the contour's end at rest
+  const double target = c.duration_s > 0 ? c.duration_s : optimum;
+  return fastest.stretched(std::ceil(target / dt - 1e-9) * dt);
+}
+
+nlohmann::json fastest_json(const TabulatedTiming& t, const TimingLimits& lim) {
+  nlohmann::json binding = nlohmann::json::array();
+  for (const BindingLimit& b : t.binding())
+    binding.push_back({{"limit", b.limit},
+                       {"share", b.share},
+                       {"longest_from_m", b.from_m},
+                       {"longest_to_m", b.to_m},
+                       {"near_m", json_array(b.at_m)}});
+  return {{"optimal_duration_s", t.optimal_duration_s()},
+          {"stretch", t.duration_s() / t.optimal_duration_s()},
+          {"grid_points", t.s_m().size()},
+          {"joint_speed_limits_rad_s", json_array(lim.speed_rad_s)},
+          {"joint_accel_limits_rad_s2", json_array(lim.accel_rad_s2)},
+          {"path_speed_limit_m_s",
+           std::isfinite(lim.path_speed_m_s) ? nlohmann::json(lim.path_speed_m_s) : nullptr},
+          {"binding_at_optimum", binding}};
+}
+
+}  // namespace
+
 TrackingModel prepare_track(const Scenario& scenario, ControllerKind controller) {
   if (!scenario.has_contour)
     throw_bad_input("scenario '" + scenario.name + "' has no [contour] table to track");
@@ -59,6 +108,11 @@ TrackingModel prepare_track(const Scenario& scenario, ControllerKind controller)
   spec.start_q = scenario.start_q;
   spec.master = scenario.master_joint;
   spec.dt_s = scenario.plant.timestep_s;
+  if (scenario.contour.timing == "fastest") {
+    p.timing = std::make_shared<const TabulatedTiming>(fastest_timing(scenario, p));
+    spec.timing = p.timing.get();
+    spec.duration_s = p.timing->duration_s();
+  }
   p.reference = make_contour_reference(*p.robot, *p.model, spec);
   if (controller == ControllerKind::Pdc) require_position_domain(p.reference);
   return p;
@@ -110,9 +164,10 @@ nlohmann::json track_summary(const Scenario& s, const TrackingModel& p, const Ga
   for (const auto& dq : p.reference.dq) peak = std::max(peak, dq.cwiseAbs().maxCoeff());
   j["reference"] = {{"samples", p.reference.samples()},
                     {"duration_s", p.reference.duration_s()},
-                    {"timing_law", "quintic"},
+                    {"timing_law", s.contour.timing},
                     {"start_q_rad", json_array(p.reference.q.front())},
                     {"joint_speed_peak_rad_s", peak}};
+  if (p.timing) j["reference"]["fastest"] = fastest_json(*p.timing, p.timing_limits);
   nlohmann::json settings = s.plant;
   settings.update(nlohmann::json(s.controller_options));
   settings.update(nlohmann::json(s.rollout));

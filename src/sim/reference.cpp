@@ -39,6 +39,10 @@ Joints gravity_torque(const mjModel& plant, mjData& d, const Joints& q) {
 
 void ContourReferenceSpec::validate() const {
   if (!contour) throw_bad_setting("contour", "contour: no contour given");
+  if (timing && std::abs(timing->duration_s() - duration_s) > 1e-9 * duration_s)
+    throw_bad_setting("duration_s", "duration_s: " + num(duration_s) +
+                                        " s is not the timing law's duration (" +
+                                        num(timing->duration_s()) + " s)");
   if (!(dt_s > 0 && dt_s <= 0.1))
     throw_bad_setting("dt_s", "dt_s must lie in (0, 0.1] s, got " + num(dt_s));
   if (!(duration_s > 0 && std::isfinite(duration_s)))
@@ -57,11 +61,82 @@ void ContourReferenceSpec::validate() const {
                       "master must be a joint 0-5 or kAutoMaster, got " + std::to_string(master));
 }
 
+PathDerivatives contour_path_derivatives(const RobotModel& robot, const Contour& contour,
+                                         const Mat3& tool_rotation,
+                                         const std::optional<Joints>& start_q, double max_cell_m) {
+  if (!(max_cell_m > 0))
+    throw_bad_setting("max_cell_m", "max_cell_m must be positive, got " + num(max_cell_m));
+  PathDerivatives path;
+  const std::vector<double> breaks = contour.breaks_m();
+  for (std::size_t i = 0; i + 1 < breaks.size(); ++i) {
+    const double a = breaks[i], b = breaks[i + 1];
+    const double kappa = contour.curvature_at((a + b) / 2).norm();
+    const double cell = kappa > 0 ? std::min(max_cell_m, 0.05 / kappa) : max_cell_m;
+    const int m = std::max(1, static_cast<int>(std::ceil((b - a) / cell - 1e-9)));
+    for (int c = 0; c < m; ++c) path.s_m.push_back(a + (b - a) * c / m);
+  }
+  path.s_m.push_back(contour.length_m());
+
+  // q' and q'' at arc length s on the piece holding s_eval (s itself, or just inside the cell)
+  constexpr double kH = 1e-5;  // the step of J̇'s central difference along q' [m of path]
+  auto derivatives = [&](const Joints& q, double s_eval, Joints& dq, Joints& ddq) {
+    const auto lu = geometric_jacobian(robot, q).partialPivLu();
+    Eigen::Matrix<double, 6, 1> twist;
+    twist << contour.tangent_at(s_eval), Vec3::Zero();
+    dq = lu.solve(twist);
+    const Eigen::Matrix<double, 6, 6> dJ =
+        (geometric_jacobian(robot, q + kH * dq) - geometric_jacobian(robot, q - kH * dq)) /
+        (2 * kH);
+    Eigen::Matrix<double, 6, 1> rhs;
+    rhs << contour.curvature_at(s_eval), Vec3::Zero();
+    ddq = lu.solve(rhs - dJ * dq);
+  };
+
+  const std::size_t n = path.s_m.size();
+  std::vector<Joints> q(n);
+  Joints previous = start_q.value_or(default_seed(contour.point_at(0)));
+  for (std::size_t k = 0; k < n; ++k) {
+    Pose target;
+    target.p = contour.point_at(path.s_m[k]);
+    target.R = tool_rotation;
+    IkOptions options;
+    options.seed = previous;
+    options.equivalents_inside_limits = k == 0 && start_q.has_value();
+    const IkResult ik = inverse_kinematics(robot, target, options);
+    if (ik.status == IkStatus::Unreachable)
+      throw_infeasible("contour point " + format_point(target.p) + " at arc length " +
+                       num(path.s_m[k]) + " m is unreachable: " + ik.reason);
+    q[k] = ik.solutions[0].q;
+    if (k > 0) {
+      const Joints step = (q[k] - previous).cwiseAbs();
+      Eigen::Index worst;
+      if (step.maxCoeff(&worst) > kBranchJump)
+        throw_infeasible("the IK branch is lost at arc length " + num(path.s_m[k]) + " m near " +
+                         format_point(target.p) + ": joint " + std::to_string(worst + 1) +
+                         " would jump by " + num(step[worst]) + " rad between grid points");
+    }
+    previous = q[k];
+    path.point_m.push_back(target.p);
+  }
+  const double eps = 1e-9 * std::max(1.0, contour.length_m());
+  path.dq_begin.resize(n - 1), path.dq_end.resize(n - 1);
+  path.ddq_begin.resize(n - 1), path.ddq_end.resize(n - 1);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const double inside = std::min(eps, (path.s_m[k + 1] - path.s_m[k]) / 4);
+    derivatives(q[k], path.s_m[k] + inside, path.dq_begin[k], path.ddq_begin[k]);
+    derivatives(q[k + 1], path.s_m[k + 1] - inside, path.dq_end[k], path.ddq_end[k]);
+  }
+  return path;
+}
+
 Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
                                  const ContourReferenceSpec& spec) {
   spec.validate();
   const Contour& contour = *spec.contour;
-  const QuinticTiming timing{contour.length_m(), spec.duration_s};
+  const QuinticTiming quintic{contour.length_m(), spec.duration_s};
+  const TabulatedTiming* tabulated = spec.timing;
+  auto s_of = [&](double t) { return tabulated ? tabulated->s(t) : quintic.s(t); };
+  auto s_dot_of = [&](double t) { return tabulated ? tabulated->s_dot(t) : quintic.s_dot(t); };
   const int n = static_cast<int>(std::llround(spec.duration_s / spec.dt_s)) + 1;
   Reference ref;
   ref.dt_s = spec.dt_s;
@@ -75,7 +150,7 @@ Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
   Joints previous = spec.start_q.value_or(default_seed(contour.point_at(0)));
   for (int k = 0; k < n; ++k) {
     const double t = k * spec.dt_s;
-    const double s = timing.s(t);
+    const double s = s_of(t);
     Pose target;
     target.p = contour.point_at(s);
     target.R = spec.tool_rotation;
@@ -102,7 +177,7 @@ Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
     Eigen::Matrix<double, 6, 1> twist;
     twist << contour.tangent_at(s), Vec3::Zero();
     dq_ds[k] = geometric_jacobian(robot, q).partialPivLu().solve(twist);
-    ref.dq[k] = dq_ds[k] * timing.s_dot(t);
+    ref.dq[k] = dq_ds[k] * s_dot_of(t);
     previous = q;
   }
 

@@ -43,6 +43,12 @@ class Contour {
   Vec3 point_at(double s) const;
   /// Unit tangent d(point)/ds at arc length s (the incoming segment's at a polyline vertex).
   Vec3 tangent_at(double s) const;
+  /// d(tangent)/ds at arc length s [1/m]: zero on straight pieces, (centre − point)/r² on arcs
+  /// and circles (a path's vertex takes the piece that starts there).
+  Vec3 curvature_at(double s) const;
+  /// The arc lengths where its pieces meet, from 0 to length_m() (a line or circle: both ends);
+  /// the curvature is smooth between two of them.
+  std::vector<double> breaks_m() const;
   /// Exact distance from p to the contour [m]: to the segment(s) for lines and polylines,
   /// sqrt((ρ − R)² + h²) for the (closed) circle.
   double distance(const Vec3& p) const;

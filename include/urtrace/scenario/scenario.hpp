@@ -42,14 +42,22 @@ struct ContourSpec {
   Vec3 normal = Vec3::UnitZ();
   double start_angle_rad = 0;
   bool ccw = true;
+  /// The timing law: "quintic" over duration_s (the paper's), or "fastest": the time-optimal
+  /// timing under the robot's joint speed limits and accel_max_rad_s2, each times
+  /// limit_derating, and speed_m_s along the path; with duration_s > 0 it is stretched to it
+  /// (duration_s 0: as fast as the limits allow).
+  std::string timing = "quintic";
+  double speed_m_s = 0;           ///< fastest: the tool's speed bound along the path (0: none)
+  double accel_max_rad_s2 = 5.0;  ///< fastest: joint acceleration bound, before the derating
+  double limit_derating = 0.8;    ///< fastest: the share of every limit it plans to, (0, 1]
   double duration_s = 0;
   Contour build() const;  ///< the validated contour, its corners blended if asked
 };
 
-/// {type, duration_s} and the type's own fields: a circle's center_m, radius_m, normal,
-/// start_angle_rad, direction (ccw/cw); a line's or polyline's points_m; for a contour read from
-/// G-code or waypoints, its format, file, file_fnv1a64, origin_m, rpy_rad, its pieces' counts,
-/// length_m and notes (not every point: the file holds them).
+/// {type, duration_s, timing} (and a fastest timing's bounds) and the type's own fields: a circle's
+/// center_m, radius_m, normal, start_angle_rad, direction (ccw/cw); a line's or polyline's
+/// points_m; for a contour read from G-code or waypoints, its format, file, file_fnv1a64, origin_m,
+/// rpy_rad, its pieces' counts, length_m and notes (not every point: the file holds them).
 void to_json(nlohmann::json& j, const ContourSpec& contour);
 
 /// A box for every gain of every joint.

@@ -25,16 +25,30 @@ struct ContourReferenceSpec {
   /// choose_master_segments().
   int master = kAutoMaster;
   double dt_s = 0.001;
+  /// The timing law: none for the quintic law over duration_s; else this one (whose duration
+  /// then replaces duration_s; it must be a whole number of periods dt_s).
+  const TabulatedTiming* timing = nullptr;
   /// Error(BadInput) naming the field and the value unless the contour is set, the duration and
   /// period are positive and finite, and the samples (duration/dt + 1) at most kMaxSamples.
   void validate() const;
 };
 
-/// Samples the contour at dt with the quintic timing law and solves IK at every sample, staying on
-/// one branch; fills q, dq (J⁻¹ times the Cartesian velocity), x, the gravity torque from `plant`
-/// and the master segments (choose_master_segments()). Throws Error(Infeasible) naming the point
-/// and time where a sample is out of reach, the branch is lost, a joint leaves its limits or the
-/// joint speed limit is exceeded.
+/// The joint path along `contour` for time_optimal_timing(): a grid on every smooth piece
+/// (breaks_m()) with cells of at most `max_cell_m`, and at most 0.05 rad of turn on arcs; at each
+/// point the IK solution nearest the previous one (starting as make_contour_reference() does),
+/// q' = J⁻¹(t, 0) and q'' = J⁻¹((κ, 0) − J̇q'), t the unit tangent and κ the curvature vector,
+/// each cell's ends evaluated on the cell's own piece. Throws Error(Infeasible) as
+/// make_contour_reference() where a point is out of reach or the branch is lost.
+PathDerivatives contour_path_derivatives(const RobotModel& robot, const Contour& contour,
+                                         const Mat3& tool_rotation,
+                                         const std::optional<Joints>& start_q,
+                                         double max_cell_m = 5e-4);
+
+/// Samples the contour at dt with its timing law (quintic, or spec.timing) and solves IK at every
+/// sample, staying on one branch; fills q, dq (J⁻¹ times the Cartesian velocity), x, the gravity
+/// torque from `plant` and the master segments (choose_master_segments()). Throws Error(Infeasible)
+/// naming the point and time where a sample is out of reach, the branch is lost, a joint leaves its
+/// limits or the joint speed limit is exceeded.
 Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
                                  const ContourReferenceSpec& spec);
 

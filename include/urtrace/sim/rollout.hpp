@@ -3,6 +3,7 @@
 // saturated at the robot's limits, divergence and joint-limit detection, online metrics and an
 // optional preallocated log. One mjData per rollout; nothing allocates inside the loop.
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "urtrace/control/controllers.hpp"
 #include "urtrace/metrics/contour_metrics.hpp"
 #include "urtrace/path/contour.hpp"
+#include "urtrace/path/timing.hpp"
 #include "urtrace/robot/mjcf.hpp"
 
 namespace urtrace {
@@ -90,6 +92,10 @@ struct TrackingModel {
   Contour contour;
   Reference reference;
   ControllerKind controller = ControllerKind::Pdc;
+  /// The reference's timing law where it is not the quintic one (a fastest timing, stretched to
+  /// the scenario's duration if it names one), with the limits that bind.
+  std::shared_ptr<const TabulatedTiming> timing;
+  TimingLimits timing_limits;
 };
 
 /// rollout() over a tracking model: the plant, robot, reference and contour are `model`'s.

@@ -1,0 +1,154 @@
+// timing = "fastest" on real contours, judged on the reference's own samples: their joint speeds
+// and accelerations by finite differences of the IK solved at every control period (not the
+// timing's grid, nor its derivatives), against the derated limits the timing was given.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "mujoco_guard.hpp"
+#include "urtrace/error.hpp"
+#include "urtrace/io/format.hpp"
+#include "urtrace/scenario/scenario.hpp"
+#include "urtrace/scenario/track.hpp"
+
+namespace urtrace {
+namespace {
+
+struct Peaks {
+  double speed = 0, accel = 0;  ///< the largest |q̇_j|/limit_j and |q̈_j|/limit_j
+  Joints accel_rad_s2 = Joints::Zero();
+};
+
+// finite differences of the reference's samples against the timing's limits
+Peaks finite_difference_peaks(const TrackingModel& p) {
+  const auto& q = p.reference.q;
+  const double dt = p.reference.dt_s;
+  Peaks out;
+  for (std::size_t k = 1; k + 1 < q.size(); ++k) {
+    const Joints v = (q[k + 1] - q[k]) / dt;
+    const Joints a = (q[k + 1] - 2 * q[k] + q[k - 1]) / (dt * dt);
+    for (int j = 0; j < 6; ++j) {
+      out.speed = std::max(out.speed, std::abs(v[j]) / p.timing_limits.speed_rad_s[j]);
+      out.accel = std::max(out.accel, std::abs(a[j]) / p.timing_limits.accel_rad_s2[j]);
+      out.accel_rad_s2[j] = std::max(out.accel_rad_s2[j], std::abs(a[j]));
+    }
+  }
+  return out;
+}
+
+Scenario fastest(const char* name, double blend_m, double duration_s = 0) {
+  Scenario s = load_scenario(name);
+  s.contour.timing = "fastest";
+  s.contour.blend_tolerance_m = blend_m;
+  s.contour.duration_s = duration_s;
+  return s;
+}
+
+TEST(FastestContour, BlendedCornersKeepEveryLimitOnTheReferencesOwnSamples) {
+  const testing::MujocoWarningGuard guard;
+  Scenario reversed = fastest("ur5-rectangle", 0.002);
+  std::reverse(reversed.contour.points_m.begin(), reversed.contour.points_m.end());
+  for (const Scenario& s :
+       {fastest("ur5-rectangle", 0.002), reversed, fastest("ur5-gcode-part", 0.001)}) {
+    SCOPED_TRACE(s.name);
+    const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
+    ASSERT_TRUE(p.timing);
+    const Peaks peaks = finite_difference_peaks(p);
+    std::printf("%s: %.3f s, peak speed %.3f, acceleration %.3f of the derated limits\n",
+                s.name.c_str(), p.reference.duration_s(), peaks.speed, peaks.accel);
+    // within the limits, up to the finite differences' own error at 1 kHz
+    EXPECT_LE(peaks.speed, 1.005);
+    EXPECT_LE(peaks.accel, 1.02);
+    // and at one of them somewhere: no time is given away
+    EXPECT_GT(std::max(peaks.speed, peaks.accel), 0.95);
+    // rest at both ends
+    EXPECT_LT(p.reference.dq.front().norm(), 1e-9);
+    EXPECT_LT(p.reference.dq.back().norm(), 1e-9);
+    EXPECT_FALSE(p.timing->binding().empty());
+  }
+}
+
+TEST(FastestContour, StretchedToADurationItsAccelerationsFallWithTheSquare) {
+  const testing::MujocoWarningGuard guard;
+  const TrackingModel fast = prepare_track(fastest("ur5-rectangle", 0.002), ControllerKind::Tdc);
+  const TrackingModel slow =
+      prepare_track(fastest("ur5-rectangle", 0.002, 6.0), ControllerKind::Tdc);
+  EXPECT_DOUBLE_EQ(slow.reference.duration_s(), 6.0);
+  EXPECT_DOUBLE_EQ(slow.timing->optimal_duration_s(), fast.timing->optimal_duration_s());
+  const double c = 6.0 / fast.reference.duration_s();
+  const Peaks a = finite_difference_peaks(fast), b = finite_difference_peaks(slow);
+  for (int j = 0; j < 6; ++j)
+    EXPECT_NEAR(b.accel_rad_s2[j], a.accel_rad_s2[j] / (c * c), 0.03 * a.accel_rad_s2[j] / (c * c))
+        << "joint " << j + 1;
+}
+
+TEST(FastestContour, ADurationBelowTheOptimumIsRefusedNamingIt) {
+  const testing::MujocoWarningGuard guard;
+  const TrackingModel fast = prepare_track(fastest("ur5-rectangle", 0.002), ControllerKind::Tdc);
+  try {
+    (void)prepare_track(fastest("ur5-rectangle", 0.002, 1.0), ControllerKind::Tdc);
+    FAIL() << "a 1 s rectangle was timed";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Infeasible);
+    const std::string optimum = format_number(fast.timing->optimal_duration_s(), 4);
+    EXPECT_NE(std::string(e.what()).find("shorter than the fastest timing of this contour, " +
+                                         optimum + " s"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(FastestContour, SharpCornersArePassedAtRest) {
+  const testing::MujocoWarningGuard guard;
+  const Scenario s = fastest("ur5-rectangle", 0);
+  const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
+  // the tool's speed where it is nearest each inner corner
+  for (std::size_t c = 1; c + 1 < s.contour.points_m.size(); ++c) {
+    std::size_t nearest = 0;
+    for (std::size_t k = 0; k < p.reference.x.size(); ++k)
+      if ((p.reference.x[k] - s.contour.points_m[c]).norm() <
+          (p.reference.x[nearest] - s.contour.points_m[c]).norm())
+        nearest = k;
+    EXPECT_LT(p.reference.dq[nearest].cwiseAbs().maxCoeff(), 0.02) << "corner " << c;
+  }
+  EXPECT_LE(finite_difference_peaks(p).accel, 1.02);
+}
+
+TEST(FastestContour, TheScenarioNamesItsTimingAndRefusesBoundsWithoutIt) {
+  const std::string base = R"(name = "t"
+[contour]
+type = "line"
+from_m = [0.4, -0.1, 0.3]
+to_m = [0.4, 0.1, 0.3]
+)";
+  const Scenario s = parse_scenario(base + "timing = \"fastest\"\nspeed_m_s = 0.2\n", "t.toml");
+  EXPECT_EQ(s.contour.timing, "fastest");
+  EXPECT_EQ(s.contour.duration_s, 0.0);
+  EXPECT_DOUBLE_EQ(s.contour.speed_m_s, 0.2);
+  EXPECT_DOUBLE_EQ(s.contour.limit_derating, 0.8);
+  // a path speed bound binds on a straight line: 0.2 m at 0.2 m/s and no faster
+  const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
+  double top = 0;
+  for (std::size_t k = 1; k < p.reference.x.size(); ++k)
+    top = std::max(top, (p.reference.x[k] - p.reference.x[k - 1]).norm() / p.reference.dt_s);
+  EXPECT_NEAR(top, 0.2, 2e-3);
+  EXPECT_GT(p.reference.duration_s(), 1.0);
+  auto refused = [&](const std::string& text, const std::string& words) {
+    try {
+      (void)parse_scenario(base + text, "t.toml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  };
+  refused("timing = \"Fastest\"\n", "timing must be \"quintic\" or \"fastest\", got \"Fastest\"");
+  refused("duration_s = 3\nspeed_m_s = 0.2\n", "speed_m_s is for timing = \"fastest\"");
+  refused("timing = \"fastest\"\nlimit_derating = 1.5\n", "limit_derating must lie in (0, 1]");
+  refused("timing = \"quintic\"\n", "needs duration_s");
+}
+
+}  // namespace
+}  // namespace urtrace
