@@ -58,11 +58,27 @@ std::string contour_text(const TomlReader& r, const toml::table& t, const std::s
 void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
                   const std::string& source) {
   const std::string ctx = "[contour]";
-  r.only_keys(
-      t, ctx,
-      {"type", "from_m", "to_m", "points_m", "center_m", "radius_m", "normal", "start_angle_rad",
-       "direction", "duration_s", "file", "program", "origin_m", "rpy_rad", "blend_tolerance_m",
-       "timing", "speed_m_s", "accel_max_rad_s2", "limit_derating"});
+  r.only_keys(t, ctx,
+              {"type",
+               "from_m",
+               "to_m",
+               "points_m",
+               "center_m",
+               "radius_m",
+               "normal",
+               "start_angle_rad",
+               "direction",
+               "duration_s",
+               "file",
+               "program",
+               "origin_m",
+               "rpy_rad",
+               "blend_tolerance_m",
+               "timing",
+               "speed_m_s",
+               "accel_max_rad_s2",
+               "jerk_max_rad_s3",
+               "limit_derating"});
   const std::string type = r.string(t, "type", ctx).value_or("");
   if (type != "gcode" && type != "waypoints")
     for (const char* key : {"file", "program", "origin_m", "rpy_rad"})
@@ -135,12 +151,18 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
     if (t.contains("duration_s")) c.duration_s = r.positive(t, "duration_s", ctx);
     if (t.contains("speed_m_s")) c.speed_m_s = r.positive(t, "speed_m_s", ctx);
     c.accel_max_rad_s2 = r.positive(t, "accel_max_rad_s2", ctx, 5.0);
+    c.jerk_max_rad_s3 = r.number(t, "jerk_max_rad_s3", ctx).value_or(100.0);
+    if (!(c.jerk_max_rad_s3 >= 0))
+      r.fail(t.get("jerk_max_rad_s3"), ctx +
+                                           ".jerk_max_rad_s3 must be positive, or 0 for no "
+                                           "jerk bound, got " +
+                                           num(c.jerk_max_rad_s3));
     c.limit_derating = r.positive(t, "limit_derating", ctx, 0.8);
     if (c.limit_derating > 1)
       r.fail(t.get("limit_derating"),
              ctx + ".limit_derating must lie in (0, 1], got " + num(c.limit_derating));
   } else {
-    for (const char* key : {"speed_m_s", "accel_max_rad_s2", "limit_derating"})
+    for (const char* key : {"speed_m_s", "accel_max_rad_s2", "jerk_max_rad_s3", "limit_derating"})
       if (t.contains(key)) r.fail(t.get(key), ctx + "." + key + " is for timing = \"fastest\"");
     c.duration_s = r.positive(t, "duration_s", ctx);
   }
@@ -602,6 +624,7 @@ void to_json(nlohmann::json& j, const ContourSpec& c) {
   if (c.timing == "fastest") {
     j["speed_m_s"] = c.speed_m_s;
     j["accel_max_rad_s2"] = c.accel_max_rad_s2;
+    j["jerk_max_rad_s3"] = c.jerk_max_rad_s3;
     j["limit_derating"] = c.limit_derating;
   }
   if (c.blend_tolerance_m > 0) {

@@ -53,12 +53,15 @@ TabulatedTiming fastest_timing(const Scenario& s, TrackingModel& p) {
   TimingLimits& lim = p.timing_limits;
   lim.speed_rad_s = c.limit_derating * p.robot->speed_max;
   lim.accel_rad_s2 = Joints::Constant(c.limit_derating * c.accel_max_rad_s2);
+  lim.jerk_rad_s3 =
+      Joints::Constant(c.jerk_max_rad_s3 > 0 ? c.limit_derating * c.jerk_max_rad_s3 : INFINITY);
   lim.path_speed_m_s = c.speed_m_s > 0 ? c.speed_m_s : INFINITY;
+  lim.jerk_period_s = s.plant.timestep_s;
   const PathDerivatives path =
       contour_path_derivatives(*p.robot, p.contour, s.tool_rotation, s.start_q);
   const TabulatedTiming fastest = time_optimal_timing(path, lim);
   const double dt = s.plant.timestep_s;
-  const double optimum = fastest.duration_s();
+  const double optimum = fastest.duration_s();  // the jerk window included
   if (c.duration_s > 0 && c.duration_s < optimum * (1 - 1e-12))
     throw_infeasible(
         scenario_key_location(s, "contour", "duration_s") + ": " + format_number(c.duration_s, 4) +
@@ -66,6 +69,9 @@ TabulatedTiming fastest_timing(const Scenario& s, TrackingModel& p) {
         " s, under joint speeds of " + format_number(c.limit_derating, 3) +
         " x the robot's limits and accelerations of " + format_number(lim.accel_rad_s2[0], 4) +
         " rad/s^2" +
+        (c.jerk_max_rad_s3 > 0 ? ", jerks of " + format_number(lim.jerk_rad_s3[0], 4) +
+                                     " rad/s^3 at " + format_number(1 / dt, 4) + " Hz"
+                               : "") +
         (c.speed_m_s > 0 ? " and a path speed of " + format_number(c.speed_m_s, 4) + " m/s" : "") +
         ": lengthen the duration, drop it to run at the optimum, or raise the limits");
   // a whole number of periods, so that the last sample is the contour's end at rest
@@ -81,14 +87,32 @@ nlohmann::json fastest_json(const TabulatedTiming& t, const TimingLimits& lim) {
                        {"longest_from_m", b.from_m},
                        {"longest_to_m", b.to_m},
                        {"near_m", json_array(b.at_m)}});
-  return {{"optimal_duration_s", t.optimal_duration_s()},
-          {"stretch", t.duration_s() / t.optimal_duration_s()},
-          {"grid_points", t.s_m().size()},
-          {"joint_speed_limits_rad_s", json_array(lim.speed_rad_s)},
-          {"joint_accel_limits_rad_s2", json_array(lim.accel_rad_s2)},
-          {"path_speed_limit_m_s",
-           std::isfinite(lim.path_speed_m_s) ? nlohmann::json(lim.path_speed_m_s) : nullptr},
-          {"binding_at_optimum", binding}};
+  const double stretch = t.duration_s() / t.optimal_duration_s();
+  nlohmann::json jumps = nlohmann::json::array();
+  int held = 0;
+  double slowest = INFINITY;
+  for (const CurvatureJump& c : t.curvature_jumps()) {
+    held += c.binds;
+    slowest = std::min(slowest, c.speed_m_s);
+  }
+  return {
+      {"optimal_duration_s", t.optimal_duration_s()},
+      {"optimal_without_jerk_bound_s", t.unbounded_jerk_duration_s() / stretch},
+      {"jerk_window_s", t.window_s() / stretch},
+      {"slowing_rounds", t.rounds()},
+      {"curvature_jumps",
+       {{"count", t.curvature_jumps().size()},
+        {"speed_held", held},
+        {"slowest_m_s", std::isfinite(slowest) ? nlohmann::json(slowest) : nullptr}}},
+      {"stretch", t.duration_s() / t.optimal_duration_s()},
+      {"grid_points", t.s_m().size()},
+      {"joint_speed_limits_rad_s", json_array(lim.speed_rad_s)},
+      {"joint_accel_limits_rad_s2", json_array(lim.accel_rad_s2)},
+      {"joint_jerk_limits_rad_s3",
+       std::isfinite(lim.jerk_rad_s3[0]) ? nlohmann::json(json_array(lim.jerk_rad_s3)) : nullptr},
+      {"path_speed_limit_m_s",
+       std::isfinite(lim.path_speed_m_s) ? nlohmann::json(lim.path_speed_m_s) : nullptr},
+      {"binding", binding}};
 }
 
 }  // namespace

@@ -85,6 +85,36 @@ TEST(FastestTiming, AStraightMoveIsTheTrapezoidAndTheTriangle) {
   EXPECT_NEAR(time_optimal_timing(sample(back, 3, 3000), lim).duration_s(), 3.5, 1e-3);
 }
 
+TEST(FastestTiming, AJerkBoundAveragesTheTrapezoidOverTwoAccelerationsOverTheJerk) {
+  // v = 1, a = 2, j = 8: the window w = 2a/j = 0.5 s lengthens the 3.5 s trapezoid by w, its
+  // accelerations ramp over w (jerk a/w = 4 ≤ 8), its top speed and acceleration unchanged
+  TimingLimits lim = limits(1, 2);
+  lim.jerk_rad_s3 = Joints::Constant(8);
+  const TabulatedTiming t = time_optimal_timing(sample(straight(), 3, 3000), lim);
+  EXPECT_NEAR(t.window_s(), 0.5, 1e-12);
+  EXPECT_NEAR(t.duration_s(), 4.0, 1e-3);
+  EXPECT_NEAR(t.unbounded_jerk_duration_s(), 3.5, 1e-3);
+  double jerk = 0, accel = 0, speed = 0;
+  for (double time = 0; time < t.duration_s(); time += 1e-4) {
+    jerk = std::max(jerk, std::abs(t.s_dddot(time)));
+    accel = std::max(accel, std::abs(t.s_ddot(time)));
+    speed = std::max(speed, t.s_dot(time));
+  }
+  EXPECT_NEAR(jerk, 4.0, 1e-6);
+  EXPECT_NEAR(accel, 2.0, 1e-6);
+  EXPECT_NEAR(speed, 1.0, 1e-6);
+  // s(t) is the mean of the unaveraged law over the window: at its end, the contour's end
+  EXPECT_NEAR(t.s(t.duration_s() - 1e-9), 3.0, 1e-6);
+  // by finite differences of s(t) itself, at 1 kHz
+  const double h = 1e-3;
+  double fd = 0;
+  for (double time = 2 * h; time < t.duration_s() - 2 * h; time += h)
+    fd = std::max(fd,
+                  std::abs(t.s(time + 2 * h) - 3 * t.s(time + h) + 3 * t.s(time) - t.s(time - h)) /
+                      (h * h * h));
+  EXPECT_LE(fd, 4.0 * 1.01);
+}
+
 TEST(FastestTiming, ACircleUnderAnAccelerationBoundRunsAtTheSquareRootOfARadius) {
   // q0, q1 on a circle of radius r in joint space: centripetal q̈ of |v²/r| along the radius.
   // Where the radius points along q0 (angle 0, π) the whole of it falls on one joint, so the

@@ -18,19 +18,28 @@ namespace urtrace {
 namespace {
 
 struct Peaks {
-  double speed = 0, accel = 0;  ///< the largest |q̇_j|/limit_j and |q̈_j|/limit_j
+  double speed = 0, accel = 0, jerk = 0;  ///< the largest |q̇_j|/limit_j, |q̈_j|/…, |q⃛_j|/…
   Joints accel_rad_s2 = Joints::Zero();
 };
 
-// finite differences of the reference's samples against the timing's limits
-Peaks finite_difference_peaks(const TrackingModel& p) {
+// finite differences of the reference's samples against the timing's limits; jerks are left
+// out within two samples of the arc lengths in `skip_m`
+Peaks finite_difference_peaks(const TrackingModel& p, const std::vector<double>& skip_m = {}) {
   const auto& q = p.reference.q;
   const double dt = p.reference.dt_s;
   Peaks out;
   for (std::size_t k = 1; k + 1 < q.size(); ++k) {
     const Joints v = (q[k + 1] - q[k]) / dt;
     const Joints a = (q[k + 1] - 2 * q[k] + q[k - 1]) / (dt * dt);
+    bool near = false;
+    const double lo = p.timing->s((double(k) - 2) * dt), hi = p.timing->s((double(k) + 3) * dt);
+    for (double s : skip_m) near = near || (s >= lo && s <= hi);
+    const Joints jerk =
+        k + 2 < q.size() && !near
+            ? Joints((q[k + 2] - 3 * q[k + 1] + 3 * q[k] - q[k - 1]) / (dt * dt * dt))
+            : Joints::Zero();
     for (int j = 0; j < 6; ++j) {
+      out.jerk = std::max(out.jerk, std::abs(jerk[j]) / p.timing_limits.jerk_rad_s3[j]);
       out.speed = std::max(out.speed, std::abs(v[j]) / p.timing_limits.speed_rad_s[j]);
       out.accel = std::max(out.accel, std::abs(a[j]) / p.timing_limits.accel_rad_s2[j]);
       out.accel_rad_s2[j] = std::max(out.accel_rad_s2[j], std::abs(a[j]));
@@ -39,12 +48,22 @@ Peaks finite_difference_peaks(const TrackingModel& p) {
   return out;
 }
 
-Scenario fastest(const char* name, double blend_m, double duration_s = 0) {
+Scenario fastest(const char* name, double blend_m, double duration_s = 0, double jerk = 100) {
   Scenario s = load_scenario(name);
   s.contour.timing = "fastest";
   s.contour.blend_tolerance_m = blend_m;
   s.contour.duration_s = duration_s;
+  s.contour.jerk_max_rad_s3 = jerk;
   return s;
+}
+
+void print(const TrackingModel& p, const Peaks& peaks) {
+  std::printf(
+      "%s: %.3f s (%.3f s without the jerk bound), peak speed %.3f, acceleration "
+      "%.3f, jerk %.3f of the derated limits\n",
+      p.contour.type() == ContourType::Path ? "path" : to_string(p.contour.type()),
+      p.reference.duration_s(), p.timing->unbounded_jerk_duration_s(), peaks.speed, peaks.accel,
+      peaks.jerk);
 }
 
 TEST(FastestContour, BlendedCornersKeepEveryLimitOnTheReferencesOwnSamples) {
@@ -52,18 +71,26 @@ TEST(FastestContour, BlendedCornersKeepEveryLimitOnTheReferencesOwnSamples) {
   Scenario reversed = fastest("ur5-rectangle", 0.002);
   std::reverse(reversed.contour.points_m.begin(), reversed.contour.points_m.end());
   for (const Scenario& s :
-       {fastest("ur5-rectangle", 0.002), reversed, fastest("ur5-gcode-part", 0.001)}) {
-    SCOPED_TRACE(s.name);
+       {fastest("ur5-rectangle", 0.002), reversed, fastest("ur5-gcode-part", 0.001),
+        fastest("ur5-rectangle", 0.002, 0, 0), fastest("ur5-gcode-part", 0.001, 0, 0)}) {
+    SCOPED_TRACE(s.name + " jerk bound " + std::to_string(s.contour.jerk_max_rad_s3));
     const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
     ASSERT_TRUE(p.timing);
+    // where a line meets a blend's arc the curvature jumps, and with it the acceleration at any
+    // speed but rest: the jerk is bounded everywhere else
     const Peaks peaks = finite_difference_peaks(p);
-    std::printf("%s: %.3f s, peak speed %.3f, acceleration %.3f of the derated limits\n",
-                s.name.c_str(), p.reference.duration_s(), peaks.speed, peaks.accel);
+    print(p, peaks);
     // within the limits, up to the finite differences' own error at 1 kHz
     EXPECT_LE(peaks.speed, 1.005);
     EXPECT_LE(peaks.accel, 1.02);
-    // and at one of them somewhere: no time is given away
-    EXPECT_GT(std::max(peaks.speed, peaks.accel), 0.95);
+    if (s.contour.jerk_max_rad_s3 > 0) {
+      EXPECT_LE(peaks.jerk, 1.02);
+    } else {
+      // without a jerk bound: the TOPP-RA optimum itself, one of its limits reached
+      EXPECT_EQ(p.timing->window_s(), 0.0);
+      EXPECT_NEAR(p.timing->duration_s(), p.timing->unbounded_jerk_duration_s(), 1e-12);
+      EXPECT_GT(std::max(peaks.speed, peaks.accel), 0.95);
+    }
     // rest at both ends
     EXPECT_LT(p.reference.dq.front().norm(), 1e-9);
     EXPECT_LT(p.reference.dq.back().norm(), 1e-9);
@@ -71,14 +98,32 @@ TEST(FastestContour, BlendedCornersKeepEveryLimitOnTheReferencesOwnSamples) {
   }
 }
 
+TEST(FastestContour, OnPathsWithoutCurvatureJumpsTheJerkIsBoundedEverywhere) {
+  const testing::MujocoWarningGuard guard;
+  for (const Scenario& s :
+       {fastest("paper-circular", 0), fastest("paper-linear", 0), fastest("ur5-rectangle", 0)}) {
+    SCOPED_TRACE(s.name);
+    const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
+    const Peaks peaks = finite_difference_peaks(p);
+    print(p, peaks);
+    EXPECT_LE(peaks.speed, 1.005);
+    EXPECT_LE(peaks.accel, 1.02);
+    EXPECT_LE(peaks.jerk, 1.02);
+    EXPECT_GT(std::max({peaks.speed, peaks.accel, peaks.jerk}), 0.95);
+    EXPECT_GT(p.timing->duration_s(), p.timing->unbounded_jerk_duration_s());
+  }
+}
+
 TEST(FastestContour, StretchedToADurationItsAccelerationsFallWithTheSquare) {
   const testing::MujocoWarningGuard guard;
   const TrackingModel fast = prepare_track(fastest("ur5-rectangle", 0.002), ControllerKind::Tdc);
   const TrackingModel slow =
-      prepare_track(fastest("ur5-rectangle", 0.002, 6.0), ControllerKind::Tdc);
-  EXPECT_DOUBLE_EQ(slow.reference.duration_s(), 6.0);
+      prepare_track(fastest("ur5-rectangle", 0.002, 9.0), ControllerKind::Tdc);
+  EXPECT_NEAR(slow.timing->window_s(), fast.timing->window_s() * 9.0 / fast.reference.duration_s(),
+              1e-12);
+  EXPECT_DOUBLE_EQ(slow.reference.duration_s(), 9.0);
   EXPECT_DOUBLE_EQ(slow.timing->optimal_duration_s(), fast.timing->optimal_duration_s());
-  const double c = 6.0 / fast.reference.duration_s();
+  const double c = 9.0 / fast.reference.duration_s();
   const Peaks a = finite_difference_peaks(fast), b = finite_difference_peaks(slow);
   for (int j = 0; j < 6; ++j)
     EXPECT_NEAR(b.accel_rad_s2[j], a.accel_rad_s2[j] / (c * c), 0.03 * a.accel_rad_s2[j] / (c * c))
@@ -114,7 +159,9 @@ TEST(FastestContour, SharpCornersArePassedAtRest) {
         nearest = k;
     EXPECT_LT(p.reference.dq[nearest].cwiseAbs().maxCoeff(), 0.02) << "corner " << c;
   }
-  EXPECT_LE(finite_difference_peaks(p).accel, 1.02);
+  const Peaks peaks = finite_difference_peaks(p);
+  EXPECT_LE(peaks.accel, 1.02);
+  EXPECT_LE(peaks.jerk, 1.02);
 }
 
 TEST(FastestContour, TheScenarioNamesItsTimingAndRefusesBoundsWithoutIt) {

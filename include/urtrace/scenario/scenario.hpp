@@ -43,13 +43,14 @@ struct ContourSpec {
   double start_angle_rad = 0;
   bool ccw = true;
   /// The timing law: "quintic" over duration_s (the paper's), or "fastest": the time-optimal
-  /// timing under the robot's joint speed limits and accel_max_rad_s2, each times
+  /// timing under the robot's joint speed limits, accel_max_rad_s2 and jerk_max_rad_s3, each times
   /// limit_derating, and speed_m_s along the path; with duration_s > 0 it is stretched to it
   /// (duration_s 0: as fast as the limits allow).
   std::string timing = "quintic";
-  double speed_m_s = 0;           ///< fastest: the tool's speed bound along the path (0: none)
-  double accel_max_rad_s2 = 5.0;  ///< fastest: joint acceleration bound, before the derating
-  double limit_derating = 0.8;    ///< fastest: the share of every limit it plans to, (0, 1]
+  double speed_m_s = 0;            ///< fastest: the tool's speed bound along the path (0: none)
+  double accel_max_rad_s2 = 5.0;   ///< fastest: joint acceleration bound, before the derating
+  double jerk_max_rad_s3 = 100.0;  ///< fastest: joint jerk bound, before the derating (0: none)
+  double limit_derating = 0.8;     ///< fastest: the share of every limit it plans to, (0, 1]
   double duration_s = 0;
   Contour build() const;  ///< the validated contour, its corners blended if asked
 };
