@@ -187,13 +187,17 @@ PathSegment trimmed(const PathSegment& p, double start, double end) {
 
 }  // namespace
 
+const char* to_string(BlendShape shape) {
+  return shape == BlendShape::Arc ? "arc" : "clothoid";
+}
+
 std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, double tolerance_m,
-                                       std::vector<CornerBlend>* report) {
+                                       std::vector<CornerBlend>* report, BlendShape shape) {
   if (!(tolerance_m > 0) || !std::isfinite(tolerance_m))
     throw_bad_input("blend: the tolerance must be positive, got " + std::to_string(tolerance_m));
   const std::size_t n = pieces.size();
   std::vector<double> trim_start(n, 0), trim_end(n, 0);
-  std::vector<std::optional<PathSegment>> blend(n);  // after piece i
+  std::vector<std::optional<PathSegment>> blend(n), second(n);  // after piece i
   for (std::size_t i = 0; i + 1 < n; ++i) {
     const PathSegment &a = pieces[i], &b = pieces[i + 1];
     const Vec3 ta = a.tangent(1), tb = b.tangent(0);
@@ -252,6 +256,27 @@ std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, d
       } else {
         c.status = "no fillet fits";
       }
+    } else if (shape == BlendShape::Clothoid) {
+      // the unit clothoid turning by θ/2: its end is (C(θ), S(θ)) in its own frame
+      const double half = turn / 2;
+      const PathSegment unit =
+          spiral_segment(Vec3::Zero(), Vec3::UnitX(), Vec3::UnitZ(), 0, turn, 1);
+      const double C = unit.to.x(), S = unit.to.y();
+      double L = tolerance_m * std::cos(half) / S, d = L * (C + S * std::tan(half));
+      const double room = 0.5 * std::min(a.length_m(), b.length_m());
+      if (d > room) L *= room / d, d = room, c.shrunk = true;
+      const double rate = turn / (L * L);
+      const PathSegment in = spiral_segment(a.to - d * ta, ta, axis, 0, rate, L);
+      PathSegment out = spiral_segment(in.to, in.tangent(1), axis, rate * L, -rate, L);
+      // its end is b's trimmed start to round-off; the next piece starts exactly there
+      out.to = b.from + d * tb;
+      blend[i] = in;
+      second[i] = out;
+      trim_end[i] = trim_start[i + 1] = d;
+      c.radius_m = L / turn;
+      c.length_m = 2 * L;
+      c.deviation_m = L * S / std::cos(half);
+      c.status = "blended";
     } else {
       const double half = turn / 2;
       double r = tolerance_m / (1 / std::cos(half) - 1), d = r * std::tan(half);
@@ -276,6 +301,7 @@ std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, d
     if (pieces[i].length_m() - trim_start[i] - trim_end[i] > 1e-12)
       out.push_back(trimmed(pieces[i], trim_start[i], trim_end[i]));
     if (blend[i]) out.push_back(*blend[i]);
+    if (second[i]) out.push_back(*second[i]);
   }
   return out;
 }

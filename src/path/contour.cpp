@@ -50,14 +50,55 @@ void arc_axes(const PathSegment& a, Vec3& u, Vec3& v) {
   v = a.normal.cross(u);
 }
 
+// a clothoid's heading at σ: the angle turned from start_dir about the normal
+double spiral_heading(const PathSegment& g, double sigma) {
+  return g.kappa0 * sigma + 0.5 * g.kappa_rate * sigma * sigma;
+}
+
+Vec3 spiral_direction(const PathSegment& g, double sigma) {
+  const double phi = spiral_heading(g, sigma);
+  return std::cos(phi) * g.start_dir + std::sin(phi) * g.normal.cross(g.start_dir);
+}
+
+// ∫ from a to b of the clothoid's direction: five-point Gauss–Legendre on pieces short enough
+// that each turns by at most 1/8 rad (the integrand is then resolved to round-off)
+Vec3 spiral_integral(const PathSegment& g, double a, double b) {
+  static constexpr double x[] = {0.0, 0.5384693101056831, 0.9061798459386640};
+  static constexpr double w[] = {0.5688888888888889, 0.4786286704993665, 0.2369268850561891};
+  const double top = g.kappa0 + std::abs(g.kappa_rate) * g.spiral_length_m;
+  const int m = std::max(1, static_cast<int>(std::ceil(std::abs(b - a) * top * 8)));
+  Vec3 sum = Vec3::Zero();
+  const double h = (b - a) / m;
+  for (int i = 0; i < m; ++i) {
+    const double mid = a + (i + 0.5) * h;
+    sum += w[0] * spiral_direction(g, mid);
+    for (int k = 1; k < 3; ++k)
+      sum += w[k] *
+             (spiral_direction(g, mid - x[k] * h / 2) + spiral_direction(g, mid + x[k] * h / 2));
+  }
+  return sum * (h / 2);
+}
+
 }  // namespace
 
 double PathSegment::length_m() const {
+  if (spiral) return spiral_length_m;
   return arc ? radius_m * std::abs(sweep_rad) : (to - from).norm();
+}
+
+Vec3 PathSegment::curvature(double f) const {
+  f = std::clamp(f, 0.0, 1.0);
+  if (spiral) {
+    const double sigma = f * spiral_length_m;
+    return (kappa0 + kappa_rate * sigma) * normal.cross(spiral_direction(*this, sigma));
+  }
+  if (!arc) return Vec3::Zero();
+  return (center - point(f)) / (radius_m * radius_m);
 }
 
 Vec3 PathSegment::point(double f) const {
   f = std::clamp(f, 0.0, 1.0);
+  if (spiral) return f >= 1 ? to : Vec3(from + spiral_integral(*this, 0, f * spiral_length_m));
   if (!arc) return from + f * (to - from);
   if (f >= 1) return to;
   Vec3 u, v;
@@ -67,6 +108,7 @@ Vec3 PathSegment::point(double f) const {
 }
 
 Vec3 PathSegment::tangent(double f) const {
+  if (spiral) return spiral_direction(*this, std::clamp(f, 0.0, 1.0) * spiral_length_m);
   if (!arc) return (to - from).normalized();
   Vec3 u, v;
   arc_axes(*this, u, v);
@@ -75,6 +117,32 @@ Vec3 PathSegment::tangent(double f) const {
 }
 
 double PathSegment::distance(const Vec3& p) const {
+  if (spiral) {
+    // the nearest of 16 samples (each a short quadrature from the last), then Newton on
+    // g(σ) = (c(σ) − p)·t(σ), g' = 1 + (c(σ) − p)·κ(σ)
+    constexpr int kSamples = 16;
+    const double h = spiral_length_m / kSamples;
+    Vec3 c = from;
+    double best = (p - c).norm(), at = 0;
+    for (int i = 1; i <= kSamples; ++i) {
+      c += spiral_integral(*this, (i - 1) * h, i * h);
+      if ((p - c).norm() < best) best = (p - c).norm(), at = i * h;
+    }
+    double sigma = at;
+    Vec3 q = point(sigma / spiral_length_m);
+    for (int it = 0; it < 8; ++it) {
+      const Vec3 t = spiral_direction(*this, sigma);
+      const double g = (q - p).dot(t);
+      const double dg = 1 + (q - p).dot(curvature(sigma / spiral_length_m));
+      if (!(dg > 1e-12)) break;
+      const double next = std::clamp(sigma - g / dg, 0.0, spiral_length_m);
+      q += spiral_integral(*this, sigma, next);
+      const bool done = std::abs(next - sigma) < 1e-15;
+      sigma = next;
+      if (done) break;
+    }
+    return std::min(best, (p - q).norm());
+  }
   if (!arc) return segment_distance(p, from, to);
   // the closest point of the circle is at p's angle about the centre: on the arc if that angle
   // lies within the sweep, else the nearer end
@@ -112,6 +180,18 @@ PathSegment arc_segment(const Vec3& from, const Vec3& center, const Vec3& normal
   return s;
 }
 
+PathSegment spiral_segment(const Vec3& from, const Vec3& start_dir, const Vec3& normal,
+                           double kappa0, double kappa_rate, double length_m) {
+  PathSegment s;
+  s.spiral = true;
+  s.from = from;
+  s.normal = normal.normalized();
+  s.start_dir = (start_dir - start_dir.dot(s.normal) * s.normal).normalized();
+  s.kappa0 = kappa0, s.kappa_rate = kappa_rate, s.spiral_length_m = length_m;
+  s.to = from + spiral_integral(s, 0, length_m);
+  return s;
+}
+
 Contour make_path(const std::vector<PathSegment>& segments) {
   if (segments.empty()) throw_bad_input("contour: a path needs at least one piece");
   Contour c;
@@ -124,6 +204,10 @@ Contour make_path(const std::vector<PathSegment>& segments) {
     if (!(len > 1e-9) || !std::isfinite(len))
       throw_bad_input("contour: piece " + std::to_string(i + 1) +
                       " of the path has no length (a segment needs a positive length)");
+    if (g.spiral && !(g.kappa0 >= 0 && g.kappa0 + g.kappa_rate * g.spiral_length_m >= -1e-12 &&
+                      std::isfinite(g.kappa0 + g.kappa_rate)))
+      throw_bad_input("contour: clothoid " + std::to_string(i + 1) +
+                      " of the path has a negative curvature");
     if (g.arc && !(g.radius_m > 1e-9))
       throw_bad_input("contour: arc " + std::to_string(i + 1) + " of the path has no radius");
     if (i > 0 && (g.from - segments[i - 1].to).norm() > 1e-6)
@@ -170,8 +254,8 @@ Vec3 Contour::curvature_at(double s) const {
   s = std::clamp(s, 0.0, length_m_);
   if (type_ == ContourType::Circle) return (center_ - point_at(s)) / (radius_m_ * radius_m_);
   if (type_ != ContourType::Path) return Vec3::Zero();
-  const PathSegment& g = segments_[segment_at(cumulative_, s)];
-  return g.arc ? Vec3((g.center - point_at(s)) / (g.radius_m * g.radius_m)) : Vec3::Zero();
+  const std::size_t i = segment_at(cumulative_, s);
+  return segments_[i].curvature((s - cumulative_[i]) / (cumulative_[i + 1] - cumulative_[i]));
 }
 
 std::vector<double> Contour::breaks_m() const {

@@ -74,6 +74,7 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
                "origin_m",
                "rpy_rad",
                "blend_tolerance_m",
+               "blend_shape",
                "timing",
                "speed_m_s",
                "accel_max_rad_s2",
@@ -172,6 +173,15 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
              ctx + ".blend_tolerance_m is for corners: a polyline, gcode or waypoints contour");
     c.blend_tolerance_m = r.positive(t, "blend_tolerance_m", ctx);
   }
+  if (t.contains("blend_shape")) {
+    if (!t.contains("blend_tolerance_m"))
+      r.fail(t.get("blend_shape"), ctx + ".blend_shape needs blend_tolerance_m");
+    const std::string shape = r.string(t, "blend_shape", ctx).value_or("");
+    if (shape != "arc" && shape != "clothoid")
+      r.fail(t.get("blend_shape"),
+             ctx + ".blend_shape must be \"arc\" or \"clothoid\", got \"" + shape + "\"");
+    c.blend_shape = shape == "arc" ? BlendShape::Arc : BlendShape::Clothoid;
+  }
   // repeated points of a polyline are dropped (noted), not refused
   if (c.type == ContourType::Polyline) {
     for (std::size_t i = 1, written = 2; i < c.points_m.size(); ++written) {
@@ -188,7 +198,7 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
     if (c.blend_tolerance_m > 0) {
       c.blends.clear();
       (void)blend_corners(c.type == ContourType::Path ? c.segments_m : polyline_pieces(c.points_m),
-                          c.blend_tolerance_m, &c.blends);
+                          c.blend_tolerance_m, &c.blends, c.blend_shape);
     }
     (void)c.build();
   } catch (const Error& e) {
@@ -512,7 +522,7 @@ Contour ContourSpec::build() const {
   if (blend_tolerance_m > 0 && (type == ContourType::Polyline || type == ContourType::Path))
     return make_path(
         blend_corners(type == ContourType::Path ? segments_m : polyline_pieces(points_m),
-                      blend_tolerance_m, nullptr));
+                      blend_tolerance_m, nullptr, blend_shape));
   switch (type) {
     case ContourType::Line:
       return make_line(points_m.at(0), points_m.at(1));
@@ -629,6 +639,7 @@ void to_json(nlohmann::json& j, const ContourSpec& c) {
   }
   if (c.blend_tolerance_m > 0) {
     j["blend_tolerance_m"] = c.blend_tolerance_m;
+    j["blend_shape"] = to_string(c.blend_shape);
     j["blends"] = c.blends;
   }
   if (!c.notes.empty()) j["notes"] = c.notes;

@@ -118,13 +118,19 @@ PathDerivatives contour_path_derivatives(const RobotModel& robot, const Contour&
     previous = q[k];
     path.point_m.push_back(target.p);
   }
-  const double eps = 1e-9 * std::max(1.0, contour.length_m());
+  // a cell's start is evaluated where it is (the piece starting there); its end, where a piece
+  // ends there, just before it, on the cell's own piece
+  const double eps = 1e-12 * std::max(1.0, contour.length_m());
   path.dq_begin.resize(n - 1), path.dq_end.resize(n - 1);
   path.ddq_begin.resize(n - 1), path.ddq_end.resize(n - 1);
-  for (std::size_t k = 0; k + 1 < n; ++k) {
-    const double inside = std::min(eps, (path.s_m[k + 1] - path.s_m[k]) / 4);
-    derivatives(q[k], path.s_m[k] + inside, path.dq_begin[k], path.ddq_begin[k]);
-    derivatives(q[k + 1], path.s_m[k + 1] - inside, path.dq_end[k], path.ddq_end[k]);
+  for (std::size_t k = 0, next_break = 1; k + 1 < n; ++k) {
+    while (next_break + 1 < breaks.size() && breaks[next_break] <= path.s_m[k]) ++next_break;
+    const bool at_break = path.s_m[k + 1] >= breaks[next_break];
+    const double end = at_break
+                           ? path.s_m[k + 1] - std::min(eps, (path.s_m[k + 1] - path.s_m[k]) / 4)
+                           : path.s_m[k + 1];
+    derivatives(q[k], path.s_m[k], path.dq_begin[k], path.ddq_begin[k]);
+    derivatives(q[k + 1], end, path.dq_end[k], path.ddq_end[k]);
   }
   return path;
 }

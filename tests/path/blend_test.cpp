@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -68,6 +69,95 @@ TEST(Blend, TheMirroredTurnGivesTheSameBlend) {
   const double turn = std::atan2(0.4, 0.3);
   EXPECT_NEAR(left[0].turn_rad, turn, 1e-14);
   EXPECT_NEAR(left[0].radius_m, 0.005 / (1 / std::cos(turn / 2) - 1), 1e-14);
+}
+
+// the Fresnel integrals ∫₀¹ cos, sin(θτ²/2) dτ by Simpson's rule on 200 000 intervals, apart
+// from the quadrature the clothoid uses
+std::pair<double, double> fresnel(double turn) {
+  const int n = 200000;
+  double c = 0, s = 0;
+  for (int i = 0; i <= n; ++i) {
+    const double t = double(i) / n, w = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
+    c += w * std::cos(turn * t * t / 2), s += w * std::sin(turn * t * t / 2);
+  }
+  return {c / (3.0 * n), s / (3.0 * n)};
+}
+
+// the largest jump of the curvature vector across the joints of a path's pieces
+double curvature_jump(const std::vector<PathSegment>& pieces) {
+  double worst = 0;
+  for (std::size_t i = 0; i + 1 < pieces.size(); ++i)
+    worst = std::max(worst, (pieces[i].curvature(1) - pieces[i + 1].curvature(0)).norm());
+  return worst;
+}
+
+TEST(Blend, AClothoidPairLeavesTheCornerByTheToleranceWithContinuousCurvature) {
+  for (const double turn : {kPi / 2, kPi / 6, 2.5}) {
+    SCOPED_TRACE(turn);
+    const std::vector<Vec3> points{{0, 0, 0}, {1, 0, 0}, {1 + std::cos(turn), std::sin(turn), 0}};
+    std::vector<CornerBlend> report;
+    const double tol = 0.01;
+    const auto pieces = blend_corners(polyline_pieces(points), tol, &report, BlendShape::Clothoid);
+    ASSERT_EQ(report.size(), 1u);
+    ASSERT_EQ(pieces.size(), 4u);  // line, two clothoids, line
+    const auto [C, S] = fresnel(turn);
+    const double L = tol * std::cos(turn / 2) / S, d = L * (C + S * std::tan(turn / 2));
+    EXPECT_NEAR(report[0].length_m, 2 * L, 1e-12);
+    EXPECT_NEAR(report[0].radius_m, L / turn, 1e-12);
+    EXPECT_NEAR(report[0].deviation_m, tol, 1e-12);
+    // the second clothoid, computed on its own, ends where the outgoing line starts
+    EXPECT_NEAR((spiral_segment(pieces[2].from, pieces[2].start_dir, pieces[2].normal,
+                                pieces[2].kappa0, pieces[2].kappa_rate, pieces[2].spiral_length_m)
+                     .to -
+                 Vec3(1 + d * std::cos(turn), d * std::sin(turn), 0))
+                    .norm(),
+                0, 1e-12);
+    EXPECT_NEAR((pieces[1].from - Vec3(1 - d, 0, 0)).norm(), 0, 1e-14);
+    const Contour c = make_path(pieces);
+    EXPECT_NEAR(c.distance(Vec3(1, 0, 0)), tol, 1e-12);  // the corner, off the path by tol
+    EXPECT_LT(tangent_jump(pieces), 1e-12);
+    EXPECT_LT(curvature_jump(pieces), 1e-9);  // 0 at both lines, 1/radius at the bisector
+    EXPECT_NEAR(pieces[1].curvature(1).norm(), turn / L, 1e-9);
+    EXPECT_LE(max_distance_from(c, make_polyline(points)), tol + 1e-12);
+    // the same corner turned the other way round: the same pair, mirrored
+    std::vector<CornerBlend> mirrored;
+    const std::vector<Vec3> flipped{{0, 0, 0}, {1, 0, 0}, {1 + std::cos(turn), -std::sin(turn), 0}};
+    const auto other =
+        blend_corners(polyline_pieces(flipped), tol, &mirrored, BlendShape::Clothoid);
+    EXPECT_NEAR(mirrored.at(0).length_m, report[0].length_m, 1e-15);
+    EXPECT_NEAR(make_path(other).distance(Vec3(1, 0, 0)), tol, 1e-12);
+    for (double f : {0.2, 0.5, 0.9}) {
+      const Vec3 a = pieces[1].point(f), b = other[1].point(f);
+      EXPECT_NEAR((a - Vec3(b.x(), -b.y(), b.z())).norm(), 0, 1e-14);
+    }
+  }
+}
+
+TEST(Blend, AClothoidsDistanceIsTheNearestOfItsPoints) {
+  const PathSegment g =
+      spiral_segment(Vec3(0.1, 0.2, 0.3), Vec3(1, 1, 0), Vec3(0, 0, 1), 0, 300, 0.01);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-0.01, 0.02);
+  for (int i = 0; i < 50; ++i) {
+    const Vec3 p = g.from + Vec3(u(rng), u(rng), u(rng) / 4);
+    double best = INFINITY;
+    for (int k = 0; k <= 20000; ++k) best = std::min(best, (g.point(k / 20000.0) - p).norm());
+    // sampled every 0.5 µm: the sampled nearest point is at most 0.25 µm off, so its distance
+    // is above the exact one by at most (0.25 µm)²/(2·distance) plus round-off
+    EXPECT_LE(g.distance(p), best + 1e-12);
+    EXPECT_GE(g.distance(p), best - 1e-8);
+  }
+}
+
+TEST(Blend, AShortPieceShrinksTheClothoidsToItsMiddle) {
+  const std::vector<Vec3> points{{0, 0, 0}, {0.01, 0, 0}, {0.01, 1, 0}};
+  std::vector<CornerBlend> report;
+  const auto pieces = blend_corners(polyline_pieces(points), 0.01, &report, BlendShape::Clothoid);
+  ASSERT_EQ(report.size(), 1u);
+  EXPECT_TRUE(report[0].shrunk);
+  EXPECT_NEAR((pieces.front().to - Vec3(0.005, 0, 0)).norm(), 0, 1e-15);
+  EXPECT_LT(report[0].deviation_m, 0.01);
+  EXPECT_NEAR(make_path(pieces).distance(Vec3(0.01, 0, 0)), report[0].deviation_m, 1e-12);
 }
 
 TEST(Blend, AShortPieceShrinksTheBlendToItsMiddle) {

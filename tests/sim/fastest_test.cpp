@@ -70,8 +70,11 @@ TEST(FastestContour, BlendedCornersKeepEveryLimitOnTheReferencesOwnSamples) {
   const testing::MujocoWarningGuard guard;
   Scenario reversed = fastest("ur5-rectangle", 0.002);
   std::reverse(reversed.contour.points_m.begin(), reversed.contour.points_m.end());
+  // circular blends: the curvature jumps where they meet the lines
+  Scenario arcs = fastest("ur5-rectangle", 0.002);
+  arcs.contour.blend_shape = BlendShape::Arc;
   for (const Scenario& s :
-       {fastest("ur5-rectangle", 0.002), reversed, fastest("ur5-gcode-part", 0.001),
+       {fastest("ur5-rectangle", 0.002), reversed, arcs, fastest("ur5-gcode-part", 0.001),
         fastest("ur5-rectangle", 0.002, 0, 0), fastest("ur5-gcode-part", 0.001, 0, 0)}) {
     SCOPED_TRACE(s.name + " jerk bound " + std::to_string(s.contour.jerk_max_rad_s3));
     const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
@@ -195,6 +198,28 @@ to_m = [0.4, 0.1, 0.3]
   refused("duration_s = 3\nspeed_m_s = 0.2\n", "speed_m_s is for timing = \"fastest\"");
   refused("timing = \"fastest\"\nlimit_derating = 1.5\n", "limit_derating must lie in (0, 1]");
   refused("timing = \"quintic\"\n", "needs duration_s");
+  const std::string corner = R"(name = "t"
+[contour]
+type = "polyline"
+points_m = [[0.4, -0.1, 0.3], [0.5, -0.1, 0.3], [0.5, 0.0, 0.3]]
+timing = "fastest"
+)";
+  EXPECT_EQ(parse_scenario(corner + "blend_tolerance_m = 0.001\n", "t.toml").contour.blend_shape,
+            BlendShape::Clothoid);
+  EXPECT_EQ(parse_scenario(corner + "blend_tolerance_m = 0.001\nblend_shape = \"arc\"\n", "t.toml")
+                .contour.blend_shape,
+            BlendShape::Arc);
+  for (const auto& [text, words] : std::vector<std::pair<std::string, std::string>>{
+           {"blend_tolerance_m = 0.001\nblend_shape = \"Clothoid\"\n",
+            "blend_shape must be \"arc\" or \"clothoid\", got \"Clothoid\""},
+           {"blend_shape = \"arc\"\n", "blend_shape needs blend_tolerance_m"}}) {
+    try {
+      (void)parse_scenario(corner + text, "t.toml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ struct CornerBlend {
   double turn_rad = 0;     ///< the angle between the pieces' directions (π: a reversal)
   double tolerance_m = 0;  ///< asked
   double deviation_m = 0;  ///< reached: the corner's distance from the blend (0 if none)
-  double radius_m = 0;     ///< the blend's radius (0 if none)
+  double radius_m = 0;     ///< the blend's radius (a clothoid pair's smallest; 0 if none)
   double length_m = 0;     ///< the blend's length
   bool shrunk = false;     ///< a piece was too short for the tolerance's blend
   /// "blended", "reversal" (a cusp: the tool stops), "not in one plane", "no fillet fits"
@@ -36,8 +36,19 @@ void to_json(nlohmann::json& j, const CornerBlend& blend);
 /// tangent to both pieces (an offset line or circle of each, intersected) whose distance from
 /// the corner is the tolerance, its radius found by bisection, under the same cut; a corner
 /// whose pieces are not in one plane is left sharp. Every corner is reported in `report`.
+///
+/// With `shape` Clothoid, a corner between two straight pieces gets two clothoids instead
+/// (curvature rising linearly from 0 to 1/radius_m at the bisector and back: continuous
+/// curvature, so the acceleration along it has no step at any speed), each of length
+/// L = tolerance·cos(θ/2)/S(θ), the tangent points d = L·(C(θ) + S(θ)·tan(θ/2)) from the corner,
+/// S and C the Fresnel integrals ∫₀¹ sin, cos(θτ²/2) dτ; cut as the arc is. Corners at arcs
+/// keep their circular fillet.
+enum class BlendShape { Arc, Clothoid };
+const char* to_string(BlendShape shape);
+
 std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, double tolerance_m,
-                                       std::vector<CornerBlend>* report);
+                                       std::vector<CornerBlend>* report,
+                                       BlendShape shape = BlendShape::Arc);
 
 /// The straight pieces of a polyline (consecutive points distinct).
 std::vector<PathSegment> polyline_pieces(const std::vector<Vec3>& points);

@@ -16,15 +16,25 @@ const char* to_string(ContourType type);
 /// of radius `radius_m` in the plane of unit `normal`, starting at `from` and turning by
 /// `sweep_rad` about the normal (positive: counter-clockwise seen from the normal's tip; ±2π a
 /// full circle), ending at `to`.
+///
+/// Or a clothoid (`spiral`): from `from` in the unit direction `start_dir`, turning
+/// counter-clockwise about `normal` with a curvature that changes linearly along it,
+/// κ(σ) = kappa0 + kappa_rate·σ ≥ 0 over its length `spiral_length_m` (Euler's spiral; its points
+/// are the Fresnel integrals, computed by Gauss–Legendre quadrature to round-off).
 struct PathSegment {
   bool arc = false;
+  bool spiral = false;
   Vec3 from = Vec3::Zero(), to = Vec3::Zero();
   Vec3 center = Vec3::Zero(), normal = Vec3::UnitZ();
   double radius_m = 0, sweep_rad = 0;
+  Vec3 start_dir = Vec3::UnitX();
+  double kappa0 = 0, kappa_rate = 0, spiral_length_m = 0;
   double length_m() const;
   Vec3 point(double u) const;            ///< at fraction u ∈ [0, 1] of its length
   Vec3 tangent(double u) const;          ///< unit direction of travel there
-  double distance(const Vec3& p) const;  ///< exact distance from p to the piece
+  Vec3 curvature(double u) const;        ///< d(tangent)/d(arc length) there [1/m]
+  double distance(const Vec3& p) const;  ///< distance from p to the piece (a clothoid's by
+                                         ///< Newton's method from the nearest of 16 samples)
 };
 
 /// A straight piece.
@@ -85,6 +95,11 @@ Contour make_circle(const Vec3& center, double radius_m, const Vec3& normal, dou
 /// Polyline through `points` (at least two, consecutive ones distinct); corners are passed at
 /// speed, since one timing law spans the whole length.
 Contour make_polyline(const std::vector<Vec3>& points);
+
+/// A clothoid from `from` along unit `start_dir`, turning about `normal` with curvature
+/// kappa0 + kappa_rate·σ (never negative) over `length_m` (its end is computed).
+PathSegment spiral_segment(const Vec3& from, const Vec3& start_dir, const Vec3& normal,
+                           double kappa0, double kappa_rate, double length_m);
 
 /// A path through `segments` (at least one, each of positive length, each starting within 1 µm
 /// of where the previous one ends); throws Error(BadInput) naming the piece otherwise.

@@ -35,6 +35,9 @@ struct ContourSpec {
   int rapids = 0;  ///< a program's rapids (G0) that are part of the path
   /// corners rounded within this distance [m] (0: sharp); `blends` reports every corner
   double blend_tolerance_m = 0;
+  /// clothoid pairs at corners between straight pieces (continuous curvature; the default), or
+  /// circular arcs; corners at arcs get circular fillets either way
+  BlendShape blend_shape = BlendShape::Clothoid;
   std::vector<CornerBlend> blends;
   std::vector<Vec3> points_m;  ///< line: from, to; polyline: every vertex
   Vec3 center_m = Vec3::Zero();
