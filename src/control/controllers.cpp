@@ -41,7 +41,10 @@ class TimeDomainPid final : public Controller {
     dq_ref = moving ? ref_.dq[k] : Joints::Zero();
     const Joints e = q_ref - q;
     tau = gains_.kp.cwiseProduct(e) + gains_.kd.cwiseProduct(dq_ref - dq);
-    if (options_.gravity_feedforward) tau += ref_.gravity[k];
+    if (options_.inverse_dynamics_feedforward)
+      tau += ref_.inverse_dynamics[k];
+    else if (options_.gravity_feedforward)
+      tau += ref_.gravity[k];
     integrate(integral_, gains_.ki.cwiseProduct(e) * ref_.dt_s, tau, robot_.torque_max);
     tau += integral_;
   }
@@ -91,7 +94,9 @@ class PositionDomainPid final : public Controller {
     // slave references as functions of the measured master position: cubic Hermite between the
     // master's nodes, which carry q_sd and q_sd' = dq_sd/dq_m
     Joints q_sd, q_sd_prime, gravity;
-    interpolate(seg, qm, q_sd, q_sd_prime, gravity);
+    interpolate(
+        seg, qm, q_sd, q_sd_prime, gravity,
+        options_.inverse_dynamics_feedforward ? ref_.path_inverse_dynamics : ref_.path_gravity);
 
     // relative derivative error de/dp = (q_sd' q̇_m − q̇_s)/ṗ (paper eq. 5 in the master's
     // progress), the progress rate ṗ = direction·q̇_m floored: exact wherever the master moves
@@ -108,7 +113,8 @@ class PositionDomainPid final : public Controller {
     const double dqm_ref = moving ? ref_.dq[k][m] : 0.0;
     tau = gains_.kp.cwiseProduct(e) + gains_.kd.cwiseProduct(e_prime);
     tau[m] = gains_.kp[m] * em + gains_.kd[m] * (dqm_ref - dq[m]);
-    if (options_.gravity_feedforward) tau += gravity;
+    // the feed-forward of the path point the measured master has reached
+    if (options_.gravity_feedforward || options_.inverse_dynamics_feedforward) tau += gravity;
     Joints increment = gains_.ki.cwiseProduct(e) * dp;
     increment[m] = gains_.ki[m] * em * ref_.dt_s;
     integrate(integral_, increment, tau, robot_.torque_max);
@@ -133,7 +139,7 @@ class PositionDomainPid final : public Controller {
   }
 
   void interpolate(const MasterSegment& seg, double qm, Joints& q_sd, Joints& q_sd_prime,
-                   Joints& gravity) {
+                   Joints& feedforward, const std::vector<Joints>& torques) {
     const auto& Q = ref_.path_q;
     const auto& T = ref_.path_tangent;
     const int m = seg.master;
@@ -160,7 +166,7 @@ class PositionDomainPid final : public Controller {
     // segments the next master may lag a little behind its first node: the path goes on there
     const int end = static_cast<int>(Q.size()) - 1;
     if ((raw > 1 && c + 1 == end) || (raw < 0 && c == 0)) q_sd_prime.setZero();
-    gravity = (1 - s) * ref_.path_gravity[c] + s * ref_.path_gravity[c + 1];
+    feedforward = (1 - s) * torques[c] + s * torques[c + 1];
   }
 
   const RobotModel& robot_;
@@ -246,6 +252,12 @@ std::unique_ptr<Controller> make_controller(ControllerKind kind, const RobotMode
                                             const Reference& reference, const Gains& gains,
                                             const ControllerOptions& options) {
   options.validate();
+  if (options.inverse_dynamics_feedforward &&
+      (reference.inverse_dynamics.size() != reference.q.size() ||
+       reference.path_inverse_dynamics.size() != reference.path_q.size()))
+    throw_bad_input(
+        "inverse_dynamics_feedforward: this reference carries no inverse dynamics "
+        "(build it with make_contour_reference or make_step_reference)");
   std::unique_ptr<Controller> c;
   switch (kind) {  // no default: -Wswitch names a controller without its law here
     case ControllerKind::Tdc:
@@ -266,6 +278,7 @@ void to_json(nlohmann::json& j, const Gains& g) {
 
 void to_json(nlohmann::json& j, const ControllerOptions& o) {
   j = {{"gravity_feedforward", o.gravity_feedforward},
+       {"inverse_dynamics_feedforward", o.inverse_dynamics_feedforward},
        {"integrator_starts_at_gravity", o.integrator_starts_at_gravity},
        {"master_speed_floor_rad_s", o.master_speed_floor_rad_s}};
 }

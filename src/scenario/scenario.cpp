@@ -319,7 +319,7 @@ void read_controller(const TomlReader& r, const toml::table& doc, Scenario& s) {
     const std::string ctx = "[controller]";
     r.only_keys(*t, ctx,
                 {"type", "master_joint", "master_speed_floor_rad_s", "gravity_feedforward",
-                 "integrator_starts_at_gravity"});
+                 "inverse_dynamics_feedforward", "integrator_starts_at_gravity"});
     if (const auto type = r.string(*t, "type", ctx))
       s.controller = controller_from(r, t->get("type"), *type);
     if (const toml::node* n = t->get("master_joint")) {
@@ -341,6 +341,8 @@ void read_controller(const TomlReader& r, const toml::table& doc, Scenario& s) {
     o.master_speed_floor_rad_s =
         r.positive(*t, "master_speed_floor_rad_s", ctx, o.master_speed_floor_rad_s);
     o.gravity_feedforward = r.boolean(*t, "gravity_feedforward", ctx).value_or(true);
+    o.inverse_dynamics_feedforward =
+        r.boolean(*t, "inverse_dynamics_feedforward", ctx).value_or(false);
     o.integrator_starts_at_gravity =
         r.boolean(*t, "integrator_starts_at_gravity", ctx).value_or(false);
   }

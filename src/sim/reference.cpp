@@ -29,6 +29,23 @@ std::string num(double v) {
 
 }  // namespace
 
+void fill_inverse_dynamics(const mjModel& plant, Reference& ref) {
+  const MjDataPtr scratch = make_data(plant);
+  mjData& d = *scratch;
+  const int n = ref.samples();
+  ref.inverse_dynamics.resize(n);
+  for (int k = 0; k < n; ++k) {
+    // the last sample is held once the reference ends: at rest, the gravity torque
+    const Joints ddq = n < 3 || k == n - 1 ? Joints::Zero()
+                       : k == 0            ? Joints((ref.dq[1] - ref.dq[0]) / ref.dt_s)
+                                : Joints((ref.dq[k + 1] - ref.dq[k - 1]) / (2 * ref.dt_s));
+    for (int j = 0; j < 6; ++j)
+      d.qpos[j] = ref.q[k][j], d.qvel[j] = ref.dq[k][j], d.qacc[j] = ddq[j], d.ctrl[j] = 0;
+    mj_inverse(&plant, &d);
+    for (int j = 0; j < 6; ++j) ref.inverse_dynamics[k][j] = d.qfrc_inverse[j];
+  }
+}
+
 Joints gravity_torque(const mjModel& plant, mjData& d, const Joints& q) {
   for (int j = 0; j < 6; ++j) d.qpos[j] = q[j], d.qvel[j] = 0, d.ctrl[j] = 0;
   mj_forward(&plant, &d);
@@ -217,9 +234,11 @@ Reference make_contour_reference(const RobotModel& robot, const mjModel& plant,
   // the master-parameterised form: the same samples, with the path's tangent dq/ds
   const MjDataPtr scratch = make_data(plant);
   for (int k = 0; k < n; ++k) ref.gravity[k] = gravity_torque(plant, *scratch, ref.q[k]);
+  fill_inverse_dynamics(plant, ref);
   ref.path_q = ref.q;
   ref.path_tangent = dq_ds;
   ref.path_gravity = ref.gravity;
+  ref.path_inverse_dynamics = ref.inverse_dynamics;
   choose_master_segments(ref, spec.master);
   return ref;
 }
@@ -322,11 +341,13 @@ void choose_master_segments(Reference& ref, int master) {
   }
 
   // nodes: the samples along which each master progresses, shared at the segment boundaries
-  std::vector<Joints> q, tangent, gravity;
+  std::vector<Joints> q, tangent, gravity, inverse;
+  const bool has_inverse = ref.path_inverse_dynamics.size() == ref.path_q.size();
   auto keep = [&](int k) {
     q.push_back(ref.path_q[k]);
     tangent.push_back(T[k]);
     gravity.push_back(ref.path_gravity[k]);
+    if (has_inverse) inverse.push_back(ref.path_inverse_dynamics[k]);
   };
   keep(0);
   for (const Span& s : spans) {
@@ -341,6 +362,7 @@ void choose_master_segments(Reference& ref, int master) {
       } else if (k == s.last && int(q.size()) - 1 > seg.first) {
         // the segment ends on its boundary sample, which the next segment starts from
         q.back() = ref.path_q[k], tangent.back() = T[k], gravity.back() = ref.path_gravity[k];
+        if (has_inverse) inverse.back() = ref.path_inverse_dynamics[k];
       }
     }
     if (int(q.size()) - 1 == seg.first) {
@@ -357,6 +379,7 @@ void choose_master_segments(Reference& ref, int master) {
   ref.path_q = std::move(q);
   ref.path_tangent = std::move(tangent);
   ref.path_gravity = std::move(gravity);
+  if (has_inverse) ref.path_inverse_dynamics = std::move(inverse);
 }
 
 const char* to_string(StepShape shape) {
@@ -410,6 +433,9 @@ Reference make_step_reference(const RobotModel& robot, const mjModel& plant, con
   seg.last = nodes - 1;
   seg.end_sample = arrival;
   ref.segments.push_back(seg);
+  // the step's time samples get their inverse dynamics; its path has no time: its gravity
+  fill_inverse_dynamics(plant, ref);
+  ref.path_inverse_dynamics = ref.path_gravity;
   return ref;
 }
 

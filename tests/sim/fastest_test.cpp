@@ -11,6 +11,7 @@
 #include "mujoco_guard.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
+#include "urtrace/robot/mjcf.hpp"
 #include "urtrace/scenario/scenario.hpp"
 #include "urtrace/scenario/track.hpp"
 
@@ -219,6 +220,55 @@ timing = "fastest"
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
     }
+  }
+}
+
+}  // namespace
+}  // namespace urtrace
+
+namespace urtrace {
+namespace {
+
+TEST(InverseDynamics, ForwardDynamicsTurnsItBackIntoTheReferencesAcceleration) {
+  const testing::MujocoWarningGuard guard;
+  const TrackingModel p = prepare_track(fastest("ur5-rectangle", 0.002), ControllerKind::Tdc);
+  const Reference& ref = p.reference;
+  ASSERT_EQ(ref.inverse_dynamics.size(), ref.q.size());
+  const MjDataPtr d = make_data(*p.model);
+  double worst = 0, moving = 0;
+  for (int k = 1; k + 1 < ref.samples(); k += 7) {
+    // the torque applied at the joints, forward dynamics solved by MuJoCo
+    for (int j = 0; j < 6; ++j) {
+      d->qpos[j] = ref.q[k][j], d->qvel[j] = ref.dq[k][j], d->ctrl[j] = 0;
+      d->qfrc_applied[j] = ref.inverse_dynamics[k][j];
+    }
+    mj_forward(p.model.get(), d.get());
+    const Joints ddq = (ref.dq[k + 1] - ref.dq[k - 1]) / (2 * ref.dt_s);
+    for (int j = 0; j < 6; ++j) worst = std::max(worst, std::abs(d->qacc[j] - ddq[j]));
+    moving = std::max(moving, ddq.cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-6 * moving);
+  EXPECT_GT(moving, 1.0);  // the reference does accelerate
+  // at rest, the inverse dynamics is the gravity torque
+  EXPECT_LT((ref.inverse_dynamics.back() - ref.gravity.back()).norm(), 1e-9);
+}
+
+TEST(InverseDynamics, TheFeedForwardCutsTheErrorOfAnAcceleratingContour) {
+  const testing::MujocoWarningGuard guard;
+  for (const ControllerKind kind : {ControllerKind::Tdc, ControllerKind::Pdc}) {
+    SCOPED_TRACE(to_string(kind));
+    Scenario s = fastest("ur5-rectangle", 0.002);
+    TrackRequest r;
+    r.controller = kind;
+    const TrackResult gravity = track(s, r);
+    s.controller_options.inverse_dynamics_feedforward = true;
+    const TrackResult inverse = track(s, r);
+    ASSERT_EQ(gravity.run.result.status, RolloutStatus::Completed);
+    ASSERT_EQ(inverse.run.result.status, RolloutStatus::Completed);
+    std::printf("%s: worst contour error %.1f µm with gravity, %.1f µm with inverse dynamics\n",
+                to_string(kind), gravity.run.result.metrics.ec_max_m * 1e6,
+                inverse.run.result.metrics.ec_max_m * 1e6);
+    EXPECT_LT(inverse.run.result.metrics.ec_max_m, 0.25 * gravity.run.result.metrics.ec_max_m);
   }
 }
 

@@ -47,6 +47,10 @@ ControllerKind parse_controller_kind(const std::string& name);
 struct ControllerOptions {
   /// Add the gravity torque of the reference configuration (not in the paper's PDC-PID).
   bool gravity_feedforward = true;
+  /// Add the reference's inverse dynamics instead, M(q)q̈ + bias(q, q̇) (gravity, Coriolis and
+  /// the plant's passive forces; mj_inverse at every reference sample): the torque the motion
+  /// asks for, not only the one holding the arm up. Replaces the gravity feed-forward when set.
+  bool inverse_dynamics_feedforward = false;
   /// Start the integrators at the gravity torque of the start pose (bumpless start) instead of 0.
   bool integrator_starts_at_gravity = false;
   /// PDC: floor on |q̇_m| in the relative derivative q̇_s/q̇_m [rad/s] (DESIGN.md decision 12).
@@ -55,7 +59,8 @@ struct ControllerOptions {
   void validate() const;
 };
 
-/// {gravity_feedforward, integrator_starts_at_gravity, master_speed_floor_rad_s}.
+/// {gravity_feedforward, inverse_dynamics_feedforward, integrator_starts_at_gravity,
+/// master_speed_floor_rad_s}.
 void to_json(nlohmann::json& j, const ControllerOptions& options);
 
 /// One control law with its mutable state (integrators, interpolation cursor); one per rollout.

@@ -38,12 +38,17 @@ struct Reference {
   std::vector<Joints> q;        ///< desired joint positions [rad]
   std::vector<Joints> dq;       ///< desired joint velocities [rad/s]
   std::vector<Joints> gravity;  ///< gravity torque at q [N·m] (for the feed-forward option)
-  std::vector<Vec3> x;          ///< desired flange position [m] (the contour point)
+  /// M(q)q̈ + bias(q, q̇) at every sample [N·m], q̈ by central differences of dq (the inverse
+  /// dynamics feed-forward)
+  std::vector<Joints> inverse_dynamics;
+  std::vector<Vec3> x;  ///< desired flange position [m] (the contour point)
 
   /// Master-parameterised form (paper eqs. 1-5), for position-domain control: path nodes with the
   /// joint values, the path's tangent dq/dσ for any path parameter σ (so dq_s/dq_m =
   /// tangent[s]/tangent[m] for whichever joint m is the master) and the gravity torque there.
   std::vector<Joints> path_q, path_tangent, path_gravity;
+  /// the inverse dynamics at each node (a contour's: its time sample's; a step's: its gravity)
+  std::vector<Joints> path_inverse_dynamics;
   /// The masters along the path, in order; empty when position-domain control cannot follow it,
   /// and then `position_domain_error` says why.
   std::vector<MasterSegment> segments;

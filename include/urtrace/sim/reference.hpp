@@ -74,6 +74,10 @@ Reference make_step_reference(const RobotModel& robot, const mjModel& plant, con
                               const Joints& target, int master, StepShape shape, double duration_s,
                               double dt_s);
 
+/// Fills reference.inverse_dynamics: mj_inverse on `plant` at every sample's q, dq and q̈ (central
+/// differences of dq; forward at the first sample; zero at the last, which is held after the end).
+void fill_inverse_dynamics(const mjModel& plant, Reference& reference);
+
 /// Gravity torque at q (zero velocity) from MuJoCo, using `scratch` as work space.
 Joints gravity_torque(const mjModel& plant, mjData& scratch, const Joints& q);
 
