@@ -53,6 +53,29 @@ void print_track_line(const nlohmann::json& j, const std::filesystem::path& out)
             << ", ec_max " << micro(m["ec_max_m"].get<double>()) << ", ec_mean "
             << micro(m["ec_mean_m"].get<double>()) << ", IAE " << m["iae"].get<double>()
             << " m s -> " << printable(out.string()) << "\n";
+  const auto& r = j["reference"];
+  if (!r.contains("fastest")) return;
+  const auto& f = r["fastest"];
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "  timing fastest: %.3f s (the optimum %.3f s; %.3f s without a jerk bound)",
+                r["duration_s"].get<double>(), f["optimal_duration_s"].get<double>(),
+                f["optimal_without_jerk_bound_s"].get<double>());
+  std::cout << buf;
+  const char* sep = "; binding: ";
+  int shown = 0;
+  for (const auto& b : f["binding"]) {
+    if (shown++ == 3) break;
+    std::snprintf(buf, sizeof buf, "%s%s on %.0f %% of the path", sep,
+                  b["limit"].get<std::string>().c_str(), 100 * b["share"].get<double>());
+    std::cout << buf;
+    sep = ", ";
+  }
+  const auto& c = f["curvature_jumps"];
+  if (c["count"].get<int>() > 0)
+    std::cout << "; " << c["count"].get<int>() << " curvature jumps, the speed held at "
+              << c["speed_held"].get<int>();
+  std::cout << "\n";
 }
 
 // --master auto|N as kAutoMaster or a 0-based joint

@@ -189,6 +189,7 @@ PathSegment spiral_segment(const Vec3& from, const Vec3& start_dir, const Vec3& 
   s.start_dir = (start_dir - start_dir.dot(s.normal) * s.normal).normalized();
   s.kappa0 = kappa0, s.kappa_rate = kappa_rate, s.spiral_length_m = length_m;
   s.to = from + spiral_integral(s, 0, length_m);
+  s.center = from + spiral_integral(s, 0, length_m / 2);
   return s;
 }
 
@@ -272,7 +273,13 @@ double Contour::distance(const Vec3& p) const {
   }
   double best = INFINITY;
   if (type_ == ContourType::Path) {
-    for (const PathSegment& g : segments_) best = std::min(best, g.distance(p));
+    // lines and arcs first (closed forms), then the clothoids that can still be nearer: every
+    // point of one lies within half its length of its middle
+    for (const PathSegment& g : segments_)
+      if (!g.spiral) best = std::min(best, g.distance(p));
+    for (const PathSegment& g : segments_)
+      if (g.spiral && (p - g.center).norm() - g.spiral_length_m / 2 < best)
+        best = std::min(best, g.distance(p));
     return best;
   }
   for (std::size_t i = 0; i + 1 < points_.size(); ++i)

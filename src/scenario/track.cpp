@@ -88,31 +88,29 @@ nlohmann::json fastest_json(const TabulatedTiming& t, const TimingLimits& lim) {
                        {"longest_to_m", b.to_m},
                        {"near_m", json_array(b.at_m)}});
   const double stretch = t.duration_s() / t.optimal_duration_s();
-  nlohmann::json jumps = nlohmann::json::array();
   int held = 0;
   double slowest = INFINITY;
   for (const CurvatureJump& c : t.curvature_jumps()) {
     held += c.binds;
     slowest = std::min(slowest, c.speed_m_s);
   }
-  return {
-      {"optimal_duration_s", t.optimal_duration_s()},
-      {"optimal_without_jerk_bound_s", t.unbounded_jerk_duration_s() / stretch},
-      {"jerk_window_s", t.window_s() / stretch},
-      {"slowing_rounds", t.rounds()},
-      {"curvature_jumps",
-       {{"count", t.curvature_jumps().size()},
-        {"speed_held", held},
-        {"slowest_m_s", std::isfinite(slowest) ? nlohmann::json(slowest) : nullptr}}},
-      {"stretch", t.duration_s() / t.optimal_duration_s()},
-      {"grid_points", t.s_m().size()},
-      {"joint_speed_limits_rad_s", json_array(lim.speed_rad_s)},
-      {"joint_accel_limits_rad_s2", json_array(lim.accel_rad_s2)},
-      {"joint_jerk_limits_rad_s3",
-       std::isfinite(lim.jerk_rad_s3[0]) ? nlohmann::json(json_array(lim.jerk_rad_s3)) : nullptr},
-      {"path_speed_limit_m_s",
-       std::isfinite(lim.path_speed_m_s) ? nlohmann::json(lim.path_speed_m_s) : nullptr},
-      {"binding", binding}};
+  nlohmann::json jumps = {{"count", t.curvature_jumps().size()}, {"speed_held", held}};
+  if (std::isfinite(slowest)) jumps["slowest_m_s"] = slowest;
+  nlohmann::json j = {{"optimal_duration_s", t.optimal_duration_s()},
+                      {"optimal_without_jerk_bound_s", t.unbounded_jerk_duration_s() / stretch},
+                      {"jerk_window_s", t.window_s() / stretch},
+                      {"slowing_rounds", t.rounds()},
+                      {"curvature_jumps", jumps},
+                      {"stretch", stretch},
+                      {"grid_points", t.s_m().size()},
+                      {"joint_speed_limits_rad_s", json_array(lim.speed_rad_s)},
+                      {"joint_accel_limits_rad_s2", json_array(lim.accel_rad_s2)},
+                      {"binding", binding}};
+  // bounds that are off are left out
+  if (std::isfinite(lim.jerk_rad_s3[0]))
+    j["joint_jerk_limits_rad_s3"] = json_array(lim.jerk_rad_s3);
+  if (std::isfinite(lim.path_speed_m_s)) j["path_speed_limit_m_s"] = lim.path_speed_m_s;
+  return j;
 }
 
 }  // namespace

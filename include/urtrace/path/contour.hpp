@@ -20,7 +20,8 @@ const char* to_string(ContourType type);
 /// Or a clothoid (`spiral`): from `from` in the unit direction `start_dir`, turning
 /// counter-clockwise about `normal` with a curvature that changes linearly along it,
 /// κ(σ) = kappa0 + kappa_rate·σ ≥ 0 over its length `spiral_length_m` (Euler's spiral; its points
-/// are the Fresnel integrals, computed by Gauss–Legendre quadrature to round-off).
+/// are the Fresnel integrals, computed by Gauss–Legendre quadrature to round-off); its `center`
+/// holds its middle point.
 struct PathSegment {
   bool arc = false;
   bool spiral = false;
