@@ -298,7 +298,8 @@ std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, d
   std::vector<PathSegment> out;
   for (std::size_t i = 0; i < n; ++i) {
     // a piece both blends took whole is gone
-    if (pieces[i].length_m() - trim_start[i] - trim_end[i] > 1e-12)
+    // (shorter than make_path()'s shortest piece, 1 nm: gone too)
+    if (pieces[i].length_m() - trim_start[i] - trim_end[i] > 1e-9)
       out.push_back(trimmed(pieces[i], trim_start[i], trim_end[i]));
     if (blend[i]) out.push_back(*blend[i]);
     if (second[i]) out.push_back(*second[i]);

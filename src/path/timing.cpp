@@ -196,26 +196,32 @@ PathPoint path_at(const PathDerivatives& p, double s) {
 enum LimitKind { kSpeed, kAccel, kJerk, kPathSpeed };
 const char* const kKindNames[] = {"speed", "acceleration", "jerk", "path speed"};
 
-// every limit's ratio (value / limit) along `t` sampled every h or less: visit(time, s, kind,
-// joint, ratio, share) for each, `share` the part of a jerk that q' s⃛ makes of its three terms
+using Intervals = std::vector<std::pair<double, double>>;
+
+// every limit's ratio (value / limit) along `t` sampled every h or less within `within` (all of
+// it where empty): visit(time, s, kind, joint, ratio, share) for each, `share` the part of a jerk
+// that q' s⃛ makes of its three terms
 template <class Visit>
 void sample_limits(const TabulatedTiming& t, const PathDerivatives& p, const TimingLimits& lim,
-                   double h, Visit visit) {
-  const int samples = static_cast<int>(std::ceil(t.duration_s() / h));
-  for (int i = 0; i < samples; ++i) {
-    const double time = (i + 0.5) * t.duration_s() / samples;
-    const double s = t.s(time), sd = t.s_dot(time), sdd = t.s_ddot(time), sddd = t.s_dddot(time);
-    const PathPoint q = path_at(p, s);
-    for (int j = 0; j < 6; ++j) {
-      visit(time, s, kSpeed, j, std::abs(q.dq[j] * sd) / lim.speed_rad_s[j], 0.0);
-      visit(time, s, kAccel, j, std::abs(q.dq[j] * sdd + q.ddq[j] * sd * sd) / lim.accel_rad_s2[j],
-            0.0);
-      const double a = q.dq[j] * sddd, b = 3 * q.ddq[j] * sd * sdd, c = q.dddq[j] * sd * sd * sd;
-      const double sum = std::abs(a) + std::abs(b) + std::abs(c);
-      visit(time, s, kJerk, j, std::abs(a + b + c) / lim.jerk_rad_s3[j],
-            sum > 0 ? std::abs(a) / sum : 0.0);
+                   double h, const Intervals& within, Visit visit) {
+  const Intervals all{{0.0, t.duration_s()}};
+  for (const auto& [from, to] : within.empty() ? all : within) {
+    const int samples = std::max(1, static_cast<int>(std::ceil((to - from) / h)));
+    for (int i = 0; i < samples; ++i) {
+      const double time = from + (i + 0.5) * (to - from) / samples;
+      const double s = t.s(time), sd = t.s_dot(time), sdd = t.s_ddot(time), sddd = t.s_dddot(time);
+      const PathPoint q = path_at(p, s);
+      for (int j = 0; j < 6; ++j) {
+        visit(time, s, kSpeed, j, std::abs(q.dq[j] * sd) / lim.speed_rad_s[j], 0.0);
+        visit(time, s, kAccel, j,
+              std::abs(q.dq[j] * sdd + q.ddq[j] * sd * sd) / lim.accel_rad_s2[j], 0.0);
+        const double a = q.dq[j] * sddd, b = 3 * q.ddq[j] * sd * sdd, c = q.dddq[j] * sd * sd * sd;
+        const double sum = std::abs(a) + std::abs(b) + std::abs(c);
+        visit(time, s, kJerk, j, std::abs(a + b + c) / lim.jerk_rad_s3[j],
+              sum > 0 ? std::abs(a) / sum : 0.0);
+      }
+      visit(time, s, kPathSpeed, 0, sd / lim.path_speed_m_s, 0.0);
     }
-    visit(time, s, kPathSpeed, 0, sd / lim.path_speed_m_s, 0.0);
   }
 }
 
@@ -224,6 +230,11 @@ constexpr double kCheckStep = 2.5e-4;
 // a limit counts as kept while the checked ratio stays below this
 constexpr double kKept = 1.001;
 constexpr int kMaxRounds = 40;
+// where a limit breaks, the cells it averages over are slowed to this share of what would just
+// keep it: a little below, so that the rounds end in a few instead of creeping up to it
+constexpr double kSlowing = 0.97;
+// a limit binds where the timing runs within this share of it (the slowing's share, less a bit)
+constexpr double kBinds = 0.965;
 
 }  // namespace
 
@@ -327,13 +338,15 @@ TabulatedTiming time_optimal_timing(const PathDerivatives& p, const TimingLimits
     for (const Jump& jump : jumps) x_cap[jump.k] = 1 / jump_ratio(jump, 1.0);
     out = time_optimal_passes(p, lim, scale, x_cap, window);
     out.window_s_ = window;
+    // where the next round must look: everywhere first, then only where the law changed
+    Intervals check;
     for (;; ++out.rounds_) {
       // slow the cells whose averaged speed or acceleration breaks a limit; lengthen the window
       // where a jerk comes from s⃛, else slow the cells there too
       std::vector<double> wanted = scale;
       double widen = 1;
       bool broken = false;
-      sample_limits(out, p, lim, kCheckStep,
+      sample_limits(out, p, lim, kCheckStep, check,
                     [&](double time, double, int kind, int, double ratio, double share) {
                       if (!(ratio > kKept) || kind == kPathSpeed) return;
                       broken = true;
@@ -345,7 +358,7 @@ TabulatedTiming time_optimal_timing(const PathDerivatives& p, const TimingLimits
                       const std::size_t a = path_at(p, out.raw_s(time - out.window_s_)).cell;
                       const std::size_t b = path_at(p, out.raw_s(time)).cell;
                       for (std::size_t k = a; k <= b; ++k)
-                        wanted[k] = std::min(wanted[k], scale[k] * 0.995 / ratio);
+                        wanted[k] = std::min(wanted[k], scale[k] * kSlowing / ratio);
                     });
       // the averaged speed where the curvature jumps
       out.jumps_.clear();
@@ -356,11 +369,11 @@ TabulatedTiming time_optimal_timing(const PathDerivatives& p, const TimingLimits
           (out.s(mid) < p.s_m[jump.k] ? lo : hi) = mid;
         }
         const double speed = out.s_dot(lo), ratio = jump_ratio(jump, speed * speed);
-        out.jumps_.push_back({p.s_m[jump.k], p.point_m[jump.k], speed, ratio >= 0.99});
+        out.jumps_.push_back({p.s_m[jump.k], p.point_m[jump.k], speed, ratio >= kBinds});
         if (ratio > kKept) {
           // every grid point the window averages over there, held below the speed that keeps it
           broken = true;
-          const double x = speed * speed * 0.99 / ratio;
+          const double x = speed * speed * kSlowing / ratio;
           const std::size_t a = path_at(p, out.raw_s(lo - out.window_s_)).cell;
           const std::size_t b = path_at(p, out.raw_s(lo)).cell + 1;
           for (std::size_t k = a; k <= b; ++k) x_cap[k] = std::min(x_cap[k], x);
@@ -375,12 +388,29 @@ TabulatedTiming time_optimal_timing(const PathDerivatives& p, const TimingLimits
       next.window_s_ = out.window_s_ * widen;
       next.rounds_ = out.rounds_;
       next.jumps_ = out.jumps_;
+      // a cell whose law is unchanged averages as before unless its window reaches a changed one
+      check.clear();
+      if (widen == 1) {
+        check.emplace_back(0.0, -1.0);  // none yet: an empty list would mean everywhere
+        for (std::size_t k = 0; k + 1 < n; ++k) {
+          if (next.x_[k] == out.x_[k] && next.x_[k + 1] == out.x_[k + 1] &&
+              next.t_s_[k + 1] - next.t_s_[k] == out.t_s_[k + 1] - out.t_s_[k])
+            continue;
+          const double from = next.t_s_[k], to = next.t_s_[k + 1] + next.window_s_;
+          if (from <= check.back().second)
+            check.back().second = std::max(check.back().second, to);
+          else
+            check.emplace_back(from, to);
+        }
+        if (check.size() == 1) check.emplace_back(0.0, 0.0);  // nothing changed: one sample
+        check.erase(check.begin());
+      }
       out = std::move(next);
     }
   }
   out.unbounded_s_ = unbounded;
 
-  // the limits that bind (within 1 %), by the length of path they hold on
+  // the limits that bind (within 3.5 %), by the length of path they hold on
   struct Span {
     double length = 0, from = 0, to = 0, run_from = -1;
     bool on = false;
@@ -400,10 +430,12 @@ TabulatedTiming time_optimal_timing(const PathDerivatives& p, const TimingLimits
     }
     last_s = s;
   };
+  // a report, not a guarantee: on very long paths it looks every duration/200 000
   sample_limits(
-      out, p, lim, kCheckStep, [&](double time, double s, int kind, int j, double ratio, double) {
+      out, p, lim, std::max(kCheckStep, out.duration_s() / 2e5), {},
+      [&](double time, double s, int kind, int j, double ratio, double) {
         if (time != last_time) close_sample(s), last_time = time;
-        if (ratio >= 0.99)
+        if (ratio >= kBinds)
           spans[kind == kPathSpeed ? kKindNames[kind] : joint_limit(j, kKindNames[kind])].on = true;
       });
   close_sample(p.s_m.back());

@@ -275,3 +275,25 @@ TEST(Blend, TheRectangleBlendedIsTrackedCloserAtItsCorners) {
 
 }  // namespace
 }  // namespace urtrace
+
+namespace urtrace {
+namespace {
+
+TEST(Blend, AFineCurveOfShortPiecesBlendsIntoOnePath) {
+  // 1 000 chords of 0.25 mm on a 40 mm circle (as CAM writes a curve): every blend cut to the
+  // pieces' middles, the nanometre left of each line dropped rather than refused by make_path
+  std::vector<Vec3> points;
+  for (int i = 0; i <= 1000; ++i)
+    points.emplace_back(0.04 * std::cos(2 * kPi * i / 1000), 0.04 * std::sin(2 * kPi * i / 1000),
+                        0);
+  for (const BlendShape shape : {BlendShape::Arc, BlendShape::Clothoid}) {
+    std::vector<CornerBlend> report;
+    const Contour c = make_path(blend_corners(polyline_pieces(points), 1e-5, &report, shape));
+    EXPECT_EQ(report.size(), 999u);
+    EXPECT_LE(max_distance_from(c, make_polyline(points)), 1e-5);
+    for (const CornerBlend& b : report) EXPECT_LE(c.distance(b.point_m), 1e-5 + 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace urtrace
