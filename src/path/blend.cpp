@@ -192,7 +192,9 @@ const char* to_string(BlendShape shape) {
 }
 
 std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, double tolerance_m,
-                                       std::vector<CornerBlend>* report, BlendShape shape) {
+                                       std::vector<CornerBlend>* report, BlendShape shape,
+                                       std::vector<std::pair<std::size_t, std::size_t>>* sources) {
+  if (sources) sources->clear();
   if (!(tolerance_m > 0) || !std::isfinite(tolerance_m))
     throw_bad_input("blend: the tolerance must be positive, got " + std::to_string(tolerance_m));
   const std::size_t n = pieces.size();
@@ -299,10 +301,15 @@ std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, d
   for (std::size_t i = 0; i < n; ++i) {
     // a piece both blends took whole is gone
     // (shorter than make_path()'s shortest piece, 1 nm: gone too)
-    if (pieces[i].length_m() - trim_start[i] - trim_end[i] > 1e-9)
+    if (pieces[i].length_m() - trim_start[i] - trim_end[i] > 1e-9) {
       out.push_back(trimmed(pieces[i], trim_start[i], trim_end[i]));
-    if (blend[i]) out.push_back(*blend[i]);
-    if (second[i]) out.push_back(*second[i]);
+      if (sources) sources->emplace_back(i, i);
+    }
+    for (const auto* b : {&blend[i], &second[i]})
+      if (*b) {
+        out.push_back(**b);
+        if (sources) sources->emplace_back(i, i + 1);
+      }
   }
   return out;
 }

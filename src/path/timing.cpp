@@ -133,8 +133,8 @@ void cell_rows(const PathDerivatives& p, const TimingLimits& lim, double scale, 
         rows.push_back({-dq[j] - w * ddq[j], -ddq[j], scale * lim.accel_rad_s2[j]});
       }
     }
-    if (std::isfinite(lim.path_speed_m_s))
-      rows.push_back({w, 1, lim.path_speed_m_s * lim.path_speed_m_s});
+    if (const double v = lim.path_speed_at(k); std::isfinite(v))
+      rows.push_back({w, 1, std::pow(scale * v, 2)});
   }
   rows.push_back({2 * d, 1, x_end_max});  // x_end ≤ the end's controllable top
   rows.push_back({-2 * d, -1, 0});        // x_end ≥ 0
@@ -220,7 +220,7 @@ void sample_limits(const TabulatedTiming& t, const PathDerivatives& p, const Tim
         visit(time, s, kJerk, j, std::abs(a + b + c) / lim.jerk_rad_s3[j],
               sum > 0 ? std::abs(a) / sum : 0.0);
       }
-      visit(time, s, kPathSpeed, 0, sd / lim.path_speed_m_s, 0.0);
+      visit(time, s, kPathSpeed, 0, sd / lim.path_speed_at(q.cell), 0.0);
     }
   }
 }
@@ -300,6 +300,9 @@ TabulatedTiming time_optimal_timing(const PathDerivatives& p, const TimingLimits
   for (std::size_t k = 0; k + 1 < n; ++k)
     if (!(p.s_m[k + 1] > p.s_m[k]))
       throw_bad_input("time_optimal_timing: the grid's arc lengths must increase");
+  if (!lim.cell_path_speed_m_s.empty() && lim.cell_path_speed_m_s.size() != n - 1)
+    throw_bad_input("time_optimal_timing: a path speed bound per cell needs one for each of the " +
+                    std::to_string(n - 1) + " cells");
 
   std::vector<double> scale(n - 1, 1.0), x_cap(n, INFINITY);
   TabulatedTiming out = time_optimal_passes(p, lim, scale, x_cap, 0.0);
@@ -348,7 +351,7 @@ TabulatedTiming time_optimal_timing(const PathDerivatives& p, const TimingLimits
       bool broken = false;
       sample_limits(out, p, lim, kCheckStep, check,
                     [&](double time, double, int kind, int, double ratio, double share) {
-                      if (!(ratio > kKept) || kind == kPathSpeed) return;
+                      if (!(ratio > kKept)) return;
                       broken = true;
                       if (kind == kJerk && share >= 0.5) {
                         widen = std::max(widen, std::min(ratio * 1.01, 2.0));

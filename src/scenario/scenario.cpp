@@ -105,11 +105,15 @@ void read_contour(const TomlReader& r, const toml::table& t, ContourSpec& c,
       }
       c.notes = g.notes;
       c.rapids = g.rapids;
+      for (const GcodeMove& m : g.moves) c.piece_speeds_m_s.push_back(m.feed_m_s);
     } else {
       const Waypoints w = parse_waypoints(text, where);
       c.type = ContourType::Polyline;
       for (const Vec3& p : w.points_m) c.points_m.push_back(place(p));
       c.notes = w.notes;
+      // the speed of the move to each waypoint after the first
+      for (std::size_t i = 1; i < w.speed_m_s.size(); ++i)
+        c.piece_speeds_m_s.push_back(w.speed_m_s[i]);
     }
   } else if (type == "line") {
     c.type = ContourType::Line;
@@ -518,6 +522,21 @@ std::string TuneDefaults::sizing_note(const std::string& used) const {
 const GainBounds& TuneDefaults::bounds_for(ControllerKind kind) const {
   const auto it = controller_bounds.find(kind);
   return it == controller_bounds.end() ? bounds : it->second;
+}
+
+std::vector<double> ContourSpec::built_piece_speeds_m_s() const {
+  if (piece_speeds_m_s.empty() || (type != ContourType::Polyline && type != ContourType::Path))
+    return {};
+  if (!(blend_tolerance_m > 0)) return piece_speeds_m_s;
+  std::vector<std::pair<std::size_t, std::size_t>> sources;
+  (void)blend_corners(type == ContourType::Path ? segments_m : polyline_pieces(points_m),
+                      blend_tolerance_m, nullptr, blend_shape, &sources);
+  std::vector<double> out;
+  for (const auto& [a, b] : sources) {
+    const double va = piece_speeds_m_s.at(a), vb = piece_speeds_m_s.at(b);
+    out.push_back(std::isnan(va) ? vb : std::isnan(vb) ? va : std::min(va, vb));
+  }
+  return out;
 }
 
 Contour ContourSpec::build() const {

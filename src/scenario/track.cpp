@@ -1,5 +1,6 @@
 #include "urtrace/scenario/track.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "urtrace/error.hpp"
@@ -59,6 +60,16 @@ TabulatedTiming fastest_timing(const Scenario& s, TrackingModel& p) {
   lim.jerk_period_s = s.plant.timestep_s;
   const PathDerivatives path =
       contour_path_derivatives(*p.robot, p.contour, s.tool_rotation, s.start_q);
+  // the pieces' own speeds (G-code feeds, waypoint speeds), cell by cell
+  if (const std::vector<double> speeds = c.built_piece_speeds_m_s(); !speeds.empty()) {
+    const std::vector<double> breaks = p.contour.breaks_m();
+    for (std::size_t k = 0; k + 1 < path.s_m.size(); ++k) {
+      const double mid = (path.s_m[k] + path.s_m[k + 1]) / 2;
+      const auto piece =
+          std::size_t(std::upper_bound(breaks.begin(), breaks.end(), mid) - breaks.begin()) - 1;
+      lim.cell_path_speed_m_s.push_back(speeds.at(std::min(piece, speeds.size() - 1)));
+    }
+  }
   const TabulatedTiming fastest = time_optimal_timing(path, lim);
   const double dt = s.plant.timestep_s;
   const double optimum = fastest.duration_s();  // the jerk window included
@@ -110,6 +121,11 @@ nlohmann::json fastest_json(const TabulatedTiming& t, const TimingLimits& lim) {
   if (std::isfinite(lim.jerk_rad_s3[0]))
     j["joint_jerk_limits_rad_s3"] = json_array(lim.jerk_rad_s3);
   if (std::isfinite(lim.path_speed_m_s)) j["path_speed_limit_m_s"] = lim.path_speed_m_s;
+  // the pieces' own speeds it kept (feeds, waypoint speeds): their range
+  double lo = INFINITY, hi = 0;
+  for (const double v : lim.cell_path_speed_m_s)
+    if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  if (hi > 0) j["piece_speeds_m_s"] = {{"min", lo}, {"max", hi}};
   return j;
 }
 

@@ -41,6 +41,24 @@ TEST(CliExport, WritesTheFileAndItsSummary) {
   EXPECT_LT(s["contour_error"]["between_max_m"].get<double>(), 1e-6);
 }
 
+TEST(CliExport, TheFastestRectangleExportsAtItsOwnDurationWithinEveryBound) {
+  // timed at 0.8 of the export's bounds, the fastest timing needs no stretch at the robot's rate
+  const fs::path d = fresh_dir("export_fastest");
+  const CliRun t = run_cli("track ur5-rectangle-fastest --quiet --out " + d.string());
+  ASSERT_EQ(t.exit_code, 0) << t.out;
+  const double duration = read_json((d / "summary.json").string())["reference"]["duration_s"];
+  const fs::path out = scratch_dir() / "fastest.script";
+  const CliRun r = run_cli("export " + d.string() + " --format urscript --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json s = read_json(out.string() + ".summary.json");
+  EXPECT_LE(s["duration_s"].get<double>(), duration + 0.008 + 1e-9);  // its 125 Hz grid
+  EXPECT_EQ(s["time_scale"], 1.0);
+  for (int j = 0; j < 6; ++j) {
+    EXPECT_LE(s["peaks"]["accel_rad_s2"][j].get<double>(), 5.0);
+    EXPECT_LE(s["peaks"]["jerk_rad_s3"][j].get<double>(), 100.0);
+  }
+}
+
 TEST(CliExport, ARefusedExportExitsThreeAndLeavesNoFile) {
   const fs::path out = scratch_dir() / "refused.mcap";
   const CliRun r =

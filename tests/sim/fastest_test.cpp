@@ -5,10 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
 
 #include "mujoco_guard.hpp"
+#include "support.hpp"
 #include "urtrace/error.hpp"
 #include "urtrace/io/format.hpp"
 #include "urtrace/robot/mjcf.hpp"
@@ -51,6 +54,7 @@ Peaks finite_difference_peaks(const TrackingModel& p, const std::vector<double>&
 
 Scenario fastest(const char* name, double blend_m, double duration_s = 0, double jerk = 100) {
   Scenario s = load_scenario(name);
+  s.contour.piece_speeds_m_s.clear();  // the joint limits alone (feeds: their own test)
   s.contour.timing = "fastest";
   s.contour.blend_tolerance_m = blend_m;
   s.contour.duration_s = duration_s;
@@ -115,6 +119,48 @@ TEST(FastestContour, OnPathsWithoutCurvatureJumpsTheJerkIsBoundedEverywhere) {
     EXPECT_LE(peaks.jerk, 1.02);
     EXPECT_GT(std::max({peaks.speed, peaks.accel, peaks.jerk}), 0.95);
     EXPECT_GT(p.timing->duration_s(), p.timing->unbounded_jerk_duration_s());
+  }
+}
+
+TEST(FastestContour, FeedsAndWaypointSpeedsBoundThePathSpeedPieceByPiece) {
+  const testing::MujocoWarningGuard guard;
+  // two colinear G-code moves, F600 (10 mm/s) then F3000 (50 mm/s), and the same as waypoints
+  const std::string head = R"(name = "feeds"
+[tool]
+rpy_rad = [3.141592653589793, 0.0, 0.0]
+[contour]
+timing = "fastest"
+origin_m = [0.4, -0.05, 0.3]
+)";
+  const std::filesystem::path dir = testing::scratch_dir() / "feeds";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream(dir / "path.csv")
+        << "x_m,y_m,z_m,speed_m_s\n0,0,0,1\n0.05,0,0,0.01\n0.1,0,0,0.05\n";
+    std::ofstream(dir / "w.toml") << head << "type = \"waypoints\"\nfile = \"path.csv\"\n";
+  }
+  const Scenario g = parse_scenario(head +
+                                        "type = \"gcode\"\nprogram = \"\"\"G21 G90\nG0 X0 Y0\nG1 "
+                                        "X50 F600\nG1 X100 F3000\n\"\"\"\n",
+                                    "g.toml");
+  const Scenario w = load_scenario((dir / "w.toml").string());
+  EXPECT_EQ(w.contour.piece_speeds_m_s, (std::vector<double>{0.01, 0.05}));
+  for (const Scenario& s : {g, w}) {
+    SCOPED_TRACE(s.contour.format);
+    const TrackingModel p = prepare_track(s, ControllerKind::Tdc);
+    // the tool's speed by finite differences of the reference's own points, on either piece
+    double slow = 0, fast = 0;
+    const auto& x = p.reference.x;
+    for (std::size_t k = 1; k < x.size(); ++k) {
+      const double v = (x[k] - x[k - 1]).norm() / p.reference.dt_s;
+      const double along = (x[k] - x[0]).norm();
+      (along < 0.05 ? slow : fast) = std::max(along < 0.05 ? slow : fast, v);
+    }
+    EXPECT_LE(slow, 0.01 * 1.005);
+    EXPECT_GT(slow, 0.0099);
+    EXPECT_LE(fast, 0.05 * 1.005);
+    EXPECT_GT(fast, 0.049);
+    EXPECT_EQ(p.timing->binding().front().limit, "path speed");
   }
 }
 

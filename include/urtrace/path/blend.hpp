@@ -46,9 +46,12 @@ void to_json(nlohmann::json& j, const CornerBlend& blend);
 enum class BlendShape { Arc, Clothoid };
 const char* to_string(BlendShape shape);
 
-std::vector<PathSegment> blend_corners(const std::vector<PathSegment>& pieces, double tolerance_m,
-                                       std::vector<CornerBlend>* report,
-                                       BlendShape shape = BlendShape::Arc);
+/// `sources` (optional) receives, for every piece returned, the input pieces it comes from: (i, i)
+/// for what is left of piece i, (i, i + 1) for the blend of the corner between them.
+std::vector<PathSegment> blend_corners(
+    const std::vector<PathSegment>& pieces, double tolerance_m, std::vector<CornerBlend>* report,
+    BlendShape shape = BlendShape::Arc,
+    std::vector<std::pair<std::size_t, std::size_t>>* sources = nullptr);
 
 /// The straight pieces of a polyline (consecutive points distinct).
 std::vector<PathSegment> polyline_pieces(const std::vector<Vec3>& points);

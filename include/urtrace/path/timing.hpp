@@ -4,6 +4,7 @@
 // (reference/methods.md; TOPP-RA, Pham & Pham 2018, "A new approach to time-optimal path
 // parameterization based on reachability analysis", IEEE T-RO 34(3)).
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,14 @@ struct TimingLimits {
   Joints accel_rad_s2 = Joints::Constant(INFINITY);
   Joints jerk_rad_s3 = Joints::Constant(INFINITY);
   double path_speed_m_s = INFINITY;
+  /// Each cell's own path speed bound (a G-code feed, a waypoint's speed; NaN or +∞: none), with
+  /// path_speed_m_s over all; empty: none.
+  std::vector<double> cell_path_speed_m_s;
+  /// The path speed bound of cell k: the lower of the two.
+  double path_speed_at(std::size_t k) const {
+    const double c = k < cell_path_speed_m_s.size() ? cell_path_speed_m_s[k] : INFINITY;
+    return std::isnan(c) ? path_speed_m_s : std::min(path_speed_m_s, c);
+  }
   /// The period of the signal whose jerk is bounded [s]: where the path's curvature jumps (a
   /// line meeting an arc) the acceleration steps by Δq''·ṡ², which that signal sees as a jerk of
   /// Δa/period.

@@ -55,7 +55,14 @@ struct ContourSpec {
   double jerk_max_rad_s3 = 100.0;  ///< fastest: joint jerk bound, before the derating (0: none)
   double limit_derating = 0.8;     ///< fastest: the share of every limit it plans to, (0, 1]
   double duration_s = 0;
+  /// A path's or polyline's pieces' own speed bounds [m/s] (NaN: none): a program's F per move
+  /// (none on its rapids), a waypoint file's speed_m_s for the move to each waypoint; empty when
+  /// the contour names none. A fastest timing keeps them.
+  std::vector<double> piece_speeds_m_s;
   Contour build() const;  ///< the validated contour, its corners blended if asked
+  /// The speed bound of every piece of build()'s contour (NaN: none; a blend the lower of the
+  /// two pieces it joins); empty when piece_speeds_m_s is.
+  std::vector<double> built_piece_speeds_m_s() const;
 };
 
 /// {type, duration_s, timing} (and a fastest timing's bounds) and the type's own fields: a circle's
