@@ -219,6 +219,37 @@ Contour make_path(const std::vector<PathSegment>& segments) {
   }
   c.length_m_ = c.cumulative_.back();
   c.points_ = {segments.front().from, segments.back().to};
+  // boxes: a line's ends; an arc's full circle (centre ± r); a clothoid's middle ± half its
+  // length (every point of it lies within that of its middle)
+  for (const PathSegment& g : segments) {
+    Contour::Box b;
+    if (g.spiral) {
+      b = {(g.center.array() - g.spiral_length_m / 2).matrix(),
+           (g.center.array() + g.spiral_length_m / 2).matrix()};
+    } else if (g.arc) {
+      // its ends, and the points of its circle farthest along each axis that lie on it
+      b = {g.from.cwiseMin(g.to), g.from.cwiseMax(g.to)};
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 axis = Vec3::Unit(k) - g.normal[k] * g.normal;
+        if (!(axis.norm() > 1e-12)) continue;
+        for (const double side : {-1.0, 1.0}) {
+          const Vec3 q = g.center + side * g.radius_m * axis.normalized();
+          if (g.distance(q) < 1e-12) b.lo = b.lo.cwiseMin(q), b.hi = b.hi.cwiseMax(q);
+        }
+      }
+    } else {
+      b = {g.from.cwiseMin(g.to), g.from.cwiseMax(g.to)};
+    }
+    c.piece_box_.push_back(b);
+  }
+  constexpr std::size_t kChunk = 32;
+  for (std::size_t first = 0; first < segments.size(); first += kChunk) {
+    const std::size_t last = std::min(first + kChunk, segments.size()) - 1;
+    Contour::Box b = c.piece_box_[first];
+    for (std::size_t i = first + 1; i <= last; ++i)
+      b.lo = b.lo.cwiseMin(c.piece_box_[i].lo), b.hi = b.hi.cwiseMax(c.piece_box_[i].hi);
+    c.chunks_.push_back({b, first, last});
+  }
   return c;
 }
 
@@ -264,6 +295,10 @@ std::vector<double> Contour::breaks_m() const {
   return {0.0, length_m_};
 }
 
+double Contour::Box::distance(const Vec3& p) const {
+  return (lo - p).cwiseMax(p - hi).cwiseMax(0.0).norm();
+}
+
 double Contour::distance(const Vec3& p) const {
   if (type_ == ContourType::Circle) {
     const Vec3 r = p - center_;
@@ -273,13 +308,17 @@ double Contour::distance(const Vec3& p) const {
   }
   double best = INFINITY;
   if (type_ == ContourType::Path) {
-    // lines and arcs first (closed forms), then the clothoids that can still be nearer: every
-    // point of one lies within half its length of its middle
-    for (const PathSegment& g : segments_)
-      if (!g.spiral) best = std::min(best, g.distance(p));
-    for (const PathSegment& g : segments_)
-      if (g.spiral && (p - g.center).norm() - g.spiral_length_m / 2 < best)
-        best = std::min(best, g.distance(p));
+    // the runs nearest first; within one, a piece only where its sphere can be nearer
+    std::vector<std::pair<double, std::size_t>> order;
+    order.reserve(chunks_.size());
+    for (std::size_t i = 0; i < chunks_.size(); ++i)
+      order.emplace_back(chunks_[i].box.distance(p), i);
+    std::sort(order.begin(), order.end());
+    for (const auto& [bound, i] : order) {
+      if (bound >= best) break;
+      for (std::size_t k = chunks_[i].first; k <= chunks_[i].last; ++k)
+        if (piece_box_[k].distance(p) < best) best = std::min(best, segments_[k].distance(p));
+    }
     return best;
   }
   for (std::size_t i = 0; i + 1 < points_.size(); ++i)

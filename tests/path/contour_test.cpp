@@ -1,12 +1,15 @@
 #include "urtrace/path/contour.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 
 #include <gtest/gtest.h>
 
 #include "urtrace/error.hpp"
+#include "urtrace/path/blend.hpp"
+#include "urtrace/path/gcode.hpp"
 #include "urtrace/path/timing.hpp"
 
 namespace urtrace {
@@ -83,6 +86,40 @@ TEST(QuinticTiming, RestsAtBothEndsAndItsDerivativeIsConsistent) {
   for (double t : {0.1, 0.7, 1.3, 1.9}) {
     const double h = 1e-6;
     EXPECT_NEAR((law.s(t + h) - law.s(t - h)) / (2 * h), law.s_dot(t), 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace urtrace
+
+namespace urtrace {
+namespace {
+
+TEST(ContourError, ALongPathsSearchGivesTheNearestOfAllItsPieces) {
+  // a zig-zag of 400 moves, every fourth an arc, corners blended by clothoids and arcs: the
+  // distance of random points near it and far from it against a search of every piece
+  std::string program = "G21 G90 G17\nG0 X0 Y0\nF1200\n";
+  for (int i = 1; i <= 400; ++i) {
+    char line[80];
+    std::snprintf(line, sizeof line, i % 4 ? "G1 X%.3f Y%.3f\n" : "G3 X%.3f Y%.3f R50\n",
+                  i % 2 ? 80.0 : 0.0, 0.2 * i);
+    program += line;
+  }
+  std::vector<PathSegment> pieces;
+  for (const GcodeMove& m : parse_gcode(program, "zigzag.nc").moves) pieces.push_back(m.segment);
+  const std::vector<PathSegment> blended =
+      blend_corners(pieces, 0.001, nullptr, BlendShape::Clothoid);
+  const Contour c = make_path(blended);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> x(-0.01, 0.09), y(-0.01, 0.09), z(-0.003, 0.003);
+  for (int i = 0; i < 400; ++i) {
+    // half the points within a millimetre of the path, half anywhere around it
+    Vec3 p = i % 2
+                 ? Vec3(x(rng), y(rng), z(rng))
+                 : Vec3(c.point_at(c.length_m() * (i / 400.0)) + Vec3(z(rng), z(rng), z(rng)) / 3);
+    double all = INFINITY;
+    for (const PathSegment& g : blended) all = std::min(all, g.distance(p));
+    EXPECT_EQ(c.distance(p), all) << "point " << i;
   }
 }
 

@@ -61,7 +61,8 @@ class Contour {
   /// the curvature is smooth between two of them.
   std::vector<double> breaks_m() const;
   /// Exact distance from p to the contour [m]: to the segment(s) for lines and polylines,
-  /// sqrt((ρ − R)² + h²) for the (closed) circle.
+  /// sqrt((ρ − R)² + h²) for the (closed) circle; a path's nearest piece, its pieces visited
+  /// nearest run first and skipped where a bounding box is farther than the nearest so far.
   double distance(const Vec3& p) const;
   const std::vector<Vec3>& points() const { return points_; }
   const Vec3& center() const { return center_; }
@@ -79,6 +80,19 @@ class Contour {
   std::vector<Vec3> points_;        // line and polyline vertices
   std::vector<double> cumulative_;  // arc length at each vertex (a path's: at each piece's start)
   std::vector<PathSegment> segments_;
+  // a path's pieces in runs of 32, each piece and each run inside an axis-aligned box:
+  // distance() visits the runs nearest first and stops at the first whose box is farther than the
+  // nearest piece found, and within a run skips the pieces whose box is
+  struct Box {
+    Vec3 lo, hi;
+    double distance(const Vec3& p) const;  // 0 inside
+  };
+  struct Chunk {
+    Box box;
+    std::size_t first, last;
+  };
+  std::vector<Chunk> chunks_;
+  std::vector<Box> piece_box_;
   Vec3 center_ = Vec3::Zero(), normal_ = Vec3::UnitZ(), u_ = Vec3::UnitX(), v_ = Vec3::UnitY();
   double radius_m_ = 0, start_angle_ = 0, direction_ = 1, length_m_ = 0;
 };
