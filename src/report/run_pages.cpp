@@ -371,6 +371,126 @@ void add_contour_figures(Section& figs, const Csv& log, const std::vector<double
   }
 }
 
+// the path speed and the contour error against the desired point's arc length (the chord sum of
+// its samples), the limits a fastest timing found binding shaded over their longest interval
+// and the blended corners marked
+void add_arc_length_figures(Section& figs, const Csv& log, const json& s,
+                            const std::string& command) {
+  const auto t = col(log, "t_s"), xd = col(log, "xd_m"), yd = col(log, "yd_m"),
+             zd = col(log, "zd_m"), ec = col(log, "ec_m");
+  const std::size_t n = t.size();
+  if (n < 2) return;
+  std::vector<double> arc(n, 0.0), speed(n, 0.0);
+  std::vector<Vec3> p(n);
+  for (std::size_t k = 0; k < n; ++k) p[k] = Vec3(xd[k], yd[k], zd[k]);
+  for (std::size_t k = 1; k < n; ++k) {
+    const double d = (p[k] - p[k - 1]).norm();
+    arc[k] = arc[k - 1] + d;
+    speed[k] = t[k] > t[k - 1] ? d / (t[k] - t[k - 1]) : 0.0;
+  }
+  json shapes = json::array(), notes = json::array();
+  const json* fastest = nullptr;
+  if (s.contains("reference") && s["reference"].contains("fastest") &&
+      s["reference"]["fastest"].contains("binding") &&
+      s["reference"]["fastest"]["binding"].is_array())
+    fastest = &s["reference"]["fastest"];
+  if (fastest) {
+    int i = 0;
+    for (const json& b : (*fastest)["binding"]) {
+      if (i == 4) break;
+      // a limit urtrace names ("joint 2 acceleration", "path speed"), never other text
+      const std::string name = b.value("limit", "");
+      bool known = name == "path speed";
+      for (int j = 1; j <= 6 && !known; ++j)
+        for (const char* what : {"speed", "acceleration", "jerk"})
+          known = known || name == "joint " + std::to_string(j) + " " + what;
+      if (!known || !b["longest_from_m"].is_number() || !b["longest_to_m"].is_number()) continue;
+      const double from = b["longest_from_m"].get<double>(), to = b["longest_to_m"].get<double>();
+      shapes.push_back({{"type", "rect"},
+                        {"xref", "x"},
+                        {"yref", "paper"},
+                        {"x0", from},
+                        {"x1", to},
+                        {"y0", 0},
+                        {"y1", 1},
+                        {"fillcolor", palette(2 + i)},
+                        {"opacity", 0.18},
+                        {"line", {{"width", 0}}}});
+      notes.push_back({{"x", (from + to) / 2},
+                       {"y", 1 - 0.06 * i},
+                       {"xref", "x"},
+                       {"yref", "paper"},
+                       {"text", name},
+                       {"showarrow", false},
+                       {"font", {{"size", 10}}}});
+      ++i;
+    }
+  }
+  // each blended corner at the arc length of the desired sample nearest it
+  static const json none = json::object();
+  const json& contour =
+      s.contains("scenario") && s["scenario"].contains("contour") ? s["scenario"]["contour"] : none;
+  if (contour.contains("blends") && contour["blends"].is_array())
+    for (const json& b : contour["blends"]) {
+      if (!b.contains("point_m") || !b["point_m"].is_array() || b["point_m"].size() != 3 ||
+          !b["point_m"][0].is_number() || !b["point_m"][1].is_number() ||
+          !b["point_m"][2].is_number())
+        continue;
+      const Vec3 c(b["point_m"][0].get<double>(), b["point_m"][1].get<double>(),
+                   b["point_m"][2].get<double>());
+      std::size_t best = 0;
+      for (std::size_t k = 0; k < n; ++k)
+        if ((p[k] - c).norm() < (p[best] - c).norm()) best = k;
+      shapes.push_back({{"type", "line"},
+                        {"xref", "x"},
+                        {"yref", "paper"},
+                        {"x0", arc[best]},
+                        {"x1", arc[best]},
+                        {"y0", 0},
+                        {"y1", 1},
+                        {"line", {{"dash", "dot"}, {"width", 1}, {"color", "#555555"}}}});
+    }
+  const std::string marks =
+      std::string(fastest ? " Shaded: the longest stretch on which each limit the timing found "
+                            "binding holds (summary.json's reference.fastest.binding)."
+                          : "") +
+      (contour.contains("blends") ? " Dotted: the blended corners." : "");
+  {
+    json v = line_trace("path speed", arc, speed);
+    v["line"] = {{"color", palette(1)}};
+    json layout = layout2d("arc length s [m]", "path speed [m/s]");
+    layout["shapes"] = shapes;
+    layout["annotations"] = notes;
+    Figure f;
+    f.id = "path-speed";
+    f.title = "Path speed against arc length";
+    f.caption = "The desired point's speed along the contour, from its samples in log.csv." + marks;
+    f.command = command;
+    f.csv = "log.csv";
+    f.data = plotly({v}, layout);
+    figs.items.push_back(f);
+  }
+  {
+    json e = line_trace("e_c", arc, ec, 1e6);
+    e["line"] = {{"color", palette(1)}};
+    json layout = layout2d("arc length s [m]", "e_c [µm]");
+    layout["shapes"] = shapes;
+    layout["annotations"] = notes;
+    Figure f;
+    f.id = "contour-error-arc";
+    f.title = "Contour error against arc length";
+    f.caption =
+        "e_c at the arc length of the desired point, so that where on the contour it "
+        "grows can be read off (the samples after the contour's end, settling, sit at "
+        "its length)." +
+        marks;
+    f.command = command;
+    f.csv = "log.csv";
+    f.data = plotly({e}, layout);
+    figs.items.push_back(f);
+  }
+}
+
 // per joint: the angles against their references, the tracking errors and the torques
 void add_joint_figures(Section& figs, const Csv& log, const std::string& command) {
   {
@@ -438,6 +558,7 @@ Section track_figures(const Csv& log, const json& s, const std::string& command)
   Section figs{"figures", "Figures", {}};
   const auto t = col(log, "t_s");
   add_contour_figures(figs, log, t, command);
+  add_arc_length_figures(figs, log, s, command);
   add_joint_figures(figs, log, command);
   figs.items.push_back(track_replay(log, t, s, command));
   return figs;

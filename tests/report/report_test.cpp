@@ -200,6 +200,49 @@ TEST(Report, TrackPageNumbersEqualTheSummaryAndTheLog) {
   EXPECT_NEAR(plotted, ec_max * 1e6, 1e-5 * ec_max * 1e6);
 }
 
+TEST(Report, AFastestRunDrawsItsPathSpeedWithTheLimitsThatBindAndItsCorners) {
+  const fs::path dir = fresh_dir("report_fastest");
+  ASSERT_EQ(run_cli("--quiet track ur5-rectangle-fastest --out " + dir.string()).exit_code, 0);
+  json summary = testing::read_json((dir / "summary.json").string());
+  const json& binding = summary["reference"]["fastest"]["binding"];
+  const std::size_t shaded = std::min<std::size_t>(4, binding.size());
+  const std::size_t corners = summary["scenario"]["contour"]["blends"].size();
+  ASSERT_GT(shaded, 0u);
+  ASSERT_EQ(corners, 3u);
+  {
+    const json data = page_data(report_html(dir));
+    const json& fig = figure(data, "path-speed");
+    EXPECT_EQ(fig["layout"]["shapes"].size(), shaded + corners);
+    for (std::size_t i = 0; i < shaded; ++i) {
+      EXPECT_EQ(fig["layout"]["annotations"][i]["text"], binding[i]["limit"]);
+      EXPECT_EQ(fig["layout"]["shapes"][i]["x0"], binding[i]["longest_from_m"]);
+    }
+    // the plotted top speed is the desired point's own, from the log
+    std::vector<std::string> head;
+    const auto rows = read_numbers(dir / "log.csv", head);
+    auto at = [&](const char* name) {
+      return std::size_t(std::find(head.begin(), head.end(), name) - head.begin());
+    };
+    double top = 0;
+    for (std::size_t k = 1; k < rows.size(); ++k) {
+      double d = 0;
+      for (const char* c : {"xd_m", "yd_m", "zd_m"})
+        d += std::pow(rows[k][at(c)] - rows[k - 1][at(c)], 2);
+      top = std::max(top, std::sqrt(d) / (rows[k][at("t_s")] - rows[k - 1][at("t_s")]));
+    }
+    double plotted = 0;
+    for (const auto& y : fig["traces"][0]["y"]) plotted = std::max(plotted, y.get<double>());
+    EXPECT_NEAR(plotted, top, 1e-5 * top);
+    EXPECT_EQ(figure(data, "contour-error-arc")["layout"]["shapes"].size(), shaded + corners);
+  }
+  // a summary edited to name something else as a limit draws no such label
+  summary["reference"]["fastest"]["binding"][0]["limit"] = "<img src=x onerror=alert(1)>";
+  write_file_atomic(dir / "summary.json", summary.dump());
+  const json data = page_data(report_html(dir));
+  for (const auto& a : figure(data, "path-speed")["layout"]["annotations"])
+    EXPECT_EQ(a["text"].get<std::string>().find('<'), std::string::npos);
+}
+
 TEST(Report, ReplayFlangeFromTheRobotTableLiesOnMujocosSite) {
   const fs::path dir = fresh_dir("report_replay");
   ASSERT_EQ(run_cli("--quiet track paper-circular --out " + dir.string()).exit_code, 0);

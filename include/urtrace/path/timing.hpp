@@ -80,8 +80,8 @@ class TabulatedTiming {
  public:
   double length_m() const { return s_m_.back(); }
   double duration_s() const { return t_s_.back() + window_s_; }
-  /// The duration of the time-optimal timing without a jerk bound (stretched as this one is)
-  /// this one was made from; duration_s() − optimal_duration_s() is what bounding the jerk cost.
+  /// The duration of the time-optimal timing without a jerk bound this one was made from,
+  /// stretched as this one is: duration_s() minus it is what bounding the jerk cost.
   double unbounded_jerk_duration_s() const { return unbounded_s_ * stretch_; }
   /// The duration before stretched() (optimal under every limit, jerk included).
   double optimal_duration_s() const { return duration_s() / stretch_; }
@@ -104,6 +104,7 @@ class TabulatedTiming {
   int rounds() const { return rounds_; }
 
   friend TabulatedTiming time_optimal_timing(const PathDerivatives&, const TimingLimits&);
+  // the passes alone (src/path/timing.cpp), which time_optimal_timing() repeats
   friend TabulatedTiming time_optimal_passes(const PathDerivatives&, const TimingLimits&,
                                              const std::vector<double>&, const std::vector<double>&,
                                              double);
