@@ -455,40 +455,30 @@ void add_arc_length_figures(Section& figs, const Csv& log, const json& s,
                             "binding holds (summary.json's reference.fastest.binding)."
                           : "") +
       (contour.contains("blends") ? " Dotted: the blended corners." : "");
-  {
-    json v = line_trace("path speed", arc, speed);
-    v["line"] = {{"color", palette(1)}};
-    json layout = layout2d("arc length s [m]", "path speed [m/s]");
+  // one figure against arc length, with the shaded limits and the dotted corners
+  auto against_arc = [&](const char* id, const char* title, const std::string& caption, json trace,
+                         const char* y_title) {
+    trace["line"] = {{"color", palette(1)}};
+    json layout = layout2d("arc length s [m]", y_title);
     layout["shapes"] = shapes;
     layout["annotations"] = notes;
     Figure f;
-    f.id = "path-speed";
-    f.title = "Path speed against arc length";
-    f.caption = "The desired point's speed along the contour, from its samples in log.csv." + marks;
+    f.id = id;
+    f.title = title;
+    f.caption = caption + marks;
     f.command = command;
     f.csv = "log.csv";
-    f.data = plotly({v}, layout);
+    f.data = plotly({trace}, layout);
     figs.items.push_back(f);
-  }
-  {
-    json e = line_trace("e_c", arc, ec, 1e6);
-    e["line"] = {{"color", palette(1)}};
-    json layout = layout2d("arc length s [m]", "e_c [µm]");
-    layout["shapes"] = shapes;
-    layout["annotations"] = notes;
-    Figure f;
-    f.id = "contour-error-arc";
-    f.title = "Contour error against arc length";
-    f.caption =
-        "e_c at the arc length of the desired point, so that where on the contour it "
-        "grows can be read off (the samples after the contour's end, settling, sit at "
-        "its length)." +
-        marks;
-    f.command = command;
-    f.csv = "log.csv";
-    f.data = plotly({e}, layout);
-    figs.items.push_back(f);
-  }
+  };
+  against_arc("path-speed", "Path speed against arc length",
+              "The desired point's speed along the contour, from its samples in log.csv.",
+              line_trace("path speed", arc, speed), "path speed [m/s]");
+  against_arc("contour-error-arc", "Contour error against arc length",
+              "e_c at the arc length of the desired point, so that where on the contour it grows "
+              "can be read off (the samples after the contour's end, settling, sit at its "
+              "length).",
+              line_trace("e_c", arc, ec, 1e6), "e_c [µm]");
 }
 
 // per joint: the angles against their references, the tracking errors and the torques

@@ -1,6 +1,8 @@
 // `urtrace track`, `scenarios` and `step`, run as a user runs them.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -234,6 +236,38 @@ TEST(CliStep, ATrueStepIsCutToWhatTheRobotCanTake) {
       if (c >= 25 && c < 31) worst = std::max(worst, std::abs(std::stod(cell)) / limit[c - 25]);
   }
   EXPECT_LT(worst, 1.0);
+}
+
+}  // namespace
+}  // namespace urtrace
+
+namespace urtrace {
+namespace {
+
+TEST(CliTrack, TheCornerErrorToolSplitsTheRunsWorstErrorAtItsCorners) {
+  // tools/corner_error.py, which docs/tracking.md's corner figures come from: the larger of its
+  // two numbers is the run's ec_max, and the sharp rectangle's worst is at a corner
+  const std::filesystem::path d = testing::fresh_dir("corner_tool");
+  ASSERT_EQ(testing::run_cli("track ur5-rectangle --controller tdc --quiet --out " + d.string())
+                .exit_code,
+            0);
+  const std::string cmd = std::string("/usr/bin/python3 ") + URTRACE_SOURCE_DIR +
+                          "/tools/corner_error.py " + d.string() + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  char line[256] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, p), nullptr);
+  ASSERT_EQ(::pclose(p), 0) << line;
+  int corners = 0;
+  double at = 0, elsewhere = 0, radius = 0;
+  ASSERT_EQ(std::sscanf(line, "%d corners: worst e_c %lf um within %lf m of one, %lf um elsewhere",
+                        &corners, &at, &radius, &elsewhere),
+            4)
+      << line;
+  EXPECT_EQ(corners, 3);
+  const double ec_max = testing::read_json((d / "summary.json").string())["metrics"]["ec_max_m"];
+  EXPECT_NEAR(std::max(at, elsewhere), ec_max * 1e6, 0.05);
+  EXPECT_GT(at, elsewhere);
 }
 
 }  // namespace
