@@ -11,6 +11,10 @@ option(URTRACE_REPORT "Build the report (needs the npm packages of package.json)
 # MPI (tune --mpi): on where an MPI is found (Debian's libopenmpi-dev, which `make deps` installs);
 # without it urtrace builds, and --mpi says this build has none
 option(URTRACE_MPI "Spread tunings over MPI ranks where an MPI is found" ON)
+# the Python module `urtrace` (python/): on where pybind11 and Python's headers are found (Debian's
+# pybind11-dev, python3-dev, python3-numpy, which `make deps` installs); it needs every library
+# compiled position-independent, which this option then turns on
+option(URTRACE_PYTHON "Build the Python module where pybind11 is found" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -32,6 +36,23 @@ if(URTRACE_MPI)
     message(STATUS "urtrace: MPI ${MPI_CXX_VERSION}: tune --mpi")
   else()
     message(STATUS "urtrace: no MPI found: tune --mpi says this build has none")
+  endif()
+endif()
+
+set(URTRACE_HAVE_PYTHON OFF)
+if(URTRACE_PYTHON)
+  # Debian's interpreter, which has numpy, before whichever python3 comes first on PATH
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(pybind11_FOUND AND Python_Development.Module_FOUND)
+    set(URTRACE_HAVE_PYTHON ON)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    message(STATUS "urtrace: Python module for ${Python_EXECUTABLE} (${Python_VERSION})")
+  else()
+    message(STATUS "urtrace: no pybind11 or Python headers found: no Python module")
   endif()
 endif()
 
@@ -62,6 +83,10 @@ if(URTRACE_REPORT)
   add_subdirectory(apps)
 else()
   message(STATUS "urtrace: URTRACE_REPORT=OFF: the library without urtrace::report; no CLI, no tests")
+endif()
+
+if(URTRACE_HAVE_PYTHON AND URTRACE_REPORT)
+  add_subdirectory(python)
 endif()
 
 if(URTRACE_TESTS OR URTRACE_EXAMPLES)

@@ -13,7 +13,8 @@ PACKAGES := cmake make g++ libeigen3-dev libmujoco-dev libqhull-dev libtomlplusp
             libpagmo-dev libompl-dev libboost-filesystem-dev libboost-system-dev chromium \
             python3-yaml python3-numpy python3-genpy python3-trajectory-msgs python3-rosbag \
             librosbag-storage-dev libtrajectory-msgs-dev pluginlib-dev libclass-loader-dev \
-            librcpputils-dev libament-index-cpp-dev libopenmpi-dev openmpi-bin
+            librcpputils-dev libament-index-cpp-dev libopenmpi-dev openmpi-bin \
+            pybind11-dev python3-dev python3-scipy python3-pytest
 # Node.js and npm (the report's JavaScript in package.json, the export's MCAP client test in
 # tools/export-check): Debian's nodejs and npm, unless a node with its own npm is installed already
 # (NodeSource's nodejs provides npm and conflicts with Debian's)
@@ -60,17 +61,19 @@ test-release: build
 # runs sanitized in CliTune's other tests); the examples are not built, nor the core-only package
 # test (label package: it builds its own unoptimised, uninstrumented core from a copy of the
 # sources, so it checks nothing the sanitizers add), nor tune --mpi under mpirun (label mpi:
-# OpenMPI's own libraries are not instrumented). The release run keeps them all.
+# OpenMPI's own libraries are not instrumented), nor the Python module (label python: the
+# interpreter is not instrumented; the module is built with -DURTRACE_PYTHON=OFF). The release
+# run keeps them all.
 SANITIZE_FLAGS ?= -O1 -g1
 SANITIZE_SKIP  ?= CliPlan.TheTunedContourField|CliPlan.TheTrackedArmKeeps|CliTune.CtrlCCheckpoints
 
 test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF \
-	  -DURTRACE_EXAMPLES=OFF \
+	  -DURTRACE_EXAMPLES=OFF -DURTRACE_PYTHON=OFF \
 	  "-DCMAKE_CXX_FLAGS_DEBUG=$(SANITIZE_FLAGS)"
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study|package|mpi' $(if $(SANITIZE_SKIP),-E '$(SANITIZE_SKIP)')
+	  ctest --output-on-failure -j$(JOBS) -LE 'clients|browser|study|package|mpi|python' $(if $(SANITIZE_SKIP),-E '$(SANITIZE_SKIP)')
 
 # one build at a time, even under make -j
 test:

@@ -20,3 +20,12 @@ foreach(name IN LISTS URTRACE_EXAMPLE_NAMES)
   add_test(NAME example_${name} COMMAND example_${name})
   set_tests_properties(example_${name} PROPERTIES TIMEOUT 120)
 endforeach()
+
+# Python examples (examples/NN_name.py), run with the module from the build tree
+if(URTRACE_HAVE_PYTHON)
+  foreach(name 06_scipy_de)
+    add_test(NAME example_${name} COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py)
+    set_tests_properties(example_${name} PROPERTIES LABELS python TIMEOUT 300
+                         ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  endforeach()
+endif()

@@ -60,6 +60,18 @@ if(URTRACE_HAVE_MPI)
   set_tests_properties(tune_mpi PROPERTIES LABELS mpi TIMEOUT 900 COST 80)
 endif()
 
+# the Python module (python/) under pytest from Debian's python3-pytest: label `python`, built
+# only where pybind11 is found; the sanitizer phase builds no module (Python itself is not
+# instrumented)
+if(URTRACE_HAVE_PYTHON)
+  add_test(NAME python_module
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   --basetemp=${CMAKE_CURRENT_BINARY_DIR}/python_module
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES LABELS python TIMEOUT 900 COST 60
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;URTRACE_CLI=$<TARGET_FILE:urtrace_cli>")
+endif()
+
 # the export read back by real clients (Debian's genpy and rosbag, npm's @mcap/core and
 # @foxglove/rosmsg2-serialization in tools/export-check): label `clients`, which the sanitizer
 # phase leaves out (it tests Python and Node, not C++; the C++ export is test_export)
@@ -85,9 +97,16 @@ add_dependencies(test_report urtrace_cli)
 set(URTRACE_EXPORT_WORK_DIR ${CMAKE_CURRENT_BINARY_DIR}/cmake_export)
 set(URTRACE_EXPORT_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/cmake_export/run.cmake)
 string(REPLACE ";" "|" URTRACE_EXPORT_PREFIX_PATH "${CMAKE_PREFIX_PATH}")
+# (and, where the Python module is built, the installed module imported from the prefix)
+set(URTRACE_EXPORT_PYTHON_ARGS)
+if(URTRACE_HAVE_PYTHON)
+  set(URTRACE_EXPORT_PYTHON_ARGS -DPYTHON=${Python_EXECUTABLE}
+                                 -DPYTHON_DIR=${URTRACE_PYTHON_INSTALL_DIR})
+endif()
 add_test(NAME cmake_export_install
          COMMAND ${CMAKE_COMMAND} -DSTEP=install -DBUILD_DIR=${PROJECT_BINARY_DIR} -DCONFIG=$<CONFIG>
-                 -DWORK_DIR=${URTRACE_EXPORT_WORK_DIR} -P ${URTRACE_EXPORT_SCRIPT})
+                 -DWORK_DIR=${URTRACE_EXPORT_WORK_DIR} ${URTRACE_EXPORT_PYTHON_ARGS}
+                 -P ${URTRACE_EXPORT_SCRIPT})
 add_test(NAME cmake_export
          COMMAND ${CMAKE_COMMAND} -DSTEP=consumer -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/cmake_export
                  -DWORK_DIR=${URTRACE_EXPORT_WORK_DIR} -DCONFIG=$<CONFIG>

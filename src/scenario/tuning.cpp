@@ -232,12 +232,7 @@ GainTuningRequest gain_tuning_request(const Scenario& s, const std::string& algo
   return r;
 }
 
-GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& req) {
-  // every setting is checked before anything runs
-  req.tuning.validate();
-  req.space.validate();
-
-  const TrackingModel prepared = prepare_track(scenario, req.controller);
+GainSpace tuning_space(const Scenario& scenario, const GainTuningRequest& req) {
   GainSpace space = req.space;
   const auto it = scenario.gains.find(req.controller);
   if (it != scenario.gains.end()) space.base = it->second;
@@ -249,6 +244,17 @@ GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& r
     throw_bad_setting("robust", "robust: scenario '" + scenario.name +
                                     "' has no [uncertainty] table to draw its plants from (an "
                                     "empty one takes the defaults)");
+  return space;
+}
+
+GainTuningResult tune_gains(const Scenario& scenario, const GainTuningRequest& req) {
+  // every setting is checked before anything runs
+  req.tuning.validate();
+  req.space.validate();
+
+  const TrackingModel prepared = prepare_track(scenario, req.controller);
+  const GainSpace space = tuning_space(scenario, req);
+  const auto it = scenario.gains.find(req.controller);
   GainTuningProblem problem(scenario, prepared, req.fitness, space, req.robust);
 
   tune::TuningRequest tuning = req.tuning;

@@ -1,7 +1,9 @@
 # The ctest tests cmake_export_install, cmake_export, cmake_export_core_install and
 # cmake_export_core (tests/CMakeLists.txt):
-#   cmake -DSTEP=install  -DBUILD_DIR=... -DCONFIG=... -DWORK_DIR=... -P run.cmake
-#     builds the library if it is not up to date and installs the build tree into WORK_DIR/prefix;
+#   cmake -DSTEP=install  -DBUILD_DIR=... -DCONFIG=... -DWORK_DIR=... [-DPYTHON=... -DPYTHON_DIR=...]
+#         -P run.cmake
+#     builds the library if it is not up to date and installs the build tree into WORK_DIR/prefix
+#     (with PYTHON, the Python module too, then imports it from WORK_DIR/prefix/PYTHON_DIR);
 #   cmake -DSTEP=core -DPROJECT_DIR=... -DWORK_DIR=... -DGENERATOR=... -DCXX_COMPILER=...
 #         [-DEXTRA_PREFIX_PATH=a|b] -P run.cmake
 #     copies the sources (no node_modules/) into WORK_DIR/tree, configures them with
@@ -31,6 +33,9 @@ endif()
 if(STEP STREQUAL "install")
   file(REMOVE_RECURSE ${WORK_DIR})
   run(${CMAKE_COMMAND} --build ${BUILD_DIR} ${config_args} --target urtrace_cli)
+  if(PYTHON)
+    run(${CMAKE_COMMAND} --build ${BUILD_DIR} ${config_args} --target urtrace_python)
+  endif()
   run(${CMAKE_COMMAND} --install ${BUILD_DIR} ${config_args} --prefix ${prefix})
   foreach(file include/urtrace/version.hpp include/urtrace/robot/kinematics.hpp bin/urtrace)
     if(NOT EXISTS ${prefix}/${file})
@@ -39,6 +44,12 @@ if(STEP STREQUAL "install")
   endforeach()
   # the installed CLI runs on its own (its scenarios are embedded)
   run(${prefix}/bin/urtrace scenarios --show paper-linear)
+  # the installed Python module imports from the prefix alone (-DPYTHON=... -DPYTHON_DIR=...)
+  if(PYTHON)
+    run(${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/${PYTHON_DIR} ${PYTHON} -c
+        "import urtrace, sys\nassert urtrace.__file__.startswith(sys.argv[1]), urtrace.__file__\nurtrace.track('paper-linear')"
+        ${prefix})
+  endif()
 
 elseif(STEP STREQUAL "core")
   file(REMOVE_RECURSE ${WORK_DIR})

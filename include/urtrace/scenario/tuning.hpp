@@ -111,6 +111,10 @@ struct GainTuningResult {
   bool interrupted() const { return tuning.run.interrupted; }
 };
 
+/// The space tune_gains() searches: the request's, its base the scenario's gains for the
+/// controller tuned. Error(BadInput) "include_scenario_gains" when the scenario has none to start
+/// from, "robust" when it has no [uncertainty] to draw plants from.
+GainSpace tuning_space(const Scenario& scenario, const GainTuningRequest& request);
 /// Tunes the scenario's gains: validates the request (Error(BadInput) naming the setting),
 /// prepares the track once, runs the one tuning driver (which writes only the checkpoint it is
 /// given), then rolls the best gains out once more with a log and the scenario's own gains for

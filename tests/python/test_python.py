@@ -1,0 +1,313 @@
+"""The Python module `urtrace` (ctest python_module, label python): its results against the CLI's
+on the same scenario and settings (bit for bit), the batch evaluator against one-by-one and
+against track(), the GIL released during a batch, errors as exceptions with the CLI's messages,
+edits checked as the file's values, pickling, and SciPy's differential evolution through it.
+
+Run by ctest as: /usr/bin/python3 -m pytest tests/python with PYTHONPATH=build/python and
+URTRACE_CLI=build/apps/urtrace.
+"""
+
+import csv
+import json
+import math
+import os
+import pickle
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import urtrace
+
+CLI = os.environ["URTRACE_CLI"]
+
+# a short line through the e-Series torque interface with an [uncertainty] of the defaults: a
+# robust problem whose rollouts take milliseconds
+ROBUST = """name = "py-robust"
+robot = "ur5e"
+[contour]
+type = "line"
+from_m = [0.45, -0.1, 0.3]
+to_m = [0.45, 0.1, 0.3]
+duration_s = 0.6
+[tool]
+rpy_rad = [3.141592653589793, 0.0, 0.0]
+[controller]
+type = "tdc"
+[gains.tdc]
+kp = [10000.0, 10000.0, 10000.0, 2000.0, 2000.0, 2000.0]
+kd = [300.0, 300.0, 300.0, 60.0, 60.0, 60.0]
+ki = [5000.0, 5000.0, 5000.0, 1000.0, 1000.0, 1000.0]
+[sim]
+settle_s = 0.1
+[plant]
+interface = "direct-torque"
+[uncertainty]
+"""
+
+
+def cli(*args, check=True):
+    p = subprocess.run([CLI, *map(str, args)], capture_output=True, text=True)
+    if check and p.returncode != 0:
+        raise AssertionError("urtrace %s: exit %d\n%s" % (" ".join(map(str, args)), p.returncode,
+                                                           p.stderr))
+    return p
+
+
+def summary(directory):
+    with open(os.path.join(directory, "summary.json")) as f:
+        return json.load(f)
+
+
+def random_gains(ev, n, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array(ev.bounds).T
+    return lo + rng.random((n, ev.dimension)) * (hi - lo)
+
+
+# ---- track ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("controller", ["pdc", "tdc"])
+def test_track_gives_the_cli_metrics_bit_for_bit(tmp_path, controller):
+    r = urtrace.track("paper-linear", controller=controller)
+    cli("track", "paper-linear", "--controller", controller, "--out", tmp_path / "cli", "--quiet")
+    expected = summary(tmp_path / "cli")["metrics"]
+    assert r.metrics.to_dict() == expected
+    for name in ("ec_max_m", "ec_mean_m", "iae", "ise", "msdae"):
+        assert getattr(r.metrics, name) == expected[name]
+    assert list(r.metrics.tau_mean_abs_Nm) == expected["tau_mean_abs_Nm"]
+    # the log's own contour error peaks where the metrics say, and its columns are log.csv's
+    assert r.log["ec_m"].max() == r.metrics.ec_max_m
+    with open(tmp_path / "cli" / "log.csv") as f:
+        header = next(csv.reader(f))
+        rows = sum(1 for _ in f)
+    assert list(r.log.columns) == header and len(r.log) == rows
+    assert r.log.units["tau1_Nm"] == "N m" and r.log.units["dq1_rad_s"] == "rad/s"
+    assert r.log.array.shape == (rows, len(header))
+    # written by Python, the run directory is the CLI's: export and report read it
+    r.write(tmp_path / "py")
+    assert summary(tmp_path / "py")["metrics"] == expected
+    cli("export", tmp_path / "py", "--format", "csv", "--out", tmp_path / "py.csv")
+    info = urtrace.report(tmp_path / "py")
+    assert info["kind"] == "track" and os.path.getsize(info["path"]) == info["bytes"]
+
+
+def test_an_edited_scenario_tracks_as_its_saved_file_does(tmp_path):
+    s = urtrace.load_scenario("paper-linear")
+    s.contour.duration_s = 3.0
+    s.gains.pdc.kp = [8000.0] * 6
+    assert s.contour.duration_s == 3.0 and s.effective["contour"]["duration_s"] == 3.0
+    r = urtrace.track(s)
+    s.save(tmp_path / "edited.toml")
+    assert s.source == str(tmp_path / "edited.toml")
+    cli("track", tmp_path / "edited.toml", "--out", tmp_path / "cli", "--quiet")
+    assert summary(tmp_path / "cli")["metrics"] == r.metrics.to_dict()
+    assert r.metrics.to_dict() != urtrace.track("paper-linear").metrics.to_dict()
+
+
+def test_a_refused_edit_names_the_key_and_leaves_the_scenario(tmp_path):
+    s = urtrace.load_scenario("paper-linear")
+    before = s.text
+    with pytest.raises(urtrace.BadInputError) as e:
+        s.contour.duration_s = -1.0
+    assert isinstance(e.value, ValueError) and e.value.exit_code == 2
+    assert e.value.field == "contour.duration_s"
+    assert "[contour].duration_s" in str(e.value)
+    assert s.text == before
+    with pytest.raises(urtrace.BadInputError, match="radius_mm"):
+        s.contour.radius_mm = 0.1
+    with pytest.raises(urtrace.BadInputError, match=r"contour\.from_m"):
+        s.contour.from_m = [0.45, object(), 0.3]
+    with pytest.raises(AttributeError, match="speed_m_s is not set"):
+        s.contour.speed_m_s
+    # several keys at once: the line becomes a circle
+    s.update({"contour": {"type": "circle", "from_m": None, "to_m": None,
+                          "center_m": [0.45, 0.0, 0.3], "radius_m": 0.05},
+              "controller": {"master_joint": "auto"}})
+    assert s.effective["contour"]["type"] == "circle"
+    assert urtrace.track(s).status == "completed"
+
+
+@pytest.mark.parametrize("name", ['a"b', "line\nbreak", "x]\n[plan]\nmode = 'point'", "# hash",
+                                  "'''", "Mixed Case \\u0041"])
+def test_a_hostile_name_stays_one_toml_string(name):
+    s = urtrace.load_scenario("paper-linear")
+    s.name = name
+    assert s.toml["name"] == name and "plan" not in s.toml
+    assert pickle.loads(pickle.dumps(s)).toml == s.toml
+    assert urtrace.parse_scenario(s.text).toml["name"] == name
+
+
+def test_errors_carry_the_cli_messages():
+    with pytest.raises(urtrace.BadInputError, match="xyz"):
+        urtrace.track("paper-linear", controller="xyz")
+    with pytest.raises(urtrace.BadInputError, match="neither a built-in"):
+        urtrace.load_scenario("no-such-scenario")
+    with pytest.raises(urtrace.BadInputError) as e:
+        urtrace.tune("paper-linear", np=1, generations=1)
+    assert e.value.field == "np" and "np" in str(e.value)
+    with pytest.raises(urtrace.BadInputError, match="threads"):
+        urtrace.Evaluator("paper-linear", threads=-1)
+    # a contour out of reach: infeasible, the CLI's exit 3 and its message
+    with pytest.raises(urtrace.InfeasibleError) as e:
+        urtrace.track("paper-table1-literal")
+    assert e.value.exit_code == 3 and not isinstance(e.value, ValueError)
+    p = cli("track", "paper-table1-literal", "--out", "/nonexistent-dir/x", check=False)
+    assert p.returncode == 3 and str(e.value) in p.stderr
+
+
+# ---- the batch evaluator -------------------------------------------------------------------
+
+def test_a_batch_equals_one_by_one_and_track():
+    ev = urtrace.Evaluator("paper-linear", threads=2)
+    assert ev.dimension == 18 and ev.names[0] == "kp1" and ev.names[-1] == "ki6"
+    X = random_gains(ev, 6, 3)
+    batch = ev.evaluate(X)
+    assert batch.shape == (6,)
+    assert list(batch) == [ev(x) for x in X]
+    assert list(ev.vectorized(X.T)) == list(batch)
+    # through track(): the rollout the CLI's track makes with those gains
+    for x, f in zip(X[:2], batch):
+        assert urtrace.track("paper-linear", gains=ev.gains(x)).metrics.iae == f
+    one = urtrace.Evaluator("paper-linear", threads=1)
+    assert list(one.evaluate(X)) == list(batch)
+
+
+def test_a_robust_evaluation_is_the_ensembles_aggregate():
+    s = urtrace.parse_scenario(ROBUST, "py-robust.toml")
+    ev = urtrace.Evaluator(s, robust="mean", ensemble=3, ensemble_seed=5, threads=2)
+    worst = urtrace.Evaluator(s, robust="worst", ensemble=3, ensemble_seed=5, threads=2)
+    X = random_gains(ev, 2, 1)
+    X[0] = np.concatenate([s.gains.tdc.kp, s.gains.tdc.kd, s.gains.tdc.ki])
+    for x, mean, top in zip(X, ev.evaluate(X), worst.evaluate(X)):
+        r = urtrace.track(s, gains=ev.gains(x), ensemble=3, ensemble_seed=5)
+        iae = [p["iae"] for p in r.summary["ensemble"]["plants"]]
+        assert math.isclose(mean, sum(iae) / 3, rel_tol=1e-12)
+        assert top == max(iae)
+
+
+def test_the_gil_is_released_during_a_batch():
+    ev = urtrace.Evaluator("paper-linear", threads=1)
+    X = random_gains(ev, 8, 2)
+    count, done = [0], threading.Event()
+
+    def spin():
+        while not done.is_set():
+            count[0] += 1
+
+    t = threading.Thread(target=spin)
+    t.start()
+    try:
+        ev.evaluate(X[:1])  # the thread is running
+        before = count[0]
+        ev.evaluate(X)
+        during = count[0] - before
+    finally:
+        done.set()
+        t.join()
+    # a Python thread counts while C++ computes; with the GIL held it would not count at all
+    assert during > 10000, during
+
+
+def test_an_evaluator_pickles_and_scipy_uses_it():
+    scipy_optimize = pytest.importorskip("scipy.optimize")
+    ev = urtrace.Evaluator("paper-linear", threads=1)
+    again = pickle.loads(pickle.dumps(ev))
+    X = random_gains(ev, 2, 4)
+    assert list(again.evaluate(X)) == list(ev.evaluate(X))
+    r = scipy_optimize.differential_evolution(ev, ev.bounds, maxiter=2, popsize=1, seed=1,
+                                              polish=False, workers=2, updating="deferred")
+    assert r.fun == ev(r.x)
+    v = scipy_optimize.differential_evolution(ev.vectorized, ev.bounds, maxiter=2, popsize=1,
+                                              seed=1, polish=False, vectorized=True,
+                                              updating="deferred")
+    assert v.fun == ev(v.x)
+
+
+# ---- tuners --------------------------------------------------------------------------------
+
+def history_without_time(text):
+    return [row[:-1] for row in csv.reader(text.splitlines())]
+
+
+@pytest.mark.parametrize("algorithm", ["de", "lshade"])
+def test_a_tuning_from_python_is_the_cli_run(tmp_path, algorithm):
+    seen = []
+    r = urtrace.tune("paper-linear", algorithm=algorithm, np=6, generations=3, seed=7,
+                     threads=2, on_progress=lambda p: seen.append(p.generation))
+    cli("tune", "paper-linear", "--algorithm", algorithm, "--np", 6, "--generations", 3,
+        "--seed", 7, "--threads", 1, "--out", tmp_path / "cli", "--quiet")
+    with open(tmp_path / "cli" / "history.csv") as f:
+        assert history_without_time(r.history_csv()) == history_without_time(f.read())
+    assert seen == list(range(len(r.history["generation"])))
+    r.write(tmp_path / "py")
+    with open(tmp_path / "py" / "gains.toml") as a, open(tmp_path / "cli" / "gains.toml") as b:
+        assert a.read() == b.read()
+    assert r.metrics.iae == r.best_f == summary(tmp_path / "cli")["tuning"]["best_fitness"]
+
+
+def test_a_progress_callback_stops_the_run_and_its_errors_arrive():
+    r = urtrace.tune("paper-linear", algorithm="de", np=6, generations=20, seed=1, threads=2,
+                     on_progress=lambda p: p.generation >= 1)
+    assert r.interrupted and r.stop_reason == "interrupted"
+    assert list(r.history["generation"]) == [0, 1]
+
+    def fail(p):
+        raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        urtrace.tune("paper-linear", algorithm="de", np=6, generations=20, seed=1, threads=2,
+                     on_progress=fail)
+
+
+# ---- kinematics and plans ------------------------------------------------------------------
+
+def test_fk_at_zero_is_the_dh_table_and_ik_inverts_it():
+    # UR5 (ur5.md): at q = 0 the flange lies at (a2 + a3, -(d4 + d6), d1 - d5)
+    p, R = urtrace.fk(np.zeros(6))
+    assert np.allclose(p, [-0.425 - 0.39225, -(0.10915 + 0.0823), 0.089159 - 0.09465],
+                       atol=1e-12)
+    q = np.random.default_rng(1).uniform(-2, 2, (20, 6))
+    P, Rs = urtrace.fk(q)
+    assert P.shape == (20, 3) and Rs.shape == (20, 3, 3)
+    for i in range(3):
+        pi, Ri = urtrace.fk(q[i])
+        assert (pi == P[i]).all() and (Ri == Rs[i]).all()
+    rotvec = np.array([_rotvec(r) for r in Rs])
+    for i in range(20):
+        sol = urtrace.ik(np.concatenate([P[i], rotvec[i]]), seed=q[i])
+        assert sol["status"] in ("solved", "singular") and np.allclose(sol["q"], q[i], atol=1e-7)
+    batch = urtrace.ik(np.hstack([P, rotvec]))
+    assert batch["q"].shape == (20, 6)
+    far = urtrace.ik([2.0, 0, 0, 0, 0, 0])
+    assert far["status"] == "unreachable" and np.isnan(far["q"]).all()
+    with pytest.raises(urtrace.BadInputError, match=r"expected shape \(6,\)"):
+        urtrace.fk(np.zeros(5))
+
+
+def _rotvec(R):
+    angle = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1) / 2)))
+    if angle < 1e-12:
+        return np.zeros(3)
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if math.pi - angle < 1e-6:  # near pi: the axis from R + I
+        M = (R + np.eye(3)) / 2
+        axis = np.sqrt(np.clip(np.diag(M), 0, None))
+        k = int(np.argmax(axis))
+        axis = M[k] / axis[k]
+        return axis / np.linalg.norm(axis) * angle
+    return axis / (2 * math.sin(angle)) * angle
+
+
+def test_a_plan_is_the_cli_plan(tmp_path):
+    r = urtrace.plan("paper-apf")
+    cli("plan", "paper-apf", "--out", tmp_path / "cli", "--quiet")
+    expected = summary(tmp_path / "cli")
+    assert r.status == expected["status"] and r.length_m == expected["path_length_m"]
+    with open(tmp_path / "cli" / "path.csv") as f:
+        rows = list(csv.reader(f))
+    assert r.points.shape == (len(rows) - 1, 3)
+    r.write(tmp_path / "py")
+    with open(tmp_path / "py" / "path.csv") as f:
+        assert list(csv.reader(f)) == rows
