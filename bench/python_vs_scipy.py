@@ -7,7 +7,8 @@ urtrace.Evaluator serially (one thread, SciPy's immediate updating), vectorized 
 generation on urtrace's threads) and with workers=N (SciPy's process pool); against
 `urtrace tune --algorithm de` (the paper's DE) and `urtrace tune` (the recommended L-SHADE,
 NP 18 x 85) on the same cores. It prints the median wall time and best IAE of each, and what
-the time goes to: a rollout's own cost (urtrace's single-threaded evaluation), SciPy's and
+the time goes to (and the time the recommended tuner takes to SciPy's median result): a
+rollout's own cost (urtrace's single-threaded evaluation), SciPy's and
 Python's overhead per evaluation (wall time outside urtrace's evaluate()), and the parallel
 efficiency of the vectorized and pooled runs.
 
@@ -54,10 +55,22 @@ def scipy_run(mode, seed, threads):
     wall = time.perf_counter() - t0
     # in the pooled run the evaluations happen in the workers: their time is not seen here
     inside = evaluator.seconds if mode != "workers" else float("nan")
-    return {"wall_s": wall, "best": float(r.fun), "evaluations": int(r.nfev), "inside_s": inside}
+    # SciPy counts a vectorized call as one evaluation; its nfev counts rollouts otherwise
+    evaluations = evaluator.evaluations if mode == "vectorized" else int(r.nfev)
+    return {"wall_s": wall, "best": float(r.fun), "evaluations": evaluations, "inside_s": inside}
 
 
-def urtrace_run(cli, algorithm, seed, threads):
+def python_tune_run(seed, threads):
+    """urtrace's DE in this process (urtrace.tune): the CLI's run without its process start and
+    files."""
+    t0 = time.perf_counter()
+    r = urtrace.tune(SCENARIO, algorithm="de", fitness="iae", np=NP, generations=GENERATIONS,
+                     seed=seed, threads=threads)
+    return {"wall_s": time.perf_counter() - t0, "best": r.best_f, "evaluations": r.evaluations,
+            "inside_s": float("nan")}
+
+
+def urtrace_run(cli, algorithm, seed, threads, target=None):
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "run")
         command = [cli, "tune", SCENARIO, "--fitness", "iae", "--seed", str(seed), "--threads",
@@ -66,8 +79,10 @@ def urtrace_run(cli, algorithm, seed, threads):
             command += ["--algorithm", "de", "--np", str(NP), "--generations", str(GENERATIONS)]
         else:
             command += ["--algorithm", "lshade"]  # its own sizing at the same budget: 18 x 85
+        if target is not None:
+            command += ["--target-fitness", repr(target)]
         t0 = time.perf_counter()
-        subprocess.run(command, check=True)
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
         wall = time.perf_counter() - t0
         with open(os.path.join(out, "history.csv")) as f:
             rows = list(csv.DictReader(f))
@@ -89,6 +104,7 @@ def main():
             lambda s: scipy_run("vectorized", s, args.threads),
         "SciPy DE, workers=%d" % args.threads: lambda s: scipy_run("workers", s, args.threads),
         "urtrace tune --algorithm de": lambda s: urtrace_run(args.cli, "de", s, args.threads),
+        "urtrace.tune(algorithm=\"de\") in Python": lambda s: python_tune_run(s, args.threads),
         "urtrace tune (lshade)": lambda s: urtrace_run(args.cli, "lshade", s, args.threads),
     }
     results = {label: [] for label in runs}
@@ -102,6 +118,19 @@ def main():
             print("seed %d  %-42s %6.2f s  best IAE %.6g" % (seed, label, r["wall_s"], r["best"]),
                   flush=True)
 
+    # the recommended tuner to the fitness SciPy's vectorized DE ends with (its median): the
+    # time the same result costs
+    vectorized = [label for label in results if "vectorized" in label][0]
+    target = statistics.median(r["best"] for r in results[vectorized])
+    label = "urtrace tune (lshade) to SciPy's median IAE"
+    results[label] = []
+    for seed in range(1, args.seeds + 1):
+        r = urtrace_run(args.cli, "lshade", seed, args.threads, target)
+        results[label].append(r)
+        rows.append({"run": label, "seed": seed, **r})
+        print("seed %d  %-42s %6.2f s  best IAE %.6g after %d evaluations"
+              % (seed, label, r["wall_s"], r["best"], r["evaluations"]), flush=True)
+
     serial = results["SciPy DE, serial"]
     rollout_s = statistics.median(r["inside_s"] / r["evaluations"] for r in serial)
     overhead_s = statistics.median((r["wall_s"] - r["inside_s"]) / r["evaluations"]
@@ -113,12 +142,12 @@ def main():
         wall = statistics.median(r["wall_s"] for r in rs)
         print("| %s | %.2f | %.2fx | %.6g | %d |" % (
             label, wall, wall / base, statistics.median(r["best"] for r in rs),
-            rs[0]["evaluations"]))
+            statistics.median(r["evaluations"] for r in rs)))
     print("\none rollout (urtrace, one thread): %.2f ms; SciPy and Python per evaluation, "
           "serial: %.1f us (%.2f %% of a rollout)" % (rollout_s * 1e3, overhead_s * 1e6,
                                                      100 * overhead_s / rollout_s))
     for label, rs in results.items():
-        if label == "SciPy DE, serial":
+        if label == "SciPy DE, serial" or "median IAE" in label:
             continue
         wall = statistics.median(r["wall_s"] for r in rs)
         efficiency = rollout_s * rs[0]["evaluations"] / (wall * args.threads)
