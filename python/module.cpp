@@ -9,9 +9,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <pybind11/eigen.h>
@@ -149,28 +151,26 @@ class ProgressHook {
       try {
         if (PyErr_CheckSignals() != 0) throw py::error_already_set();
         if (!callback_.is_none()) {
-          py::object r = callback_(p);
-          if (!r.is_none() && r.cast<bool>()) stop_ = true;
+          const py::object r = callback_(p);
+          const int truth = PyObject_IsTrue(r.ptr());  // any true value, as Python's `if`
+          if (truth < 0) throw py::error_already_set();
+          if (truth) stop_ = true;
         }
-      } catch (py::error_already_set& e) {
-        error_ = std::make_unique<py::error_already_set>(std::move(e));
+      } catch (...) {
+        error_ = std::current_exception();
         stop_ = true;
       }
     };
   }
   const std::atomic<bool>* stop() const { return &stop_; }
   void rethrow() {
-    if (error_) {
-      py::error_already_set e = std::move(*error_);
-      error_.reset();
-      throw e;
-    }
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
   }
 
  private:
   py::object callback_;
   std::atomic<bool> stop_{false};
-  std::unique_ptr<py::error_already_set> error_;
+  std::exception_ptr error_;  // the callback's exception (or KeyboardInterrupt), GIL taken
 };
 
 struct AlgorithmArgs {
@@ -264,7 +264,7 @@ struct TuneResult {
 class Evaluator {
  public:
   Evaluator(const Scenario& scenario, const GainArgs& args, int threads)
-      : scenario_(scenario),
+      : scenario_(((void)resolved_threads(threads), scenario)),
         request_(gain_request(scenario_, args, std::nullopt)),
         prepared_(prepare_track(scenario_, request_.controller)),
         space_(tuning_space(scenario_, request_)),
@@ -287,7 +287,7 @@ class Evaluator {
     return n;
   }
   int threads() const { return pool_.workers(); }
-  long evaluations() const { return pool_.evaluations(); }
+  long evaluations() const { return evaluations_; }
   int parts() const { return problem_.parts(); }
   const char* fitness() const { return to_string(request_.fitness); }
   const char* controller() const { return to_string(request_.controller); }
@@ -305,7 +305,10 @@ class Evaluator {
     std::vector<double> fitness(batch.size());
     {
       py::gil_scoped_release release;
+      // one batch at a time on the pool: Python threads may call this together
+      const std::lock_guard<std::mutex> lock(mutex_);
       pool_.evaluate(problem_, batch, fitness);
+      evaluations_ = pool_.evaluations();
     }
     Array out = make_array({py::ssize_t(fitness.size())});
     std::copy(fitness.begin(), fitness.end(), out.mutable_data());
@@ -319,6 +322,8 @@ class Evaluator {
   GainSpace space_;
   GainTuningProblem problem_;
   tune::ThreadPoolEvaluator pool_;
+  std::mutex mutex_;                  // one batch at a time
+  std::atomic<long> evaluations_{0};  // read without waiting for a batch
 };
 
 // ---- kinematics ----------------------------------------------------------------------------
@@ -413,11 +418,13 @@ PYBIND11_MODULE(_urtrace, m) {
       .def("reparse", &python::reparse_scenario);
   m.def("_load_scenario", &load_scenario);
   m.def("_parse_scenario", &parse_scenario);
-  m.def("_scenario_from_text", [](const std::string& text, const std::string& source) {
-    Scenario s;  // only its source matters to reparse_scenario
-    s.source = source;
-    return python::reparse_scenario(s, text);
-  });
+  m.def("_scenario_from_text",
+        [](const std::string& text, const std::string& source, const std::string& name) {
+          Scenario s;  // only its source and name matter to reparse_scenario
+          s.source = source;
+          s.name = name;
+          return python::reparse_scenario(s, text);
+        });
   m.def("builtin_scenarios", &builtin_scenarios);
 
   // ---- gains, metrics, logs ----
@@ -473,7 +480,7 @@ PYBIND11_MODULE(_urtrace, m) {
       .def_property_readonly("end_time_s",
                              [](const TrackResult& r) { return r.run.result.end_time_s; })
       .def_property_readonly("wall_s", [](const TrackResult& r) { return r.run.wall_s; })
-      .def_readonly("gains", &TrackResult::gains)
+      .def_property_readonly("gains", [](const TrackResult& r) { return r.gains; })
       .def_property_readonly("summary",
                              [](const TrackResult& r) { return python::json_to_python(r.summary); })
       .def("log_columns", [](const TrackResult& r) { return log_arrays(r.run.log); })
@@ -632,7 +639,8 @@ PYBIND11_MODULE(_urtrace, m) {
         });
 
   py::class_<Evaluator>(m, "_Evaluator")
-      .def(py::init<const Scenario&, const GainArgs&, int>())
+      .def(py::init<const Scenario&, const GainArgs&, int>(),
+           py::call_guard<py::gil_scoped_release>())
       .def_property_readonly("dimension", &Evaluator::dimension)
       .def_property_readonly("bounds", &Evaluator::bounds)
       .def_property_readonly("names", &Evaluator::names)

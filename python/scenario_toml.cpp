@@ -1,5 +1,7 @@
 #include "scenario_toml.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <sstream>
 
 #include <toml++/toml.h>
@@ -33,11 +35,30 @@ py::object toml_to_python(const toml::node& n) {
   return py::str(os.str());
 }
 
+// deeper than any scenario's tables and arrays: a value nested further (a list holding itself) is
+// refused instead of recursing without end
+constexpr int kMaxDepth = 16;
+
+// every key of a scenario is bare (letters, digits, _ and -); another one (a newline, a quote) is
+// refused, not written: toml++ writes some such keys unquoted, so that they would read back as
+// another key
+void check_key(const std::string& key, const std::string& where) {
+  const bool bare = !key.empty() && std::all_of(key.begin(), key.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  });
+  if (!bare)
+    throw_bad_setting(where, where + ": the key '" + key +
+                                 "' is not one a scenario has (letters, digits, _ and - only)");
+}
+
 // a Python value as a TOML node; `where` names the key for the error
-std::unique_ptr<toml::node> python_to_toml(py::handle v, const std::string& where) {
+std::unique_ptr<toml::node> python_to_toml(py::handle v, const std::string& where, int depth = 0) {
+  if (depth > kMaxDepth)
+    throw_bad_setting(where, where + ": nested more than " + std::to_string(kMaxDepth) +
+                                 " levels deep (a list or dict holding itself?)");
   // a NumPy array or scalar: its Python equivalent
   if (py::hasattr(v, "tolist") && !py::isinstance<py::str>(v))
-    return python_to_toml(v.attr("tolist")(), where);
+    return python_to_toml(v.attr("tolist")(), where, depth + 1);
   if (py::isinstance<py::bool_>(v)) return std::make_unique<toml::value<bool>>(v.cast<bool>());
   if (py::isinstance<py::int_>(v)) {
     std::int64_t i = 0;
@@ -59,8 +80,9 @@ std::unique_ptr<toml::node> python_to_toml(py::handle v, const std::string& wher
         throw_bad_setting(where, where + ": a table's keys are strings, got " +
                                      std::string(py::str(py::repr(key))));
       const std::string k = key.cast<std::string>();
+      check_key(k, where + "." + k);
       if (value.is_none()) continue;
-      t->insert_or_assign(k, std::move(*python_to_toml(value, where + "." + k)));
+      t->insert_or_assign(k, std::move(*python_to_toml(value, where + "." + k, depth + 1)));
     }
     return t;
   }
@@ -68,12 +90,25 @@ std::unique_ptr<toml::node> python_to_toml(py::handle v, const std::string& wher
     auto a = std::make_unique<toml::array>();
     int i = 0;
     for (py::handle e : v)
-      a->push_back(std::move(*python_to_toml(e, where + "[" + std::to_string(i++) + "]")));
+      a->push_back(
+          std::move(*python_to_toml(e, where + "[" + std::to_string(i++) + "]", depth + 1)));
     return a;
   }
   throw_bad_setting(where,
                     where + ": a " + std::string(py::str(v.get_type().attr("__name__"))) +
                         " is no TOML value (numbers, strings, booleans, lists and dicts are)");
+}
+
+// the document's text: every string a single-line basic string with its escapes (a literal or
+// multi-line string cannot hold every value: TOML drops a newline right after ''')
+std::string document_text(const toml::table& doc) {
+  constexpr toml::format_flags flags =
+      toml::toml_formatter::default_flags &
+      ~(toml::format_flags::allow_literal_strings | toml::format_flags::allow_multi_line_strings |
+        toml::format_flags::allow_real_tabs_in_strings);
+  std::ostringstream text;
+  text << toml::toml_formatter(doc, flags) << "\n";
+  return text.str();
 }
 
 std::string dotted(const std::vector<std::string>& path) {
@@ -90,18 +125,21 @@ py::dict scenario_document(const Scenario& scenario) {
 }
 
 Scenario reparse_scenario(const Scenario& scenario, const std::string& text) {
-  if (scenario.source == "built-in") {
-    Scenario s = parse_scenario(text, "built-in scenario " + scenario.name);
-    s.source = "built-in";
-    return s;
-  }
-  return parse_scenario(text, scenario.source);
+  const bool builtin = scenario.source == "built-in";
+  Scenario s =
+      parse_scenario(text, builtin ? "built-in scenario " + scenario.name : scenario.source);
+  if (builtin) s.source = "built-in";
+  // a text without a name keeps the scenario's (a file's stem, a built-in's own)
+  if (!scenario.name.empty() && !toml::parse(text, s.source).contains("name"))
+    s.name = scenario.name;
+  return s;
 }
 
 Scenario edit_scenario(const Scenario& scenario, const std::vector<std::string>& path,
                        py::handle value) {
   const std::string where = dotted(path);
   if (path.empty()) throw_bad_setting("path", "path: name the key to set, e.g. contour.radius_m");
+  for (const std::string& key : path) check_key(key, where);
   toml::table doc = toml::parse(scenario.text, scenario.source);
   toml::table* t = &doc;
   for (std::size_t i = 0; i + 1 < path.size(); ++i) {
@@ -120,10 +158,8 @@ Scenario edit_scenario(const Scenario& scenario, const std::vector<std::string>&
     t->erase(path.back());
   else
     t->insert_or_assign(path.back(), std::move(*python_to_toml(value, where)));
-  std::ostringstream text;
-  text << doc << "\n";
   try {
-    return reparse_scenario(scenario, text.str());
+    return reparse_scenario(scenario, document_text(doc));
   } catch (const Error& e) {
     throw Error(e.kind(), e.what(), where);
   }
@@ -136,12 +172,11 @@ Scenario scenario_with_document(const Scenario& scenario, const py::dict& docume
       throw_bad_setting("document", "document: a table's keys are strings, got " +
                                         std::string(py::str(py::repr(key))));
     const std::string k = key.cast<std::string>();
+    check_key(k, k);
     if (value.is_none()) continue;
     doc.insert_or_assign(k, std::move(*python_to_toml(value, k)));
   }
-  std::ostringstream text;
-  text << doc << "\n";
-  return reparse_scenario(scenario, text.str());
+  return reparse_scenario(scenario, document_text(doc));
 }
 
 py::object json_to_python(const nlohmann::json& j) {

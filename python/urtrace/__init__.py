@@ -52,7 +52,7 @@ class _Table:
         object.__setattr__(self, "_path", path)
 
     def __getattr__(self, key):
-        if key.startswith("__"):
+        if key.startswith("_"):
             raise AttributeError(key)
         return self._scenario._get(self._path + (key,))
 
@@ -69,6 +69,16 @@ class _Table:
     def to_dict(self):
         """The table as nested dicts and lists (a copy)."""
         return self._scenario._lookup(self._path)
+
+    # a copy of a table is its dict
+    def __copy__(self):
+        return self.to_dict()
+
+    def __deepcopy__(self, memo):
+        return self.to_dict()
+
+    def __reduce__(self):
+        return (dict, (self.to_dict(),))
 
     def keys(self):
         return self.to_dict().keys()
@@ -100,6 +110,11 @@ class Scenario:
         object.__setattr__(self, "_s", native)
         object.__setattr__(self, "_doc", None)
 
+    @property
+    def name(self):
+        """The scenario's name (its TOML's, else its file's stem); setting it edits the TOML."""
+        return self._s.name
+
     # what is not a TOML key
     @property
     def source(self):
@@ -127,7 +142,8 @@ class Scenario:
         return self._doc
 
     def _lookup(self, path):
-        node = self._document()
+        import copy
+        node = copy.deepcopy(self._document())
         for i, key in enumerate(path):
             if not isinstance(node, dict) or key not in node:
                 raise AttributeError(
@@ -161,6 +177,8 @@ class Scenario:
 
     def set(self, path, value):
         """Sets the key at `path` ("contour.radius_m", or a tuple) to `value` (None removes it)."""
+        if isinstance(value, _Table):
+            value = value.to_dict()
         native = self._s.edit(list(_path(path)), value)
         object.__setattr__(self, "_s", native)
         object.__setattr__(self, "_doc", None)
@@ -203,14 +221,14 @@ class Scenario:
         object.__setattr__(self, "_doc", None)
 
     def __reduce__(self):
-        return (_scenario_from_text, (self._s.text, self._s.source))
+        return (_scenario_from_text, (self._s.text, self._s.source, self._s.name))
 
     def __repr__(self):
         return "<urtrace.Scenario %r from %s>" % (self._s.name, self._s.source)
 
 
-def _scenario_from_text(text, source):
-    return Scenario(_c._scenario_from_text(text, source))
+def _scenario_from_text(text, source, name=""):
+    return Scenario(_c._scenario_from_text(text, source, name))
 
 
 def load_scenario(name_or_path):
@@ -391,7 +409,10 @@ def plan(scenario, *, mode=None, tune=False, on_progress=None, **options):
 
 # ---- the batch evaluator --------------------------------------------------------------------
 
-_evaluators = {}  # one evaluator per process for each pickled state (SciPy's workers)
+# one evaluator per process for each pickled state (SciPy's workers). The process id is part of
+# the key: a forked child inherits the parent's entries, whose worker threads did not survive the
+# fork (they are never used, nor destroyed, there)
+_evaluators = {}
 
 
 class Evaluator:
@@ -409,7 +430,12 @@ class Evaluator:
             raise TypeError("Evaluator() got unexpected options: %s" % ", ".join(sorted(unknown)))
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario)
-        self._state = (scenario, threads, dict(options))
+        # what it was made of, as it was: later edits of the scenario or the options change
+        # neither this evaluator nor its pickled copies
+        import copy
+        scenario = scenario.copy()
+        options = copy.deepcopy(options)
+        self._state = (scenario, threads, options)
         self._native = _c._Evaluator(scenario._s, _gain_args(**options), threads)
         self.seconds = 0.0  # spent inside evaluate()
 
@@ -452,7 +478,7 @@ def _shape(x):
 
 
 def _restore_evaluator(scenario, threads, options):
-    key = (scenario.text, scenario.source, threads, repr(sorted(options.items())))
+    key = (os.getpid(), scenario.text, scenario.source, threads, repr(sorted(options.items())))
     if key not in _evaluators:
         _evaluators[key] = Evaluator(scenario, threads=threads, **options)
     return _evaluators[key]

@@ -12,8 +12,10 @@ import json
 import math
 import os
 import pickle
+import signal
 import subprocess
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -130,13 +132,60 @@ def test_a_refused_edit_names_the_key_and_leaves_the_scenario(tmp_path):
 
 
 @pytest.mark.parametrize("name", ['a"b', "line\nbreak", "x]\n[plan]\nmode = 'point'", "# hash",
-                                  "'''", "Mixed Case \\u0041"])
+                                  "'''", "Mixed Case \\u0041", "\nabc", "a\nb'''", 'tab\t"\\',
+                                  "\"\"\"\n[gains.pdc]"])
 def test_a_hostile_name_stays_one_toml_string(name):
     s = urtrace.load_scenario("paper-linear")
     s.name = name
+    assert s.name == name
     assert s.toml["name"] == name and "plan" not in s.toml
     assert pickle.loads(pickle.dumps(s)).toml == s.toml
     assert urtrace.parse_scenario(s.text).toml["name"] == name
+
+
+def test_rates_uncertainty_and_obstacles_edit_as_their_files_read(tmp_path):
+    s = urtrace.load_scenario("paper-linear")
+    s.sim.rate_hz = 500.0
+    s.uncertainty = {"payload_max_kg": 0.5, "link_inertia_rel": 0.2}
+    assert s.effective["plant"]["timestep_s"] == 0.002
+    assert s.effective["uncertainty"]["payload_max_kg"] == 0.5
+    r = urtrace.track(s, ensemble=3, ensemble_seed=4)
+    s.save(tmp_path / "edited.toml")
+    cli("track", tmp_path / "edited.toml", "--ensemble", 3, "--ensemble-seed", 4, "--out",
+        tmp_path / "cli", "--quiet")
+    expected = summary(tmp_path / "cli")
+    assert r.metrics.to_dict() == expected["metrics"]
+    assert r.summary["ensemble"] == expected["ensemble"]
+
+    apf = urtrace.load_scenario("paper-apf")
+    ball = apf.obstacles[0]
+    ball["radius_m"] = 0.07
+    apf.obstacles = [ball, {"name": "second", "type": "sphere", "center_m": [0.4, 0.1, 0.3],
+                            "radius_m": 0.02}]
+    assert [o["name"] for o in apf.effective["plan"]["obstacles"]] == ["circle", "second"]
+    p = urtrace.plan(apf)
+    apf.save(tmp_path / "apf.toml")
+    cli("plan", tmp_path / "apf.toml", "--out", tmp_path / "plan", "--quiet")
+    assert p.length_m == summary(tmp_path / "plan")["path_length_m"]
+    assert p.length_m != urtrace.plan("paper-apf").length_m
+
+
+def test_a_key_outside_a_scenarios_names_is_refused_not_written():
+    s = urtrace.load_scenario("paper-linear")
+    before = s.text
+    for changes in ({"sim": {"\nsettle_s": 0.9}}, {"plant": {"a'b": 1.0}}, {"x y": 1}):
+        with pytest.raises(urtrace.BadInputError, match="letters, digits"):
+            s.update(changes)
+    with pytest.raises(urtrace.BadInputError, match="letters, digits"):
+        s.set(("plant", "\ngravity"), False)
+    assert s.text == before
+    loop = [0.45]
+    loop.append(loop)
+    with pytest.raises(urtrace.BadInputError, match="nested more than"):
+        s.contour.from_m = loop
+    # a table's value copies as its dict
+    s.gains.tdc = s.gains.pdc
+    assert s.gains.tdc.to_dict() == s.gains.pdc.to_dict()
 
 
 def test_errors_carry_the_cli_messages():
@@ -174,6 +223,23 @@ def test_a_batch_equals_one_by_one_and_track():
     assert list(one.evaluate(X)) == list(batch)
 
 
+def test_batches_from_two_python_threads_are_each_their_own():
+    ev = urtrace.Evaluator("paper-linear", threads=2)
+    X, Y = random_gains(ev, 6, 5), random_gains(ev, 6, 6)
+    expected = {"X": list(ev.evaluate(X)), "Y": list(ev.evaluate(Y))}
+    got = {}
+    threads = [threading.Thread(target=lambda k=k, A=A: got.__setitem__(k, list(ev.evaluate(A))))
+               for k, A in (("X", X), ("Y", Y))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)
+    assert not any(t.is_alive() for t in threads)
+    assert got == expected
+    with pytest.raises(urtrace.BadInputError, match=r"X: expected shape \(18,\) or \(N, 18\)"):
+        ev.evaluate(np.zeros((2, 17)))
+
+
 def test_a_robust_evaluation_is_the_ensembles_aggregate():
     s = urtrace.parse_scenario(ROBUST, "py-robust.toml")
     ev = urtrace.Evaluator(s, robust="mean", ensemble=3, ensemble_seed=5, threads=2)
@@ -189,33 +255,41 @@ def test_a_robust_evaluation_is_the_ensembles_aggregate():
 
 def test_the_gil_is_released_during_a_batch():
     ev = urtrace.Evaluator("paper-linear", threads=1)
-    X = random_gains(ev, 8, 2)
-    count, done = [0], threading.Event()
+    X = random_gains(ev, 16, 2)
+    stamps, done = [], threading.Event()
 
     def spin():
         while not done.is_set():
-            count[0] += 1
+            stamps.append(time.perf_counter())
 
     t = threading.Thread(target=spin)
     t.start()
     try:
         ev.evaluate(X[:1])  # the thread is running
-        before = count[0]
+        start = time.perf_counter()
         ev.evaluate(X)
-        during = count[0] - before
+        end = time.perf_counter()
     finally:
         done.set()
         t.join()
-    # a Python thread counts while C++ computes; with the GIL held it would not count at all
-    assert during > 10000, during
+    # the Python thread ran in the middle half of the batch; with the GIL held it could not
+    quarter = (end - start) / 4
+    assert end - start > 0.02
+    inside = [x for x in stamps if start + quarter < x < end - quarter]
+    assert len(inside) > 1000, (len(inside), end - start)
 
 
-def test_an_evaluator_pickles_and_scipy_uses_it():
+def test_an_evaluator_pickles_as_it_was_made_and_scipy_uses_it():
     scipy_optimize = pytest.importorskip("scipy.optimize")
-    ev = urtrace.Evaluator("paper-linear", threads=1)
-    again = pickle.loads(pickle.dumps(ev))
+    s = urtrace.load_scenario("paper-linear")
+    s.contour.duration_s = 2.5
+    ev = urtrace.Evaluator(s, threads=2)
     X = random_gains(ev, 2, 4)
-    assert list(again.evaluate(X)) == list(ev.evaluate(X))
+    made = list(ev.evaluate(X))
+    s.contour.duration_s = 3.0  # an edit after: neither ev nor its copies see it
+    again = pickle.loads(pickle.dumps(ev))  # and the parent's copy is cached: forks must not use it
+    assert list(again.evaluate(X)) == made == list(ev.evaluate(X))
+    assert made != list(urtrace.Evaluator(s, threads=1).evaluate(X))
     r = scipy_optimize.differential_evolution(ev, ev.bounds, maxiter=2, popsize=1, seed=1,
                                               polish=False, workers=2, updating="deferred")
     assert r.fun == ev(r.x)
@@ -253,12 +327,47 @@ def test_a_progress_callback_stops_the_run_and_its_errors_arrive():
     assert r.interrupted and r.stop_reason == "interrupted"
     assert list(r.history["generation"]) == [0, 1]
 
+    truthy = urtrace.tune("paper-linear", algorithm="de", np=6, generations=20, seed=1,
+                          threads=2, on_progress=lambda p: "yes" if p.generation else "")
+    assert truthy.interrupted and len(truthy.history["generation"]) == 2
+
     def fail(p):
         raise RuntimeError("stop here")
 
     with pytest.raises(RuntimeError, match="stop here"):
         urtrace.tune("paper-linear", algorithm="de", np=6, generations=20, seed=1, threads=2,
                      on_progress=fail)
+
+
+INTERRUPTED = """
+import sys, urtrace
+try:
+    urtrace.tune("paper-linear", algorithm="de", np=6, generations=60, seed=3, threads=1,
+                 checkpoint=sys.argv[1], on_progress=lambda p: print(p.generation, flush=True))
+except KeyboardInterrupt:
+    print("KeyboardInterrupt", flush=True)
+    sys.exit(130)
+"""
+
+
+def test_ctrl_c_stops_a_tuning_at_its_checkpoint_and_it_resumes(tmp_path):
+    checkpoint = tmp_path / "checkpoint.json"
+    p = subprocess.Popen(["/usr/bin/python3", "-c", INTERRUPTED, str(checkpoint)],
+                         stdout=subprocess.PIPE, text=True, env=os.environ)
+    for line in p.stdout:
+        if line.strip() == "2":
+            p.send_signal(signal.SIGINT)
+            break
+    rest = p.stdout.read()
+    assert p.wait(60) == 130 and "KeyboardInterrupt" in rest
+    # it stopped within a generation or two of the signal, not at the end of its 60
+    assert all(int(g) < 10 for g in rest.split()[:-1]), rest
+    assert checkpoint.exists()
+    resumed = urtrace.tune("paper-linear", algorithm="de", np=6, generations=60, seed=3,
+                           threads=2, checkpoint=checkpoint, resume=True)
+    whole = urtrace.tune("paper-linear", algorithm="de", np=6, generations=60, seed=3, threads=2)
+    assert history_without_time(resumed.history_csv()) == history_without_time(whole.history_csv())
+    assert resumed.gains.kp.tolist() == whole.gains.kp.tolist()
 
 
 # ---- kinematics and plans ------------------------------------------------------------------
@@ -311,3 +420,10 @@ def test_a_plan_is_the_cli_plan(tmp_path):
     r.write(tmp_path / "py")
     with open(tmp_path / "py" / "path.csv") as f:
         assert list(csv.reader(f)) == rows
+    # its intensities tuned: the CLI's plan --tune
+    tuned = urtrace.plan("paper-apf", tune=True, np=6, generations=2, seed=3, threads=2)
+    cli("plan", "paper-apf", "--tune", "--np", 6, "--generations", 2, "--seed", 3, "--out",
+        tmp_path / "tuned", "--quiet")
+    with open(tmp_path / "tuned" / "history.csv") as f:
+        assert history_without_time(tuned.history_csv()) == history_without_time(f.read())
+    assert tuned.summary["field"] == summary(tmp_path / "tuned")["field"]
