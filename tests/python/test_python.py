@@ -305,12 +305,13 @@ def history_without_time(text):
     return [row[:-1] for row in csv.reader(text.splitlines())]
 
 
-@pytest.mark.parametrize("algorithm", ["de", "lshade"])
+@pytest.mark.parametrize("algorithm", ["de", "lshade", "pagmo-sade"])
 def test_a_tuning_from_python_is_the_cli_run(tmp_path, algorithm):
     seen = []
-    r = urtrace.tune("paper-linear", algorithm=algorithm, np=6, generations=3, seed=7,
+    np_ = 8  # pagmo's SaDE needs 7 at least
+    r = urtrace.tune("paper-linear", algorithm=algorithm, np=np_, generations=3, seed=7,
                      threads=2, on_progress=lambda p: seen.append(p.generation))
-    cli("tune", "paper-linear", "--algorithm", algorithm, "--np", 6, "--generations", 3,
+    cli("tune", "paper-linear", "--algorithm", algorithm, "--np", np_, "--generations", 3,
         "--seed", 7, "--threads", 1, "--out", tmp_path / "cli", "--quiet")
     with open(tmp_path / "cli" / "history.csv") as f:
         assert history_without_time(r.history_csv()) == history_without_time(f.read())

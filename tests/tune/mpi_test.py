@@ -273,6 +273,10 @@ check(code == 2 and "--ensemble" in text, f"--mpi without --ensemble: exit {code
 # 8. paper --mpi: the study's parts spread over the ranks give its tables and figures; only the
 # times differ (elapsed_s, seconds, cpu_s, and the measured times in the claims' texts)
 TIMES = {"elapsed_s", "seconds", "cpu_s", "cpu_ratio", "urtrace", "reason"}
+# claims judged on measured times (c8: the APF tuning's seconds against a gain tuning's): their
+# verdict is the machine's load, not the study's result (3 ranks on 2 cores once made the APF
+# tuning 17x slower, and c8 fail); their other columns are compared
+TIMED_CLAIMS = {"c8"}
 
 
 def study(out, ranks=None):
@@ -295,6 +299,10 @@ def study_tables(out):
         with open(os.path.join(out, "tables", name)) as f:
             rows = list(csv.reader(f))
         keep = [i for i, h in enumerate(rows[0]) if h not in TIMES] if rows else []
+        if name == "claims.csv" and rows:
+            v = rows[0].index("verdict")
+            rows = rows[:1] + [r[:v] + [""] + r[v + 1:] if r and r[0] in TIMED_CLAIMS else r
+                               for r in rows[1:]]
         tables[name] = [[r[i] for i in keep if i < len(r)] for r in rows]
     return tables
 
