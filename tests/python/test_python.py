@@ -322,6 +322,20 @@ def test_a_tuning_from_python_is_the_cli_run(tmp_path, algorithm):
     assert r.metrics.iae == r.best_f == summary(tmp_path / "cli")["tuning"]["best_fitness"]
 
 
+def test_a_robust_tuning_from_python_is_the_cli_run(tmp_path):
+    (tmp_path / "robust.toml").write_text(ROBUST)
+    r = urtrace.tune(urtrace.load_scenario(tmp_path / "robust.toml"), algorithm="de", np=6,
+                     generations=2, seed=3, threads=2, robust="p95", ensemble=3,
+                     ensemble_seed=9, holdout=2)
+    cli("tune", tmp_path / "robust.toml", "--algorithm", "de", "--np", 6, "--generations", 2,
+        "--seed", 3, "--threads", 1, "--robust", "p95", "--ensemble", 3, "--ensemble-seed", 9,
+        "--holdout", 2, "--out", tmp_path / "cli", "--quiet")
+    with open(tmp_path / "cli" / "history.csv") as f:
+        assert history_without_time(r.history_csv()) == history_without_time(f.read())
+    # the held-out plants' check of the tuned gains too
+    assert r.summary["robust"] == summary(tmp_path / "cli")["robust"]
+
+
 def test_a_progress_callback_stops_the_run_and_its_errors_arrive():
     r = urtrace.tune("paper-linear", algorithm="de", np=6, generations=20, seed=1, threads=2,
                      on_progress=lambda p: p.generation >= 1)
