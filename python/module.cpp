@@ -25,6 +25,8 @@
 
 #include "scenario_toml.hpp"
 #include "urtrace/error.hpp"
+#include "urtrace/export/torque_program.hpp"
+#include "urtrace/export/trajectory_export.hpp"
 #include "urtrace/io/run_directory.hpp"
 #include "urtrace/report/report.hpp"
 #include "urtrace/robot/kinematics.hpp"
@@ -705,6 +707,61 @@ PYBIND11_MODULE(_urtrace, m) {
     }
     hook.rethrow();
     return out;
+  });
+
+  // ---- export ----
+  py::class_<ExportSettings>(m, "ExportSettings")
+      .def(py::init<>())
+      .def_readwrite("robot_rate_hz", &ExportSettings::robot_rate_hz)
+      .def_readwrite("speed_derating", &ExportSettings::speed_derating)
+      .def_readwrite("accel_max_rad_s2", &ExportSettings::accel_max_rad_s2)
+      .def_readwrite("jerk_max_rad_s3", &ExportSettings::jerk_max_rad_s3)
+      .def_readwrite("torque_derating", &ExportSettings::torque_derating)
+      .def_readwrite("payload_kg", &ExportSettings::payload_kg)
+      .def_readwrite("payload_com_m", &ExportSettings::payload_com_m)
+      .def_readwrite("tool_speed_max_m_s", &ExportSettings::tool_speed_max_m_s)
+      .def_readwrite("time_scale", &ExportSettings::time_scale)
+      .def_readwrite("lead_in_from_q", &ExportSettings::lead_in_from_q)
+      .def_readwrite("lookahead_time_s", &ExportSettings::lookahead_time_s)
+      .def_readwrite("servo_gain", &ExportSettings::servo_gain)
+      .def_readwrite("knot_tolerance_rad", &ExportSettings::knot_tolerance_rad)
+      .def_readwrite("movej_speed_rad_s", &ExportSettings::movej_speed_rad_s)
+      .def_readwrite("movej_accel_rad_s2", &ExportSettings::movej_accel_rad_s2)
+      .def_readwrite("start_tolerance_rad", &ExportSettings::start_tolerance_rad)
+      .def_readwrite("rest_tolerance_rad_s", &ExportSettings::rest_tolerance_rad_s)
+      .def_readwrite("check_substeps", &ExportSettings::check_substeps)
+      .def_readwrite("joint_prefix", &ExportSettings::joint_prefix)
+      .def_readwrite("program_name", &ExportSettings::program_name)
+      .def_readwrite("ros_yaml_version", &ExportSettings::ros_yaml_version)
+      .def_readwrite("topic", &ExportSettings::topic);
+  py::class_<TorqueProgramSettings>(m, "TorqueProgramSettings")
+      .def(py::init<>())
+      .def_readwrite("torque_clamp", &TorqueProgramSettings::torque_clamp)
+      .def_readwrite("error_bound_rad", &TorqueProgramSettings::error_bound_rad);
+  py::class_<ExportResult>(m, "_ExportResult")
+      .def_property_readonly("content", [](const ExportResult& r) { return py::bytes(r.content); })
+      .def_property_readonly("format", [](const ExportResult& r) { return to_string(r.format); })
+      .def_property_readonly(
+          "summary", [](const ExportResult& r) { return python::json_to_python(r.summary); })
+      .def("write", [](const ExportResult& r, const std::filesystem::path& out) {
+        py::gil_scoped_release release;
+        write_export(out, r);
+      });
+  m.def("_export", [](const std::filesystem::path& run, const std::string& format,
+                      const std::string& trajectory, const ExportSettings& settings,
+                      const TorqueProgramSettings& torque) {
+    settings.validate();
+    const ExportFormat f = parse_export_format(format);
+    const TrajectoryChoice choice = parse_trajectory_choice(trajectory);
+    py::gil_scoped_release release;
+    if (f == ExportFormat::UrScriptTorque) {
+      if (choice != TrajectoryChoice::Desired)
+        throw_bad_setting("trajectory",
+                          "trajectory: urscript-torque exports the run's controller, which tracks "
+                          "the desired trajectory; leave trajectory out");
+      return export_torque_program(run, settings, torque);
+    }
+    return export_trajectory(load_run(run, choice, settings), f, settings);
   });
 
   // ---- kinematics, report ----

@@ -24,9 +24,9 @@ from ._urtrace import (BadInputError, Error, Gains, InfeasibleError, Metrics, Pr
                        builtin_scenarios, fk, ik, load_gains_file, log_columns, report)
 
 __all__ = [
-    "BadInputError", "Error", "Evaluator", "Gains", "InfeasibleError", "Log", "Metrics",
+    "BadInputError", "Error", "Evaluator", "ExportResult", "Gains", "InfeasibleError", "Log", "Metrics",
     "PlanResult", "Progress", "Scenario", "TrackResult", "TuneResult", "VectorizedFitness",
-    "builtin_scenarios", "fk", "ik", "load_gains_file", "load_scenario", "log_columns",
+    "builtin_scenarios", "export", "fk", "ik", "load_gains_file", "load_scenario", "log_columns",
     "parse_scenario", "plan", "report", "track", "tune",
 ]
 
@@ -405,6 +405,41 @@ def plan(scenario, *, mode=None, tune=False, on_progress=None, **options):
     threads, checkpoint, resume; `on_progress` as for tune())."""
     return PlanResult(_c._plan(_native(scenario), mode, tune, _algorithm_args(**options),
                                on_progress))
+
+
+class ExportResult(_Result):
+    """What `urtrace export` computes, checked and nothing written: ``content`` (the file's
+    bytes), ``summary`` (FILE.summary.json as a dict), ``format``; ``write(out)`` writes both,
+    atomically, as the CLI does."""
+
+    def write(self, out):
+        self._native.write(os.fspath(out))
+        return out
+
+    @property
+    def log(self):
+        raise AttributeError("an export has no rollout log: its set-points are .content")
+
+
+_TORQUE_KEYS = ("torque_clamp", "error_bound_rad")
+
+
+def export(run, format, *, trajectory="desired", **settings):
+    """A run directory's trajectory for a real UR robot (`urtrace export RUN --format F`):
+    `format` urscript, ros-yaml, ros1-bag, mcap, csv or urscript-torque; `trajectory` desired or
+    simulated; `settings` ExportSettings' fields by their names (speed_derating, payload_kg,
+    payload_com_m, time_scale, lead_in_from_q, knot_tolerance_rad, program_name, topic, …) and,
+    for urscript-torque, torque_clamp and error_bound_rad. The set-points are checked against
+    the robot's limits first: a breach raises InfeasibleError naming time, joint and limit."""
+    s, torque = _c.ExportSettings(), _c.TorqueProgramSettings()
+    for key, value in settings.items():
+        target = torque if key in _TORQUE_KEYS else s
+        if key.startswith("_") or not hasattr(target, key):
+            names = [n for n in dir(s) + list(_TORQUE_KEYS) if not n.startswith("_")]
+            raise TypeError("export() got an unexpected setting %r (the settings: %s)"
+                            % (key, ", ".join(sorted(names))))
+        setattr(target, key, value)
+    return ExportResult(_c._export(os.fspath(run), format, trajectory, s, torque))
 
 
 # ---- the batch evaluator --------------------------------------------------------------------

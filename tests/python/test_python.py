@@ -385,6 +385,45 @@ def test_ctrl_c_stops_a_tuning_at_its_checkpoint_and_it_resumes(tmp_path):
     assert resumed.gains.kp.tolist() == whole.gains.kp.tolist()
 
 
+# ---- export -------------------------------------------------------------------------------
+
+def test_an_export_from_python_is_the_cli_export(tmp_path):
+    run = tmp_path / "run"
+    urtrace.track("paper-linear").write(run)
+    for fmt, flags, settings in (("urscript", ["--speed-derating", 0.8], {"speed_derating": 0.8}),
+                                 ("csv", [], {}), ("ros-yaml", ["--payload-kg", 1.0],
+                                                   {"payload_kg": 1.0})):
+        e = urtrace.export(run, fmt, **settings)
+        cli("export", run, "--format", fmt, *flags, "--out", tmp_path / ("cli." + fmt))
+        assert e.content == (tmp_path / ("cli." + fmt)).read_bytes()
+        e.write(tmp_path / ("py." + fmt))
+        assert (tmp_path / ("py." + fmt)).read_bytes() == e.content
+        with open(tmp_path / ("py." + fmt + ".summary.json")) as a, \
+                open(tmp_path / ("cli." + fmt + ".summary.json")) as b:
+            mine, theirs = json.load(a), json.load(b)
+            assert mine == e.summary
+            for d in (mine, theirs):
+                d.pop("export_s")  # the time it took
+            assert mine == theirs
+    with pytest.raises(urtrace.BadInputError, match="program_name"):
+        urtrace.export(run, "urscript", program_name="x\n  halt")
+    # a tool speed bound below the line's: refused as the CLI refuses it
+    with pytest.raises(urtrace.InfeasibleError) as e:
+        urtrace.export(run, "urscript", tool_speed_max_m_s=0.05)
+    p = cli("export", run, "--format", "urscript", "--tool-speed-max", 0.05, "--out",
+            tmp_path / "no.script", check=False)
+    assert p.returncode == 3 and "tool" in str(e.value) and not (tmp_path / "no.script").exists()
+    with pytest.raises(TypeError, match="unexpected setting 'speed'"):
+        urtrace.export(run, "csv", speed=1.0)
+    # the torque program of a direct-torque run
+    torque = tmp_path / "torque"
+    urtrace.track("ur5e-circular-torque").write(torque)
+    e = urtrace.export(torque, "urscript-torque", torque_clamp=0.9)
+    cli("export", torque, "--format", "urscript-torque", "--torque-clamp", 0.9, "--out",
+        tmp_path / "cli.script")
+    assert e.content == (tmp_path / "cli.script").read_bytes()
+
+
 # ---- kinematics and plans ------------------------------------------------------------------
 
 def test_fk_at_zero_is_the_dh_table_and_ik_inverts_it():
