@@ -110,10 +110,7 @@ void tune_command(const TuneOptions& options, const tune::MpiWorld* world) {
     if (!o->fitness.empty()) r.fitness = naming_flags([&] { return parse_fitness(o->fitness); });
     if (!o->bounds.empty()) {
       const auto b = parse_number_list("--bounds", o->bounds, 2);
-      for (Gains* g : {&r.space.bounds.lower, &r.space.bounds.upper}) {
-        const double v = g == &r.space.bounds.lower ? b[0] : b[1];
-        g->kp.setConstant(v), g->kd.setConstant(v), g->ki.setConstant(v);
-      }
+      r.space.bounds = uniform_gain_bounds(b[0], b[1]);
     }
     if (!o->params.empty()) {
       r.space.params.clear();
@@ -135,19 +132,14 @@ void tune_command(const TuneOptions& options, const tune::MpiWorld* world) {
     r.tuning.criteria.stall_tolerance = o->stall_tolerance;
     r.space.include_base = o->include_scenario_gains;
     if (!o->robust.empty()) {
-      RobustTuning rt;
-      rt.aggregate = naming_flags([&] { return parse_robust_aggregate(o->robust); });
       if (o->ensemble_seed < 0 || o->holdout_seed < -1)
         throw_bad_input("--ensemble-seed and --holdout-seed must not be negative");
-      rt.members = o->ensemble;
-      rt.seed = std::uint64_t(o->ensemble_seed);
-      rt.holdout = o->holdout;
-      rt.holdout_seed = o->holdout_seed >= 0 ? std::uint64_t(o->holdout_seed) : rt.seed + 1000;
-      naming_flags([&] {
-        rt.validate();
-        return 0;
+      std::optional<std::uint64_t> holdout_seed;
+      if (o->holdout_seed >= 0) holdout_seed = std::uint64_t(o->holdout_seed);
+      r.robust = naming_flags([&] {
+        return robust_tuning(o->robust, o->ensemble, std::uint64_t(o->ensemble_seed), o->holdout,
+                             holdout_seed);
       });
-      r.robust = rt;
     }
     r.tuning.resume = o->resume;
     r.tuning.checkpoint = std::filesystem::path(o->out) / "checkpoint.json";

@@ -234,24 +234,15 @@ GainTuningRequest gain_request(const Scenario& s, const GainArgs& g,
     r.space.params.clear();
     for (const std::string& p : *g.params) r.space.params.push_back(parse_gain(p));
   }
-  if (g.bounds) {
-    r.space.bounds.lower.kp.setConstant(g.bounds->first);
-    r.space.bounds.lower.kd = r.space.bounds.lower.ki = r.space.bounds.lower.kp;
-    r.space.bounds.upper.kp.setConstant(g.bounds->second);
-    r.space.bounds.upper.kd = r.space.bounds.upper.ki = r.space.bounds.upper.kp;
-  }
+  if (g.bounds) r.space.bounds = uniform_gain_bounds(g.bounds->first, g.bounds->second);
   r.space.include_base = g.include_scenario_gains;
   if (g.robust) {
-    RobustTuning rt;
-    rt.aggregate = parse_robust_aggregate(*g.robust);
     if (g.ensemble_seed < 0 || (g.holdout_seed && *g.holdout_seed < 0))
       throw_bad_setting("ensemble_seed", "ensemble_seed and holdout_seed must not be negative");
-    rt.members = g.ensemble;
-    rt.seed = std::uint64_t(g.ensemble_seed);
-    rt.holdout = g.holdout;
-    rt.holdout_seed = g.holdout_seed ? std::uint64_t(*g.holdout_seed) : rt.seed + 1000;
-    rt.validate();
-    r.robust = rt;
+    std::optional<std::uint64_t> holdout_seed;
+    if (g.holdout_seed) holdout_seed = std::uint64_t(*g.holdout_seed);
+    r.robust = robust_tuning(*g.robust, g.ensemble, std::uint64_t(g.ensemble_seed), g.holdout,
+                             holdout_seed);
   }
   return r;
 }

@@ -293,8 +293,8 @@ class _Result:
         return self._log
 
     def write(self, directory):
-        """Writes the run directory the CLI's command writes (under its lock, each file
-        atomically, summary.json last); returns the directory."""
+        """Writes what the CLI's command writes (a run directory under its lock, each file
+        atomically, summary.json last; an export's file and its summary); returns the path."""
         self._native.write(os.fspath(directory))
         return directory
 
@@ -411,10 +411,6 @@ class ExportResult(_Result):
     """What `urtrace export` computes, checked and nothing written: ``content`` (the file's
     bytes), ``summary`` (FILE.summary.json as a dict), ``format``; ``write(out)`` writes both,
     atomically, as the CLI does."""
-
-    def write(self, out):
-        self._native.write(os.fspath(out))
-        return out
 
     @property
     def log(self):

@@ -117,6 +117,27 @@ void RobustTuning::validate() const {
                                      std::to_string(holdout));
 }
 
+RobustTuning robust_tuning(const std::string& aggregate, int members, std::uint64_t seed,
+                           int holdout, std::optional<std::uint64_t> holdout_seed) {
+  RobustTuning rt;
+  rt.aggregate = parse_robust_aggregate(aggregate);
+  rt.members = members;
+  rt.seed = seed;
+  rt.holdout = holdout;
+  rt.holdout_seed = holdout_seed.value_or(seed + 1000);
+  rt.validate();
+  return rt;
+}
+
+GainBounds uniform_gain_bounds(double lower, double upper) {
+  GainBounds b;
+  for (Gains* g : {&b.lower, &b.upper}) {
+    const double v = g == &b.lower ? lower : upper;
+    g->kp.setConstant(v), g->kd.setConstant(v), g->ki.setConstant(v);
+  }
+  return b;
+}
+
 GainTuningProblem::GainTuningProblem(const Scenario& scenario, const TrackingModel& prepared,
                                      Fitness fitness, GainSpace space,
                                      std::optional<RobustTuning> robust)

@@ -24,29 +24,9 @@ import urtrace
 
 CLI = os.environ["URTRACE_CLI"]
 
-# a short line through the e-Series torque interface with an [uncertainty] of the defaults: a
-# robust problem whose rollouts take milliseconds
-ROBUST = """name = "py-robust"
-robot = "ur5e"
-[contour]
-type = "line"
-from_m = [0.45, -0.1, 0.3]
-to_m = [0.45, 0.1, 0.3]
-duration_s = 0.6
-[tool]
-rpy_rad = [3.141592653589793, 0.0, 0.0]
-[controller]
-type = "tdc"
-[gains.tdc]
-kp = [10000.0, 10000.0, 10000.0, 2000.0, 2000.0, 2000.0]
-kd = [300.0, 300.0, 300.0, 60.0, 60.0, 60.0]
-ki = [5000.0, 5000.0, 5000.0, 1000.0, 1000.0, 1000.0]
-[sim]
-settle_s = 0.1
-[plant]
-interface = "direct-torque"
-[uncertainty]
-"""
+# a robust problem whose rollouts take milliseconds (shared with tests/tune/mpi_test.py)
+ROBUST_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tune",
+                           "short_robust.toml")
 
 
 def cli(*args, check=True):
@@ -95,17 +75,30 @@ def test_track_gives_the_cli_metrics_bit_for_bit(tmp_path, controller):
     assert info["kind"] == "track" and os.path.getsize(info["path"]) == info["bytes"]
 
 
-def test_an_edited_scenario_tracks_as_its_saved_file_does(tmp_path):
-    s = urtrace.load_scenario("paper-linear")
-    s.contour.duration_s = 3.0
-    s.gains.pdc.kp = [8000.0] * 6
-    assert s.contour.duration_s == 3.0 and s.effective["contour"]["duration_s"] == 3.0
+# the line slower with other gains; the circle the other way round (its base joint falling)
+@pytest.mark.parametrize("name, changes", [
+    ("paper-linear", {"contour": {"duration_s": 3.0}, "gains": {"pdc": {"kp": [8000.0] * 6}}}),
+    ("paper-circular", {"contour": {"direction": "cw"}})])
+def test_an_edited_scenario_tracks_as_its_saved_file_does(tmp_path, name, changes):
+    s = urtrace.load_scenario(name)
+    s.update(changes)
+    assert s.effective["contour"] != urtrace.load_scenario(name).effective["contour"] or \
+        "gains" in changes
     r = urtrace.track(s)
+    assert r.status == "completed"
     s.save(tmp_path / "edited.toml")
     assert s.source == str(tmp_path / "edited.toml")
     cli("track", tmp_path / "edited.toml", "--out", tmp_path / "cli", "--quiet")
     assert summary(tmp_path / "cli")["metrics"] == r.metrics.to_dict()
-    assert r.metrics.to_dict() != urtrace.track("paper-linear").metrics.to_dict()
+    assert r.metrics.to_dict() != urtrace.track(name).metrics.to_dict()
+
+
+def test_attribute_edits_are_the_tomls():
+    s = urtrace.load_scenario("paper-linear")
+    s.contour.duration_s = 3.0
+    s.gains.pdc.kp = [8000.0] * 6
+    assert s.contour.duration_s == 3.0 and s.effective["contour"]["duration_s"] == 3.0
+    assert s.effective["gains"]["pdc"]["kp"] == [8000.0] * 6
 
 
 def test_a_refused_edit_names_the_key_and_leaves_the_scenario(tmp_path):
@@ -241,7 +234,7 @@ def test_batches_from_two_python_threads_are_each_their_own():
 
 
 def test_a_robust_evaluation_is_the_ensembles_aggregate():
-    s = urtrace.parse_scenario(ROBUST, "py-robust.toml")
+    s = urtrace.load_scenario(ROBUST_FILE)
     ev = urtrace.Evaluator(s, robust="mean", ensemble=3, ensemble_seed=5, threads=2)
     worst = urtrace.Evaluator(s, robust="worst", ensemble=3, ensemble_seed=5, threads=2)
     X = random_gains(ev, 2, 1)
@@ -323,11 +316,10 @@ def test_a_tuning_from_python_is_the_cli_run(tmp_path, algorithm):
 
 
 def test_a_robust_tuning_from_python_is_the_cli_run(tmp_path):
-    (tmp_path / "robust.toml").write_text(ROBUST)
-    r = urtrace.tune(urtrace.load_scenario(tmp_path / "robust.toml"), algorithm="de", np=6,
+    r = urtrace.tune(ROBUST_FILE, algorithm="de", np=6,
                      generations=2, seed=3, threads=2, robust="p95", ensemble=3,
                      ensemble_seed=9, holdout=2)
-    cli("tune", tmp_path / "robust.toml", "--algorithm", "de", "--np", 6, "--generations", 2,
+    cli("tune", ROBUST_FILE, "--algorithm", "de", "--np", 6, "--generations", 2,
         "--seed", 3, "--threads", 1, "--robust", "p95", "--ensemble", 3, "--ensemble-seed", 9,
         "--holdout", 2, "--out", tmp_path / "cli", "--quiet")
     with open(tmp_path / "cli" / "history.csv") as f:

@@ -27,27 +27,8 @@ LONG = 100  # generations of the runs interrupted (about 8 s whole)
 
 # a robust tuning: a short line through the e-Series torque interface, three drawn plants a
 # candidate (every item one (candidate, plant) rollout)
-ROBUST_SCENARIO = """name = "mpi-robust"
-robot = "ur5e"
-[contour]
-type = "line"
-from_m = [0.45, -0.1, 0.3]
-to_m = [0.45, 0.1, 0.3]
-duration_s = 0.6
-[tool]
-rpy_rad = [3.141592653589793, 0.0, 0.0]
-[controller]
-type = "tdc"
-[gains.tdc]
-kp = [10000.0, 10000.0, 10000.0, 2000.0, 2000.0, 2000.0]
-kd = [300.0, 300.0, 300.0, 60.0, 60.0, 60.0]
-ki = [5000.0, 5000.0, 5000.0, 1000.0, 1000.0, 1000.0]
-[sim]
-settle_s = 0.1
-[plant]
-interface = "direct-torque"
-[uncertainty]
-"""
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "short_robust.toml")) as f:
+    ROBUST_SCENARIO = f.read()
 
 
 def check(condition, what):

@@ -56,6 +56,15 @@ struct RobustTuning {
   void validate() const;
 };
 
+/// A robust tuning of `members` plants drawn under `seed` with `aggregate` ("mean", "p95" or
+/// "worst"), checked on `holdout` plants drawn under `holdout_seed` (default: seed + 1000); the
+/// CLI's --robust and the Python module's robust=. Error(BadInput) naming the setting.
+RobustTuning robust_tuning(const std::string& aggregate, int members, std::uint64_t seed,
+                           int holdout, std::optional<std::uint64_t> holdout_seed = {});
+
+/// Every gain of every joint in [lower, upper] (the CLI's --bounds lo,hi).
+GainBounds uniform_gain_bounds(double lower, double upper);
+
 /// The tuning problem: decision vector → gains → one rollout → the named fitness; or, robust,
 /// one rollout on each drawn plant (the problem's parts) → their aggregate.
 class GainTuningProblem final : public tune::Problem {
