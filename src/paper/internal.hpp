@@ -5,6 +5,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,11 @@ struct PartRun {
   const std::atomic<bool>* stop = nullptr;
   std::function<void(double)> progress;  ///< the part's own fraction done
   bool interrupted = false;
+  /// Under `paper --mpi`, a tuning part's team: this rank leads it (other ranks may join its
+  /// batches), or helps the rank that leads it (then the part only serves its evaluations, and
+  /// writes nothing).
+  std::optional<tune::MpiTeam> team;
+  bool helping() const { return team && !team->leading(); }
 };
 
 /// One part of the study: its run directory's name, what it depends on, its estimated cost and
@@ -34,6 +40,7 @@ struct Part {
   PartKind kind = PartKind::Track;
   std::vector<std::string> deps;
   double cost = 1;  ///< estimated single-core cost [control steps]
+  int batch = 0;    ///< a tuning's evaluations per batch, which other ranks may share (0: none)
   std::string command;
   std::function<nlohmann::json(const std::filesystem::path& dir, const std::filesystem::path& root,
                                PartRun& run)>

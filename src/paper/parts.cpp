@@ -123,10 +123,14 @@ tune::TuningRequest part_tuning(const tune::AlgorithmSettings& a, const fs::path
   return t;
 }
 
-Scenario scenario_in(const fs::path& dir, const std::string& builtin, const std::string& text) {
+// `write`: into the part's scenario.toml (a rank that helps another's part writes nothing)
+Scenario scenario_in(const fs::path& dir, const std::string& builtin, const std::string& text,
+                     bool write = true) {
   if (text.empty()) return load_scenario(builtin);
-  ensure_directory(dir);
-  write_file_atomic(dir / "scenario.toml", text);
+  if (write) {
+    ensure_directory(dir);
+    write_file_atomic(dir / "scenario.toml", text);
+  }
   return parse_scenario(text, (dir / "scenario.toml").string());
 }
 
@@ -141,19 +145,23 @@ Part tune_part(const std::string& name, const std::string& scenario, const std::
   tune::AlgorithmSettings a;
   a.algorithm = algorithm, a.np = b.np, a.generations = b.generations, a.seed = seed;
   p.cost = rollout_steps * double(a.budget());
+  // pagmo's algorithms evaluate one candidate at a time: nothing to share
+  p.batch = algorithm.rfind("pagmo-", 0) == 0 ? 0 : b.np;
   const std::string source = text.empty() ? scenario : "parts/" + name + "/scenario.toml";
   p.command = "urtrace tune " + source + " --fitness " + to_string(fitness) + " --algorithm " +
               algorithm + " --np " + std::to_string(b.np) + " --generations " +
               std::to_string(b.generations) + " --seed " + std::to_string(seed) + " --controller " +
               to_string(controller) + " --threads 1 --out parts/" + name;
   p.run = [=](const fs::path& dir, const fs::path&, PartRun& pr) -> json {
-    const Scenario s = scenario_in(dir, scenario, text);
+    const Scenario s = scenario_in(dir, scenario, text, !pr.helping());
     GainTuningRequest r = gain_tuning_request(s, algorithm, controller);
     r.fitness = fitness;
     tune::AlgorithmSettings settings = r.tuning.settings;  // the scenario's cr and f
     settings.np = a.np, settings.generations = a.generations, settings.seed = a.seed;
     r.tuning = part_tuning(settings, dir, pr);
+    r.tuning.team = pr.team;
     const GainTuningResult out = tune_gains(s, r);
+    if (out.tuning.worker) return json::object();  // served the leader's batches
     write_tuning(dir, out, controller);
     if (out.interrupted()) pr.interrupted = true;
     return json::object();

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <set>
@@ -182,34 +183,49 @@ json run_part(const Part& p, const PaperRequest& request, PartRun& pr, const fs:
   // rollout steps are the part's
   const double cpu_start = thread_cpu_seconds();
   const long long steps_start = rollout_steps_done_on_this_thread();
+  // and what other ranks computed for its tuning (paper --mpi)
+  const tune::RemoteWork helped_start = tune::remote_work_on_this_thread();
   ensure_directory(dir);
   const fs::path progress = dir / "part-progress.json";
   json spent = {{"seconds", 0.0}, {"cpu_s", 0.0}, {"rollout_steps", 0}, {"attempts", 0}};
   if (request.resume && fs::exists(progress))
     spent = read_study_file(progress, "an interrupted part's progress");
   json extra = p.run(dir, request.out, pr);
+  const tune::RemoteWork helped_end = tune::remote_work_on_this_thread();
+  const tune::RemoteWork helped{helped_end.items - helped_start.items,
+                                helped_end.work - helped_start.work,
+                                helped_end.cpu_s - helped_start.cpu_s};
   const auto total = [&](const char* key, auto now) {
     return json(spent.value(key, decltype(now)(0)) + now);
   };
-  const json attempt = {
+  json attempt = {
       {"seconds", total("seconds", std::chrono::duration<double>(Clock::now() - start).count())},
-      {"cpu_s", total("cpu_s", thread_cpu_seconds() - cpu_start)},
-      {"rollout_steps", total("rollout_steps", rollout_steps_done_on_this_thread() - steps_start)},
+      {"cpu_s", total("cpu_s", thread_cpu_seconds() - cpu_start + helped.cpu_s)},
+      {"rollout_steps",
+       total("rollout_steps", rollout_steps_done_on_this_thread() - steps_start + helped.work)},
       {"attempts", total("attempts", 1)}};
+  if (helped.items > 0 || spent.contains("helped")) {
+    // the share other ranks computed, counted in the figures above too
+    const json before = spent.value("helped", json::object());
+    attempt["helped"] = {{"evaluations", before.value("evaluations", 0LL) + helped.items},
+                         {"rollout_steps", before.value("rollout_steps", 0LL) + helped.work},
+                         {"cpu_s", before.value("cpu_s", 0.0) + helped.cpu_s}};
+  }
   if (pr.interrupted) {
     write_file_atomic(progress, attempt.dump(2) + "\n");
     return nullptr;
   }
-  const json record = {{"name", p.name},
-                       {"kind", to_string(p.kind)},
-                       {"dir", "parts/" + p.name},
-                       {"command", p.command},
-                       {"seconds", attempt["seconds"]},
-                       {"cpu_s", attempt["cpu_s"]},
-                       {"rollout_steps", attempt["rollout_steps"]},
-                       {"attempts", attempt["attempts"]},
-                       {"depends_on", p.deps},
-                       {"extra", extra}};
+  json record = {{"name", p.name},
+                 {"kind", to_string(p.kind)},
+                 {"dir", "parts/" + p.name},
+                 {"command", p.command},
+                 {"seconds", attempt["seconds"]},
+                 {"cpu_s", attempt["cpu_s"]},
+                 {"rollout_steps", attempt["rollout_steps"]},
+                 {"attempts", attempt["attempts"]},
+                 {"depends_on", p.deps},
+                 {"extra", extra}};
+  if (attempt.contains("helped")) record["helped"] = attempt["helped"];
   write_file_atomic(dir / "part.json", record.dump(2) + "\n");
   std::error_code ec;
   fs::remove(progress, ec);
@@ -218,35 +234,84 @@ json run_part(const Part& p, const PaperRequest& request, PartRun& pr, const fs:
 
 // ---- parts on other MPI ranks ------------------------------------------------------------------
 
-// rank 0 → a worker rank: a part's name, or stop; worker → rank 0: the part's record, or why not
-enum StudyTag : int { kPartTag = 20, kRecordTag = 21, kFailedTag = 22, kStopTag = 23 };
+// rank 0 → a rank: run a part ({"part", "tag_base"}: its team's, 0 for none), help one
+// ({"part", "leader", "tag_base"}), or stop; the rank → rank 0: the part's record, why not, or
+// that it was released from helping
+enum StudyTag : int {
+  kPartTag = 20,
+  kRecordTag = 21,
+  kFailedTag = 22,
+  kStopTag = 23,
+  kHelpTag = 24,
+  kHelpedTag = 25
+};
 
-// a worker rank: the parts rank 0 names, each into its run directory under the study's (a file
-// system every rank shares: a part reads its scenario and the parts it depends on from there),
-// its record sent back; until rank 0 says stop
+// The team tag base of the study's part `index`: each part's team has 4 tags of its own. 0 (none)
+// past the MPI's tag bound.
+int team_tag_base(const tune::MpiWorld& world, std::size_t index) {
+  const long base = tune::kMinTeamTagBase + 4 * long(index);
+  return base <= tune::max_team_tag_base(world) ? int(base) : 0;
+}
+
+const Part& find_part(const std::vector<Part>& parts, const std::string& name) {
+  const auto it =
+      std::find_if(parts.begin(), parts.end(), [&](const Part& p) { return p.name == name; });
+  if (it == parts.end()) throw Error(ErrorKind::Internal, "no part '" + name + "' here");
+  return *it;
+}
+
+// This rank shares the batches of part `name`'s tuning, which rank `leader` runs with the team of
+// `tag_base`, until rank 0 releases it. Its leader waits for its values: an error ends the job,
+// naming the rank and the part.
+void help_part(const PaperRequest& request, const std::vector<Part>& parts, const std::string& name,
+               int leader, int tag_base) {
+  const tune::MpiWorld& world = *request.mpi;
+  try {
+    PartRun pr;
+    pr.team = tune::MpiTeam(world, leader, tag_base);
+    const Part& p = find_part(parts, name);
+    p.run(request.out / "parts" / p.name, request.out, pr);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "urtrace: paper --mpi: rank %d, helping part %s: %s\n", world.rank(),
+                 name.c_str(), e.what());
+    world.abort(4);
+  }
+}
+
+// A rank other than 0: the parts rank 0 names, each into its run directory under the study's (a
+// file system every rank shares: a part reads its scenario and the parts it depends on from
+// there), its record sent back; or the evaluations of another rank's tuning part, until rank 0
+// releases it; until rank 0 says stop.
 void serve_parts(const PaperRequest& request, const std::vector<Part>& parts) {
   const tune::MpiWorld& world = *request.mpi;
   while (true) {
-    const tune::ByteMessage m = tune::receive_bytes(world, 0, {kPartTag, kStopTag});
+    const tune::ByteMessage m = tune::receive_bytes(world, 0, {kPartTag, kHelpTag, kStopTag});
     if (m.tag == kStopTag) return;
-    const auto it =
-        std::find_if(parts.begin(), parts.end(), [&](const Part& p) { return p.name == m.bytes; });
+    const json what = json::parse(m.bytes);
+    const std::string name = what.at("part").get<std::string>();
+    PartRun pr;  // no stop: rank 0 stops by naming no more parts
+    if (m.tag == kHelpTag) {
+      help_part(request, parts, name, what.at("leader").get<int>(), what.at("tag_base").get<int>());
+      tune::send_bytes(world, 0, kHelpedTag, "");
+      continue;
+    }
     try {
-      if (it == parts.end()) throw Error(ErrorKind::Internal, "no part '" + m.bytes + "' here");
-      PartRun pr;  // no stop: rank 0 stops by naming no more parts
-      const json record = run_part(*it, request, pr, request.out / "parts" / it->name);
+      const Part& p = find_part(parts, name);
+      if (const int base = what.at("tag_base").get<int>())
+        pr.team = tune::MpiTeam(world, world.rank(), base);
+      const json record = run_part(p, request, pr, request.out / "parts" / p.name);
       tune::send_bytes(world, 0, kRecordTag, record.dump());
     } catch (const std::exception& e) {
-      tune::send_bytes(
-          world, 0, kFailedTag,
-          "rank " + std::to_string(world.rank()) + ", part " + m.bytes + ": " + e.what());
+      tune::send_bytes(world, 0, kFailedTag,
+                       "rank " + std::to_string(world.rank()) + ", part " + name + ": " + e.what());
     }
   }
 }
 
-// rank 0: part `p` run on rank `r`; its record
-json run_remote(const Part& p, const PaperRequest& request, int r) {
-  tune::send_bytes(*request.mpi, r, kPartTag, p.name);
+// rank 0: part `p` run on rank `r`, leading the team of `tag_base` (0: none); its record
+json run_remote(const Part& p, const PaperRequest& request, int r, int tag_base) {
+  tune::send_bytes(*request.mpi, r, kPartTag,
+                   json{{"part", p.name}, {"tag_base", tag_base}}.dump());
   const tune::ByteMessage m = tune::receive_bytes(*request.mpi, r, {kRecordTag, kFailedTag});
   if (m.tag == kFailedTag) throw Error(ErrorKind::Internal, "paper --mpi: " + m.bytes);
   return json::parse(m.bytes);
@@ -256,7 +321,9 @@ json run_remote(const Part& p, const PaperRequest& request, int r) {
 
 // The parts run by `cores` workers, longest first among the ready ones (their dependencies done);
 // finished parts (part.json, on resume) are skipped. The bare mj_step is probed before each part
-// on the worker's thread.
+// on the worker's thread. Under MPI every other rank is a worker too; one that finds no part
+// ready while tunings run is lent to the tuning that has most left per rank on it, whose batches
+// it then shares (its team: PartRun::team) until that part ends and rank 0 releases it.
 class Schedule {
  public:
   Schedule(const PaperRequest& request, const std::vector<Part>& parts, const BareStepProbe& probe)
@@ -313,7 +380,10 @@ class Schedule {
   }
   std::exception_ptr failure() const { return failure_; }
   int parts_run() const { return parts_run_; }
-  /// The CPU time and rollout steps of the parts other ranks ran (this process counts its own).
+  /// How often a rank was lent to another's tuning.
+  int helps() const { return helps_; }
+  /// The CPU time and rollout steps other ranks spent: the parts they ran, and their share of
+  /// this process's parts (this process counts its own).
   double remote_cpu_s() const { return remote_cpu_s_; }
   long long remote_rollout_steps() const { return remote_steps_; }
   /// Every part's record, in the study's order.
@@ -359,16 +429,33 @@ class Schedule {
     for (;;) {
       bool pending = false;
       const Part* next = next_ready(pending);
-      if (!pending || stopped() || failure_ || interrupted_) return;
+      if (stopped() || failure_ || interrupted_) return;
       if (!next) {
+        // no part ready: this worker's rank helps a running tuning meanwhile
+        if (request_.mpi && help(remote, lock)) continue;
         // waiting for a dependency; give up if nothing runs that could satisfy it
-        if (running_.empty()) return;
+        if (!pending || running_.empty()) return;
         changed_.wait(lock);
         continue;
       }
       const Part& p = *next;
       started_.insert(p.name);
       running_[p.name] = 0;
+      PartRun pr;
+      pr.stop = request_.stop;
+      pr.progress = [this, name = p.name](double f) {
+        const std::lock_guard<std::mutex> g(mutex_);
+        running_[name] = f;
+        report(name);
+      };
+      // a tuning under MPI leads a team that idle ranks may join
+      const int tag_base = request_.mpi && p.batch > 1
+                               ? team_tag_base(*request_.mpi, std::size_t(&p - parts_.data()))
+                               : 0;
+      if (tag_base) {
+        teams_[p.name] = {remote, tag_base, {}};
+        if (!remote) pr.team = tune::MpiTeam(*request_.mpi, 0, tag_base);
+      }
       report(p.name);
       lock.unlock();
       if (remote == 0) {
@@ -377,23 +464,17 @@ class Schedule {
         const std::lock_guard<std::mutex> g(mutex_);
         bare_probes_->push_back(bare);
       }
-      PartRun pr;
-      pr.stop = request_.stop;
-      pr.progress = [this, name = p.name](double f) {
-        const std::lock_guard<std::mutex> g(mutex_);
-        running_[name] = f;
-        report(name);
-      };
       json record;
       std::exception_ptr error;
       try {
-        record = remote ? run_remote(p, request_, remote)
+        record = remote ? run_remote(p, request_, remote, tag_base)
                         : run_part(p, request_, pr, request_.out / "parts" / p.name);
       } catch (...) {
         error = std::current_exception();
       }
       lock.lock();
       running_.erase(p.name);
+      release_helpers(p.name);
       if (error) {
         failure_ = error;
       } else if (pr.interrupted) {
@@ -406,6 +487,9 @@ class Schedule {
         if (remote) {
           remote_cpu_s_ += record.value("cpu_s", 0.0);
           remote_steps_ += record.value("rollout_steps", 0LL);
+        } else if (record.contains("helped")) {
+          remote_cpu_s_ += record["helped"].value("cpu_s", 0.0);
+          remote_steps_ += record["helped"].value("rollout_steps", 0LL);
         }
         report(p.name);
       }
@@ -413,9 +497,62 @@ class Schedule {
     }
   }
 
+  // MPI rank `r` (0: this worker's thread), idle, lent to the running tuning with most estimated
+  // work left per rank on it (another rank's, as long as its batches have items for one more
+  // rank), until that part ends; false if none could use it. Called and returns under the lock.
+  bool help(int r, std::unique_lock<std::mutex>& lock) {
+    std::string best;
+    double most = 0;
+    for (const auto& [name, team] : teams_) {
+      const Part& p = find_part(parts_, name);
+      if (team.leader == r || team.helpers.count(r) || int(team.helpers.size()) + 1 >= p.batch)
+        continue;
+      const double left =
+          p.cost * (1 - std::clamp(running_[name], 0.0, 1.0)) / double(1 + team.helpers.size());
+      if (left > most) most = left, best = name;
+    }
+    if (best.empty()) return false;
+    Team& team = teams_[best];
+    team.helpers.insert(r);
+    const json help = {{"part", best}, {"leader", team.leader}, {"tag_base", team.tag_base}};
+    lock.unlock();
+    if (r) {
+      tune::send_bytes(*request_.mpi, r, kHelpTag, help.dump());
+      tune::receive_bytes(*request_.mpi, r, {kHelpedTag});  // once released
+      lock.lock();
+    } else {
+      // this process counts its own rollouts, which the leader's record counts too
+      const double cpu_start = thread_cpu_seconds();
+      const long long steps_start = rollout_steps_done_on_this_thread();
+      help_part(request_, parts_, best, help["leader"], help["tag_base"]);
+      lock.lock();
+      remote_cpu_s_ -= thread_cpu_seconds() - cpu_start;
+      remote_steps_ -= rollout_steps_done_on_this_thread() - steps_start;
+    }
+    ++helps_;
+    return true;
+  }
+
+  // the helpers of part `name`, which has ended, released; under the lock
+  void release_helpers(const std::string& name) {
+    const auto it = teams_.find(name);
+    if (it == teams_.end()) return;
+    const tune::MpiTeam team(*request_.mpi, it->second.leader, it->second.tag_base);
+    for (const int h : it->second.helpers) tune::release_helper(team, h);
+    teams_.erase(it);
+  }
+
+  // a running tuning's team under MPI: the rank that leads it, its tags, the ranks lent to it
+  struct Team {
+    int leader = 0, tag_base = 0;
+    std::set<int> helpers;
+  };
+
   const PaperRequest& request_;
   const std::vector<Part>& parts_;
   const BareStepProbe& probe_;
+  std::map<std::string, Team> teams_;
+  int helps_ = 0;
   std::mutex mutex_;
   std::condition_variable changed_;
   std::set<std::string> done_, started_;
@@ -511,6 +648,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
       {"cores", cores + (request.mpi ? request.mpi->size() - 1 : 0)},
       {"parts_run", result.parts_run},
       {"parts_skipped", result.parts_skipped},
+      {"ranks_lent", schedule.helps()},
       {"complete", complete}};
   runs.push_back(this_run);
   write_file_atomic(request.out / "study-runs.json", json{{"runs", runs}}.dump(2) + "\n");

@@ -11,6 +11,7 @@
 #include "urtrace/io/json.hpp"
 #include "urtrace/io/run_directory.hpp"
 #include "urtrace/metrics/statistics.hpp"
+#include "urtrace/sim/rollout.hpp"
 
 namespace urtrace {
 namespace {
@@ -225,6 +226,10 @@ double GainTuningProblem::fitness(const double* x, tune::Workspace& workspace) c
 std::vector<tune::Vector> GainTuningProblem::initial_guesses() const {
   if (!space_.include_base) return {};
   return {space_.vector_from(space_.base)};
+}
+
+long long GainTuningProblem::work_done_on_this_thread() const {
+  return rollout_steps_done_on_this_thread();
 }
 
 std::string paper_layout(const Joints& v) {

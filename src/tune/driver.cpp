@@ -23,12 +23,15 @@ Tuning run_tuning(Problem& problem, const TuningRequest& request) {
   request.validate();
   const int threads =
       request.threads > 0 ? request.threads : std::max(1, int(std::thread::hardware_concurrency()));
-  if (request.mpi && request.mpi->rank() != 0) {
-    // a worker rank: rank 0 owns the algorithm, the checkpoint and every file
-    serve_mpi(*request.mpi, problem, threads);
+  const std::optional<MpiTeam> team = request.team  ? request.team
+                                      : request.mpi ? std::optional<MpiTeam>(*request.mpi)
+                                                    : std::nullopt;
+  if (team && !team->leading()) {
+    // a member: the leader owns the algorithm, the checkpoint and every file
+    serve_mpi(*team, problem, threads);
     Tuning worker;
     worker.worker = true;
-    worker.ranks = request.mpi->size();
+    worker.ranks = team->world->size();
     return worker;
   }
   if (!request.checkpoint.empty()) {
@@ -43,12 +46,15 @@ Tuning run_tuning(Problem& problem, const TuningRequest& request) {
   }
   Tuning out;
   std::unique_ptr<BatchEvaluator> evaluator;
-  if (request.mpi)
-    evaluator = std::make_unique<MpiEvaluator>(*request.mpi, threads, problem);
-  else
+  MpiEvaluator* spread = nullptr;
+  if (team) {
+    auto mpi = std::make_unique<MpiEvaluator>(*team, threads, problem);
+    spread = mpi.get();
+    evaluator = std::move(mpi);
+  } else {
     evaluator = std::make_unique<ThreadPoolEvaluator>(threads);
+  }
   out.threads = evaluator->workers();
-  out.ranks = request.mpi ? request.mpi->size() : 1;
   auto algorithm = make_algorithm(request.settings);
   out.algorithm = algorithm->describe();
 
@@ -74,6 +80,8 @@ Tuning run_tuning(Problem& problem, const TuningRequest& request) {
     };
   }
   out.run = run_optimisation(problem, *algorithm, *evaluator, request.settings, options);
+  // an open team's helpers joined as it ran
+  out.ranks = spread ? spread->ranks() : 1;
   return out;
 }
 

@@ -1,12 +1,17 @@
 #include "urtrace/tune/mpi.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <limits>
+#include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+
+#include <time.h>
 
 #include "urtrace/error.hpp"
 
@@ -127,166 +132,331 @@ ByteMessage receive_bytes(const MpiWorld& world, int from, const std::vector<int
   }
 }
 
-// ---- items spread over the ranks -------------------------------------------------------------
+// ---- the teams' messages ---------------------------------------------------------------------
 
-struct ItemSpreader::State {
-  const MpiWorld* world = nullptr;
-  ItemShape shape;
-  std::vector<int> threads;  // per rank
+MpiTeam::MpiTeam(const MpiWorld& w) : world(&w) {}
+
+MpiTeam::MpiTeam(const MpiWorld& w, int leader_rank, int base)
+    : world(&w), leader(leader_rank), tag_base(base), open(true) {
+  if (base < kMinTeamTagBase || base > max_team_tag_base(w))
+    throw Error(ErrorKind::Internal, "mpi: a team's tag base " + std::to_string(base) +
+                                         " outside [" + std::to_string(kMinTeamTagBase) + ", " +
+                                         std::to_string(max_team_tag_base(w)) + "]");
+}
+
+int max_team_tag_base(const MpiWorld&) {
+  void* bound = nullptr;
+  int found = 0;
+  MPI_Comm_get_attr(MPI_COMM_WORLD, MPI_TAG_UB, &bound, &found);
+  return (found ? *static_cast<int*>(bound) : 32767) - kStop;
+}
+
+namespace {
+
+thread_local RemoteWork remote_work;
+
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// every values message ends with its chunk's work (the problem's units) and CPU seconds
+constexpr std::size_t kAccounting = 2;
+
+void send_doubles(const MpiTeam& team, int to, int tag, const double* data, std::size_t n) {
+  const std::lock_guard guard(team.world->lock());
+  check(MPI_Send(data, int(n), MPI_DOUBLE, to, team.tag_base + tag, MPI_COMM_WORLD),
+        "sending to a rank");
+}
+
+// a message one of `sources` may send: rank (or MPI_ANY_SOURCE) and tag (less the team's base)
+struct Source {
+  int rank, tag;
+};
+struct Received {
+  int which = -1;  // index into the sources; -1: none yet
+  int from = -1;
 };
 
-ItemSpreader::ItemSpreader(const MpiWorld& world, int threads, ItemShape shape)
-    : state_(std::make_unique<State>()) {
+// The next message from one of `sources`, in `buffer` (all the teams' messages are doubles);
+// looked for and received under the world's lock. `wait`: until one comes (an open team looks
+// every ~50 µs, leaving the lock to rank 0's other threads; the world's team, its only caller of
+// MPI, looks again at once, as MPI_Probe would), else which = -1 if none is there.
+Received receive_doubles(const MpiTeam& team, std::initializer_list<Source> sources,
+                         std::vector<double>& buffer, bool wait) {
+  while (true) {
+    {
+      const std::lock_guard guard(team.world->lock());
+      int which = 0;
+      for (const Source& source : sources) {
+        int ready = 0;
+        MPI_Status probe;
+        check(MPI_Iprobe(source.rank, team.tag_base + source.tag, MPI_COMM_WORLD, &ready, &probe),
+              "looking for a message");
+        if (ready) {
+          int count = 0;
+          MPI_Get_count(&probe, MPI_DOUBLE, &count);
+          buffer.resize(std::size_t(count));
+          MPI_Status status;
+          check(MPI_Recv(buffer.data(), count, MPI_DOUBLE, probe.MPI_SOURCE, probe.MPI_TAG,
+                         MPI_COMM_WORLD, &status),
+                "receiving a message");
+          return {which, probe.MPI_SOURCE};
+        }
+        ++which;
+      }
+    }
+    if (!wait) return {};
+    if (team.open)
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    else
+      std::this_thread::yield();
+  }
+}
+
+}  // namespace
+
+void release_helper(const MpiTeam& team, int rank) {
+  send_doubles(team, rank, kStop, nullptr, 0);
+}
+
+RemoteWork remote_work_on_this_thread() {
+  return remote_work;
+}
+
+// ---- items spread over a team ------------------------------------------------------------------
+
+struct ItemSpreader::State {
+  struct Member {
+    int rank = 0, threads = 1;
+    std::vector<std::size_t> sent;  // the items of its chunk under way
+  };
+  State(const MpiTeam& t, ItemShape s, int threads) : team(t), shape(s), own_threads(threads) {}
+  MpiTeam team;
+  ItemShape shape;
+  int own_threads = 1;
+  std::vector<Member> members;
+  std::map<int, std::size_t> slot;  // rank → members[]
+
+  // a member's hello: its threads and the shape of its items; "" or what does not match
+  std::string admit(int rank, const std::vector<double>& hello) {
+    if (hello.size() != 4) return "rank " + std::to_string(rank) + " said hello wrongly";
+    const double* h = hello.data();
+    if (std::size_t(h[1]) != shape.payload || std::size_t(h[2]) != shape.values ||
+        h[3] != shape.check)
+      return "rank " + std::to_string(rank) + " computes items of " +
+             std::to_string(std::size_t(h[1])) + " + " + std::to_string(std::size_t(h[2])) +
+             " numbers (check " + std::to_string(h[3]) + "), rank " + std::to_string(team.leader) +
+             " of " + std::to_string(shape.payload) + " + " + std::to_string(shape.values) +
+             " (check " + std::to_string(shape.check) +
+             "): start every rank with the same command and files";
+    slot[rank] = members.size();
+    members.push_back({rank, std::max(1, int(h[0])), {}});
+    return "";
+  }
+};
+
+ItemSpreader::ItemSpreader(const MpiTeam& team, int threads, ItemShape shape)
+    : state_(std::make_unique<State>(team, shape, threads)) {
   check_threads(threads);
   State& s = *state_;
-  s.world = &world;
-  s.shape = shape;
-  s.threads.assign(std::size_t(world.size()), threads);
-  // every worker says hello: its threads and the shape of the items it computes
+  if (team.open) return;  // its members join as they come
+  // every other rank of the world says hello
   std::string mismatch;
-  for (int r = 1; r < world.size(); ++r) {
-    double hello[4] = {0, 0, 0, 0};
-    MPI_Status status;
-    check(MPI_Recv(hello, 4, MPI_DOUBLE, r, kHello, MPI_COMM_WORLD, &status), "hello");
-    s.threads[std::size_t(r)] = std::max(1, int(hello[0]));
-    if (std::size_t(hello[1]) != shape.payload || std::size_t(hello[2]) != shape.values ||
-        hello[3] != shape.check)
-      mismatch = "rank " + std::to_string(r) + " computes items of " +
-                 std::to_string(std::size_t(hello[1])) + " + " +
-                 std::to_string(std::size_t(hello[2])) + " numbers (check " +
-                 std::to_string(hello[3]) + "), rank 0 of " + std::to_string(shape.payload) +
-                 " + " + std::to_string(shape.values) + " (check " + std::to_string(shape.check) +
-                 "): start every rank with the same command and files";
+  std::vector<double> hello;
+  for (int r = 0; r < team.world->size(); ++r) {
+    if (r == team.leader) continue;
+    receive_doubles(team, {{r, kHello}}, hello, true);
+    const std::string wrong = s.admit(r, hello);
+    if (!wrong.empty()) mismatch = wrong;
   }
   if (!mismatch.empty()) {
-    state_->world = nullptr;  // the workers are not told to stop: the job ends with the error
+    s.members.clear();  // the workers are not told to stop: the job ends with the error
     throw Error(ErrorKind::BadInput, "mpi: " + mismatch, "mpi");
   }
 }
 
 ItemSpreader::~ItemSpreader() {
-  if (!state_->world) return;
-  for (int r = 1; r < state_->world->size(); ++r)
-    MPI_Send(nullptr, 0, MPI_DOUBLE, r, kStop, MPI_COMM_WORLD);
+  const State& s = *state_;
+  if (s.team.open) return;  // rank 0 releases an open team's members
+  for (const State::Member& m : s.members) {
+    const std::lock_guard guard(s.team.world->lock());
+    MPI_Send(nullptr, 0, MPI_DOUBLE, m.rank, s.team.tag_base + kStop, MPI_COMM_WORLD);
+  }
 }
 
 int ItemSpreader::threads() const {
-  int n = 0;
-  for (int t : state_->threads) n += t;
+  int n = state_->own_threads;
+  for (const State::Member& m : state_->members) n += m.threads;
   return n;
 }
 
+int ItemSpreader::ranks() const {
+  return 1 + int(state_->members.size());
+}
+
+// The leader's threads compute items as they claim them (one at a time, from the counter the
+// members' chunks are claimed from too) while a dispatching thread hands the members their chunks
+// and takes their values: a member whose chunk is done gets its next without waiting for a
+// rollout of the leader's. The calling thread computes (its rollouts are counted as its own);
+// what the members did is credited to it.
 std::vector<double> ItemSpreader::run(std::size_t n,
                                       const std::function<void(std::size_t, double*)>& pack,
                                       const ItemCompute& compute) {
-  const State& s = *state_;
+  State& s = *state_;
+  const MpiTeam& team = s.team;
   const std::size_t payload = s.shape.payload, width = s.shape.values;
   std::vector<double> values(n * width, 0.0);
-  std::vector<std::vector<std::size_t>> sent(s.threads.size());
-  std::size_t next = 0;
-  int outstanding = 0;
-  std::vector<double> buffer;
-  const auto send_chunk = [&](int r) {
-    const std::size_t k = std::min(std::size_t(s.threads[std::size_t(r)]), n - next);
-    buffer.assign(k * payload, 0.0);
-    sent[std::size_t(r)].clear();
-    for (std::size_t c = 0; c < k; ++c) {
-      pack(next + c, buffer.data() + c * payload);
-      sent[std::size_t(r)].push_back(next + c);
-    }
-    next += k;
-    check(MPI_Send(buffer.data(), int(buffer.size()), MPI_DOUBLE, r, kWork, MPI_COMM_WORLD),
-          "sending work");
-    ++outstanding;
-  };
-  const auto receive = [&](const MPI_Status& probe) {
-    const int r = probe.MPI_SOURCE;
-    const std::vector<std::size_t>& items = sent[std::size_t(r)];
-    std::vector<double> got(items.size() * width);
-    MPI_Status status;
-    check(MPI_Recv(got.data(), int(got.size()), MPI_DOUBLE, r, kValues, MPI_COMM_WORLD, &status),
-          "receiving values");
-    for (std::size_t c = 0; c < items.size(); ++c)
-      std::copy(got.begin() + std::ptrdiff_t(c * width),
-                got.begin() + std::ptrdiff_t((c + 1) * width),
-                values.begin() + std::ptrdiff_t(items[c] * width));
-    sent[std::size_t(r)].clear();
-    --outstanding;
-    if (next < n) send_chunk(r);
+  std::atomic<std::size_t> next{0};  // items claimed
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
+  const auto fail = [&] {
+    const std::lock_guard guard(failure_mutex);
+    if (!failure) failure = std::current_exception();
+    next = n;  // nothing more is claimed
   };
 
-  for (int r = 1; r < int(s.threads.size()) && next < n; ++r) send_chunk(r);
-  std::vector<double> local;
-  while (next < n || outstanding > 0) {
-    if (next < n) {
-      // rank 0's own chunk, between looks at the workers
-      const std::size_t k = std::min(std::size_t(s.threads[0]), n - next);
-      local.assign(k * payload, 0.0);
-      for (std::size_t c = 0; c < k; ++c) pack(next + c, local.data() + c * payload);
-      const std::size_t first = next;
-      parallel_for(k, s.threads[0], [&](std::size_t c, int thread) {
-        compute(local.data() + c * payload, values.data() + (first + c) * width, thread);
-      });
-      next += k;
-    } else {
-      MPI_Status probe;
-      check(MPI_Probe(MPI_ANY_SOURCE, kValues, MPI_COMM_WORLD, &probe), "waiting for values");
-      receive(probe);
+  // the dispatcher: every member's chunks, and an open team's new members
+  RemoteWork done;
+  const auto dispatch = [&] {
+    int outstanding = 0;
+    std::vector<double> buffer, message;
+    const auto send_chunk = [&](State::Member& m) {
+      const std::size_t first = next.fetch_add(std::size_t(m.threads));
+      if (first >= n) return;
+      const std::size_t k = std::min(std::size_t(m.threads), n - first);
+      buffer.assign(k * payload, 0.0);
+      m.sent.clear();
+      for (std::size_t c = 0; c < k; ++c) {
+        pack(first + c, buffer.data() + c * payload);
+        m.sent.push_back(first + c);
+      }
+      send_doubles(team, m.rank, kWork, buffer.data(), buffer.size());
+      ++outstanding;
+    };
+    const auto take_values = [&](int from) {
+      const auto it = s.slot.find(from);
+      if (it == s.slot.end() || s.members[it->second].sent.empty())
+        throw Error(ErrorKind::Internal,
+                    "mpi: values from rank " + std::to_string(from) + ", which has no chunk");
+      State::Member& m = s.members[it->second];
+      if (message.size() != m.sent.size() * width + kAccounting)
+        throw Error(ErrorKind::Internal, "mpi: rank " + std::to_string(from) + " sent " +
+                                             std::to_string(message.size()) + " numbers for " +
+                                             std::to_string(m.sent.size()) + " items");
+      for (std::size_t c = 0; c < m.sent.size(); ++c)
+        std::copy(message.begin() + std::ptrdiff_t(c * width),
+                  message.begin() + std::ptrdiff_t((c + 1) * width),
+                  values.begin() + std::ptrdiff_t(m.sent[c] * width));
+      done.items += static_cast<long long>(m.sent.size());
+      done.work += static_cast<long long>(message[message.size() - 2]);
+      done.cpu_s += message.back();
+      m.sent.clear();
+      --outstanding;
+      send_chunk(m);
+    };
+    try {
+      for (State::Member& m : s.members) send_chunk(m);
+      while (next < n || outstanding > 0) {
+        const Received r =
+            team.open ? receive_doubles(team, {{MPI_ANY_SOURCE, kValues}, {MPI_ANY_SOURCE, kHello}},
+                                        message, false)
+                      : receive_doubles(team, {{MPI_ANY_SOURCE, kValues}}, message, false);
+        if (r.which == 0) {
+          take_values(r.from);
+        } else if (r.which == 1) {
+          const std::string wrong = s.admit(r.from, message);
+          if (!wrong.empty()) throw Error(ErrorKind::Internal, "mpi: " + wrong);
+          send_chunk(s.members.back());
+        } else {
+          std::this_thread::sleep_for(std::chrono::microseconds(50));
+        }
+      }
+    } catch (...) {
+      fail();  // a member's chunk may still be under way: the error ends the job
     }
-    for (int ready = 1; ready;) {
-      MPI_Status probe;
-      check(MPI_Iprobe(MPI_ANY_SOURCE, kValues, MPI_COMM_WORLD, &ready, &probe),
-            "looking for values");
-      if (ready) receive(probe);
+  };
+
+  // the leader's own threads, the calling one as thread 0
+  std::vector<std::vector<double>> local(std::size_t(s.own_threads), std::vector<double>(payload));
+  const auto own = [&](int thread) {
+    try {
+      double* x = local[std::size_t(thread)].data();
+      for (std::size_t i; (i = next.fetch_add(1)) < n;) {
+        pack(i, x);
+        compute(x, values.data() + i * width, thread);
+      }
+    } catch (...) {
+      fail();
     }
+  };
+  {
+    std::optional<std::thread> dispatcher;
+    if (team.open || !s.members.empty()) dispatcher.emplace(dispatch);
+    std::vector<std::thread> pool;
+    for (int t = 1; t < s.own_threads; ++t) pool.emplace_back(own, t);
+    own(0);
+    for (std::thread& t : pool) t.join();
+    if (dispatcher) dispatcher->join();
   }
+  remote_work.items += done.items;
+  remote_work.work += done.work;
+  remote_work.cpu_s += done.cpu_s;
+  if (failure) std::rethrow_exception(failure);
   return values;
 }
 
-void serve_items(const MpiWorld& world, int threads, ItemShape shape, const ItemCompute& compute) {
+void serve_items(const MpiTeam& team, int threads, ItemShape shape, const ItemCompute& compute,
+                 const std::function<long long()>& work_done) {
   check_threads(threads);
   const double hello[4] = {double(threads), double(shape.payload), double(shape.values),
                            shape.check};
-  check(MPI_Send(hello, 4, MPI_DOUBLE, 0, kHello, MPI_COMM_WORLD), "hello");
-  std::vector<double> buffer, values;
+  send_doubles(team, team.leader, kHello, hello, 4);
+  // the world's members are stopped by their leader, an open team's by rank 0
+  const int stopper = team.open ? 0 : team.leader;
+  std::vector<double> buffer, values, work, cpu;
   while (true) {
-    MPI_Status probe;
-    check(MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &probe), "waiting for work");
-    int count = 0;
-    MPI_Get_count(&probe, MPI_DOUBLE, &count);
-    buffer.resize(std::size_t(count));
-    MPI_Status status;
-    check(MPI_Recv(buffer.data(), count, MPI_DOUBLE, 0, probe.MPI_TAG, MPI_COMM_WORLD, &status),
-          "receiving work");
-    if (probe.MPI_TAG == kStop) return;
-    const std::size_t k = shape.payload ? std::size_t(count) / shape.payload : 0;
-    values.assign(k * shape.values, 0.0);
+    const Received r =
+        receive_doubles(team, {{team.leader, kWork}, {stopper, kStop}}, buffer, true);
+    if (r.which == 1) return;
+    const std::size_t k = shape.payload ? buffer.size() / shape.payload : 0;
+    values.assign(k * shape.values + kAccounting, 0.0);
+    work.assign(k, 0.0), cpu.assign(k, 0.0);
     parallel_for(k, threads, [&](std::size_t c, int thread) {
+      const long long w0 = work_done ? work_done() : 0;
+      const double t0 = thread_cpu_seconds();
       compute(buffer.data() + c * shape.payload, values.data() + c * shape.values, thread);
+      cpu[c] = thread_cpu_seconds() - t0;
+      work[c] = double((work_done ? work_done() : 0) - w0);
     });
-    check(MPI_Send(values.data(), int(values.size()), MPI_DOUBLE, 0, kValues, MPI_COMM_WORLD),
-          "sending values");
+    for (std::size_t c = 0; c < k; ++c)
+      values[values.size() - 2] += work[c], values.back() += cpu[c];
+    send_doubles(team, team.leader, kValues, values.data(), values.size());
   }
-  (void)world;
 }
 
 // ---- a tuning's batches ----------------------------------------------------------------------
 
 struct MpiEvaluator::State {
   const Problem* problem;
-  std::vector<std::unique_ptr<Workspace>> scratch;  // one per rank 0 thread
+  std::vector<std::unique_ptr<Workspace>> scratch;  // one per leader thread
   ItemSpreader spreader;
-  State(const MpiWorld& world, int threads, const Problem& p)
-      : problem(&p), scratch(workspaces(p, threads)), spreader(world, threads, shape_of(p)) {}
+  State(const MpiTeam& team, int threads, const Problem& p)
+      : problem(&p), scratch(workspaces(p, threads)), spreader(team, threads, shape_of(p)) {}
 };
 
-MpiEvaluator::MpiEvaluator(const MpiWorld& world, int threads, const Problem& problem)
-    : state_(std::make_unique<State>(world, threads, problem)) {}
+MpiEvaluator::MpiEvaluator(const MpiTeam& team, int threads, const Problem& problem)
+    : state_(std::make_unique<State>(team, threads, problem)) {}
 
 MpiEvaluator::~MpiEvaluator() = default;
 
 int MpiEvaluator::workers() const {
   return state_->spreader.threads();
+}
+
+int MpiEvaluator::ranks() const {
+  return state_->spreader.ranks();
 }
 
 void MpiEvaluator::evaluate(Problem& problem, const std::vector<Vector>& xs,
@@ -312,10 +482,11 @@ void MpiEvaluator::evaluate(Problem& problem, const std::vector<Vector>& xs,
   evaluations_ += long(xs.size());
 }
 
-void serve_mpi(const MpiWorld& world, const Problem& problem, int threads) {
+void serve_mpi(const MpiTeam& team, const Problem& problem, int threads) {
   check_threads(threads);
   auto scratch = workspaces(problem, threads);
-  serve_items(world, threads, shape_of(problem), item_fitness(problem, scratch));
+  serve_items(team, threads, shape_of(problem), item_fitness(problem, scratch),
+              [&problem] { return problem.work_done_on_this_thread(); });
 }
 
 #else  // no MPI in this build
@@ -344,33 +515,53 @@ void send_bytes(const MpiWorld&, int, int, const std::string&) {
 ByteMessage receive_bytes(const MpiWorld&, int, const std::vector<int>&) {
   no_mpi();
 }
+MpiTeam::MpiTeam(const MpiWorld& w) : world(&w) {}
+MpiTeam::MpiTeam(const MpiWorld& w, int, int) : world(&w), open(true) {
+  no_mpi();
+}
+int max_team_tag_base(const MpiWorld&) {
+  return 0;
+}
+void release_helper(const MpiTeam&, int) {
+  no_mpi();
+}
+RemoteWork remote_work_on_this_thread() {
+  return {};
+}
 struct ItemSpreader::State {};
-ItemSpreader::ItemSpreader(const MpiWorld&, int, ItemShape) {
+ItemSpreader::ItemSpreader(const MpiTeam&, int, ItemShape) {
   no_mpi();
 }
 ItemSpreader::~ItemSpreader() = default;
 int ItemSpreader::threads() const {
   return 0;
 }
+int ItemSpreader::ranks() const {
+  return 0;
+}
 std::vector<double> ItemSpreader::run(std::size_t, const std::function<void(std::size_t, double*)>&,
                                       const ItemCompute&) {
   no_mpi();
 }
-void serve_items(const MpiWorld&, int, ItemShape, const ItemCompute&) {
+void serve_items(const MpiTeam&, int, ItemShape, const ItemCompute&,
+                 const std::function<long long()>&) {
   no_mpi();
 }
 struct MpiEvaluator::State {};
-MpiEvaluator::MpiEvaluator(const MpiWorld&, int, const Problem&) {
+MpiEvaluator::MpiEvaluator(const MpiTeam&, int, const Problem&) {
   no_mpi();
 }
 MpiEvaluator::~MpiEvaluator() = default;
 int MpiEvaluator::workers() const {
   return 0;
 }
+int MpiEvaluator::ranks() const {
+  return 0;
+}
 void MpiEvaluator::evaluate(Problem&, const std::vector<Vector>&, std::vector<double>&) {
   no_mpi();
 }
-void serve_mpi(const MpiWorld&, const Problem&, int) {
+void serve_mpi(const MpiTeam&, const Problem&, int) {
   no_mpi();
 }
 

@@ -296,6 +296,36 @@ for name in one[0]:
 check(one[1] == spread[1], "paper --mpi: the figures' data differ")
 check(len(one[0]) >= 15 and len(one[1]) >= 10, f"{len(one[0])} tables, {len(one[1])} figures")
 
+# 8b. ranks with no part ready help the running tunings: the study resumed with only its two
+# circular DE tunings left (their run directories removed), under 5 ranks and rank 0's one core:
+# two workers lead a tuning each, the others are lent to them and share their batches. The
+# tables, each part's rollout steps included (which count what the helpers computed), are the
+# one-process study's.
+helped = fresh("study_helped")
+shutil.copytree(os.path.join(SCRATCH, "study_one"), helped)
+REDO = ["tune-circular-iae-de-pdc-s1", "tune-circular-ise-de-pdc-s1"]
+for name in REDO:
+    shutil.rmtree(os.path.join(helped, "parts", name))
+code, text = run(MPIRUN + ["5", CLI, "--quiet", "paper", "--quick", "--seeds", "1", "--cores", "1",
+                           "--resume", "--out", helped, "--mpi"], timeout=600)
+check(code == 0, f"the study resumed under 5 ranks: exit {code}: {text[-2000:]}")
+if code == 0:
+    records = {}
+    for name in REDO:
+        with open(os.path.join(helped, "parts", name, "part.json")) as f:
+            records[name] = json.load(f)
+    shares = {n: r.get("helped", {}).get("evaluations", 0) for n, r in records.items()}
+    check(any(shares.values()), f"another rank computed some of a tuning's evaluations: {shares}")
+    for n, r in records.items():
+        # an evaluation is one rollout: NP x (generations + 1) of them in all
+        check(shares[n] <= 8 * 5, f"{n}: {shares[n]} evaluations helped, of 40")
+    with open(os.path.join(helped, "study-runs.json")) as f:
+        lent = json.load(f)["runs"][-1].get("ranks_lent", 0)
+    check(lent >= 2, f"the idle ranks were lent to the tunings: {lent}")
+    resumed = study_tables(helped)
+    for name in one[0]:
+        check(one[0][name] == resumed.get(name), f"the helped study's tables/{name} differs")
+
 # 9. a rank killed during paper --mpi: the job ends naming it; the parts finished stay, and the
 # study resumed without MPI gives the one-process tables
 def part_records(out):

@@ -81,6 +81,8 @@ class GainTuningProblem final : public tune::Problem {
   double fitness(const double* x, tune::Workspace& workspace) const override;
   /// The base gains when the space includes them.
   std::vector<tune::Vector> initial_guesses() const override;
+  /// rollout_steps_done_on_this_thread()
+  long long work_done_on_this_thread() const override;
 
  private:
   const Scenario& scenario_;

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -42,13 +43,16 @@ struct TuningRequest {
   /// Spread the evaluations over this MPI world's ranks (`threads` on each): rank 0 runs the
   /// tuning, every other rank serves its evaluations and returns a Tuning with `worker` set.
   const MpiWorld* mpi = nullptr;
+  /// Instead of the whole world, this team (a study part's): its leader runs the tuning, any
+  /// other rank serves it; ranks may join while it runs (MpiTeam).
+  std::optional<MpiTeam> team;
   void validate() const;
 };
 
 struct Tuning {
   RunResult run;
   bool worker = false;       ///< an MPI rank other than 0: it served evaluations, holds no result
-  int ranks = 1;             ///< MPI ranks (1 without MPI)
+  int ranks = 1;             ///< MPI ranks that computed (1 without MPI)
   int threads = 0;           ///< worker threads used (over every rank)
   nlohmann::json algorithm;  ///< the algorithm as it describes itself
 };

@@ -41,8 +41,9 @@ class MpiWorld {
   mutable std::mutex lock_;
 };
 
-/// A message of bytes (a whole result: a study part's files) to rank `to` under `tag` (≥ 16: the
-/// tags below are the item spreader's). Any thread may call it: it takes the world's lock.
+/// A message of bytes (a whole result: a study part's files) to rank `to` under `tag` (16 … 99:
+/// 1 … 4 are the world team's, kMinTeamTagBase and up the open teams'). Any thread may call it: it
+/// takes the world's lock.
 void send_bytes(const MpiWorld& world, int to, int tag, const std::string& bytes);
 
 /// The next message from rank `from` (-1: any) under one of `tags`: waits without holding the
@@ -66,18 +67,58 @@ struct ItemShape {
   double check = 0;
 };
 
-/// Rank 0's side of spreading items: every other rank runs serve_items() with the same shape
-/// (made when they all have said hello; destroying it lets them return). run() hands each rank a
-/// chunk of as many items as it has threads whenever it is free, computes chunks of its own in
-/// between, and returns every item's values in item order.
+/// Who computes one spreader's items, and under which tags.
+///
+/// - The whole world (what `tune --mpi` and `track --ensemble --mpi` use, and what a world
+///   converts to): leader 0, every other rank a member from the start, tags 1 … 4, each member
+///   told to stop when the leader's spreader ends.
+/// - A study part's team (`paper --mpi`, open): its leader is the rank that runs the part, it
+///   starts alone, ranks the study lends it join between chunks (their hello under its tags), and
+///   rank 0 releases each of them (release_helper) once the part has ended. Its tags, `tag_base` +
+///   1 … 4, are the part's own, so that the teams of parts running at once never take each other's
+///   messages; several threads of rank 0 may lead teams at once, every call under the world's lock.
+struct MpiTeam {
+  MpiTeam(const MpiWorld& world);  // NOLINT(google-explicit-constructor): the world's team
+  MpiTeam(const MpiWorld& world, int leader, int tag_base);  ///< an open team
+  const MpiWorld* world;
+  int leader = 0;
+  int tag_base = 0;
+  bool open = false;
+  bool leading() const { return world->rank() == leader; }
+};
+
+/// The tags of open teams start here.
+inline constexpr int kMinTeamTagBase = 100;
+/// The largest tag base an open team may have here (the MPI's tag bound less the team's tags).
+int max_team_tag_base(const MpiWorld& world);
+
+/// Rank 0 of a study: ends helper `rank`'s service of `team` (after the team's part has ended,
+/// so that no chunk of it is under way).
+void release_helper(const MpiTeam& team, int rank);
+
+/// The items other ranks computed for this thread's spreaders since the process started, their
+/// work (the problem's units: Problem::work_done_on_this_thread) and CPU seconds: a study part
+/// adds what its helpers did to its own figures.
+struct RemoteWork {
+  long long items = 0;
+  long long work = 0;
+  double cpu_s = 0;
+};
+RemoteWork remote_work_on_this_thread();
+
+/// The leader's side of spreading items: the team's members run serve_items() with the same
+/// shape (the world's: made when they all have said hello; destroying it lets them return). run()
+/// hands each member a chunk of as many items as it has threads whenever it is free, computes
+/// chunks of its own in between, and returns every item's values in item order.
 class ItemSpreader {
  public:
-  ItemSpreader(const MpiWorld& world, int threads, ItemShape shape);
+  ItemSpreader(const MpiTeam& team, int threads, ItemShape shape);
   ~ItemSpreader();
   ItemSpreader(const ItemSpreader&) = delete;
   ItemSpreader& operator=(const ItemSpreader&) = delete;
-  int threads() const;  ///< over every rank
-  /// Items 0 … n − 1: `pack(i, payload)` writes item i's payload; `compute` computes rank 0's
+  int threads() const;  ///< over every member so far, the leader's own included
+  int ranks() const;    ///< the ranks that computed for it so far, the leader included
+  /// Items 0 … n − 1: `pack(i, payload)` writes item i's payload; `compute` computes the leader's
   /// share. n × shape.values doubles, item by item.
   std::vector<double> run(std::size_t n, const std::function<void(std::size_t, double*)>& pack,
                           const ItemCompute& compute);
@@ -88,20 +129,24 @@ class ItemSpreader {
   std::unique_ptr<State> state_;
 };
 
-/// A worker rank's side: says hello (its threads and `shape`), then computes with `threads`
-/// threads every chunk rank 0's ItemSpreader hands it, until that spreader is destroyed.
-void serve_items(const MpiWorld& world, int threads, ItemShape shape, const ItemCompute& compute);
+/// A member's side: says hello to the team's leader (its threads and `shape`), then computes
+/// with `threads` threads every chunk the leader's ItemSpreader hands it, until it is told to
+/// stop (the world's team: by the leader's spreader; an open team: by rank 0). `work_done`, if
+/// given, counts the calling thread's work: each chunk's goes back with its values.
+void serve_items(const MpiTeam& team, int threads, ItemShape shape, const ItemCompute& compute,
+                 const std::function<long long()>& work_done = {});
 
-/// Rank 0's evaluator of `problem` over every rank of `world` (the others run serve_mpi() on the
-/// same problem: its dimension and parts are checked), `threads` of its own: an ItemSpreader of
-/// the batch's (candidate, part) items, aggregated as ThreadPoolEvaluator aggregates them.
+/// The leader's evaluator of `problem` over its team (the members run serve_mpi() on the same
+/// problem: its dimension and parts are checked), `threads` of its own: an ItemSpreader of the
+/// batch's (candidate, part) items, aggregated as ThreadPoolEvaluator aggregates them.
 class MpiEvaluator final : public BatchEvaluator {
  public:
-  MpiEvaluator(const MpiWorld& world, int threads, const Problem& problem);
+  MpiEvaluator(const MpiTeam& team, int threads, const Problem& problem);
   ~MpiEvaluator() override;
   MpiEvaluator(const MpiEvaluator&) = delete;
   MpiEvaluator& operator=(const MpiEvaluator&) = delete;
-  int workers() const override;  ///< threads over every rank
+  int workers() const override;  ///< threads over every member so far
+  int ranks() const;             ///< ranks that computed so far, the leader included
   /// `problem` must be the one it was made for.
   void evaluate(Problem& problem, const std::vector<Vector>& xs,
                 std::vector<double>& fitness) override;
@@ -112,8 +157,8 @@ class MpiEvaluator final : public BatchEvaluator {
   std::unique_ptr<State> state_;
 };
 
-/// A worker rank: evaluates the items rank 0 sends of `problem` (which must be the problem rank
-/// 0 tunes: its dimension and parts are checked) with `threads` threads, until rank 0 says stop.
-void serve_mpi(const MpiWorld& world, const Problem& problem, int threads);
+/// A member: evaluates the items its leader sends of `problem` (which must be the problem the
+/// leader tunes: its dimension and parts are checked) with `threads` threads, until told to stop.
+void serve_mpi(const MpiTeam& team, const Problem& problem, int threads);
 
 }  // namespace urtrace::tune

@@ -54,6 +54,10 @@ class Problem {
   }
   /// The fitness of the parts' values `values[0 … parts() − 1]` (each sanitised).
   virtual double aggregate(const double* values) const { return values[0]; }
+  /// The work the calling thread has done so far, in the problem's units (a gain tuning: its
+  /// rollouts' steps), so that work another MPI rank did for a study part counts as the part's.
+  /// Default: none counted.
+  virtual long long work_done_on_this_thread() const { return 0; }
 };
 
 /// Evaluates a batch of decision vectors; result i belongs to xs[i] whatever the schedule.
