@@ -61,15 +61,16 @@ test-release: build
 # runs sanitized in CliTune's other tests); the examples are not built, nor the core-only package
 # test (label package: it builds its own unoptimised, uninstrumented core from a copy of the
 # sources, so it checks nothing the sanitizers add), nor tune --mpi under mpirun (label mpi:
-# OpenMPI's own libraries are not instrumented), nor the Python module (label python: the
-# interpreter is not instrumented; the module is built with -DURTRACE_PYTHON=OFF). The release
-# run keeps them all.
+# OpenMPI's own libraries are not instrumented: the sanitizer build is configured without MPI,
+# -DURTRACE_MPI=OFF, and checks that build's refusal of --mpi instead, test cli_no_mpi), nor the
+# Python module (label python: the interpreter is not instrumented; the module is built with
+# -DURTRACE_PYTHON=OFF). The release run keeps them all.
 SANITIZE_FLAGS ?= -O1 -g1
 SANITIZE_SKIP  ?= CliPlan.TheTunedContourField|CliPlan.TheTrackedArmKeeps|CliTune.CtrlCCheckpoints
 
 test-sanitize: deps
 	cmake -S . -B $(BUILD_SAN) -DCMAKE_BUILD_TYPE=Debug -DURTRACE_SANITIZE=ON -DURTRACE_BENCH=OFF \
-	  -DURTRACE_EXAMPLES=OFF -DURTRACE_PYTHON=OFF \
+	  -DURTRACE_EXAMPLES=OFF -DURTRACE_PYTHON=OFF -DURTRACE_MPI=OFF \
 	  "-DCMAKE_CXX_FLAGS_DEBUG=$(SANITIZE_FLAGS)"
 	cmake --build $(BUILD_SAN) -j$(JOBS)
 	cd $(BUILD_SAN) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \

@@ -58,6 +58,11 @@ if(URTRACE_HAVE_MPI)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tune/mpi_test.py
                    $<TARGET_FILE:urtrace_cli> ${CMAKE_CURRENT_BINARY_DIR}/tune_mpi)
   set_tests_properties(tune_mpi PROPERTIES LABELS mpi TIMEOUT 900 COST 80)
+else()
+  # a build without MPI (the sanitizer phase's): every --mpi refused, exit 2, nothing written
+  add_test(NAME cli_no_mpi
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tune/no_mpi_test.py
+                   $<TARGET_FILE:urtrace_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli_no_mpi)
 endif()
 
 # the Python module (python/) under pytest from Debian's python3-pytest: label `python`, built
