@@ -149,9 +149,12 @@ void validate_checkpoint(const json& cp, const AlgorithmSettings& settings, cons
   const bool ours = settings.algorithm == "de" || settings.algorithm == "de-best" ||
                     settings.algorithm == "shade" || settings.algorithm == "lshade";
 
-  // the run's progress
-  const json& history =
-      c.array(c.member(cp, "history", ""), "history", 1, std::size_t(settings.generations) + 1);
+  // the run's progress: one record a generation; L-SHADE's population shrinks, so it runs more
+  // generations than `generations` on the same budget (each at least one evaluation)
+  const std::size_t most_records = settings.algorithm == "lshade"
+                                       ? std::size_t(std::max(1L, budget - long(np) + 1))
+                                       : std::size_t(settings.generations) + 1;
+  const json& history = c.array(c.member(cp, "history", ""), "history", 1, most_records);
   long previous_evaluations = 0;
   double previous_best = INFINITY;
   for (std::size_t g = 0; g < history.size(); ++g) {
