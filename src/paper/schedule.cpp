@@ -455,6 +455,7 @@ class Schedule {
       if (tag_base) {
         teams_[p.name] = {remote, tag_base, {}};
         if (!remote) pr.team = tune::MpiTeam(*request_.mpi, 0, tag_base);
+        changed_.notify_all();  // a waiting worker may help it
       }
       report(p.name);
       lock.unlock();
@@ -526,8 +527,11 @@ class Schedule {
       const long long steps_start = rollout_steps_done_on_this_thread();
       help_part(request_, parts_, best, help["leader"], help["tag_base"]);
       lock.lock();
-      remote_cpu_s_ -= thread_cpu_seconds() - cpu_start;
-      remote_steps_ -= rollout_steps_done_on_this_thread() - steps_start;
+      // released once the part's fate was known: a failed part's record never came
+      if (done_.count(best)) {
+        remote_cpu_s_ -= thread_cpu_seconds() - cpu_start;
+        remote_steps_ -= rollout_steps_done_on_this_thread() - steps_start;
+      }
     }
     ++helps_;
     return true;

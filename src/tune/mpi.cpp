@@ -85,6 +85,11 @@ MpiWorld::MpiWorld() {
   MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  // read once, here: afterwards every call is under the lock
+  void* bound = nullptr;
+  int found = 0;
+  MPI_Comm_get_attr(MPI_COMM_WORLD, MPI_TAG_UB, &bound, &found);
+  if (found) tag_bound_ = *static_cast<int*>(bound);
 }
 
 MpiWorld::~MpiWorld() {
@@ -144,11 +149,8 @@ MpiTeam::MpiTeam(const MpiWorld& w, int leader_rank, int base)
                                          std::to_string(max_team_tag_base(w)) + "]");
 }
 
-int max_team_tag_base(const MpiWorld&) {
-  void* bound = nullptr;
-  int found = 0;
-  MPI_Comm_get_attr(MPI_COMM_WORLD, MPI_TAG_UB, &bound, &found);
-  return (found ? *static_cast<int*>(bound) : 32767) - kStop;
+int max_team_tag_base(const MpiWorld& world) {
+  return world.tag_bound() - kStop;
 }
 
 namespace {
@@ -218,7 +220,12 @@ Received receive_doubles(const MpiTeam& team, std::initializer_list<Source> sour
 }  // namespace
 
 void release_helper(const MpiTeam& team, int rank) {
-  send_doubles(team, rank, kStop, nullptr, 0);
+  // not a blocking send: the helper may be another thread of this rank, waiting for the lock
+  const std::lock_guard guard(team.world->lock());
+  MPI_Request request;
+  check(MPI_Isend(nullptr, 0, MPI_DOUBLE, rank, team.tag_base + kStop, MPI_COMM_WORLD, &request),
+        "releasing a helper");
+  MPI_Request_free(&request);
 }
 
 RemoteWork remote_work_on_this_thread() {
@@ -231,6 +238,7 @@ struct ItemSpreader::State {
   struct Member {
     int rank = 0, threads = 1;
     std::vector<std::size_t> sent;  // the items of its chunk under way
+    bool computed = false;          // some chunk of it came back
   };
   State(const MpiTeam& t, ItemShape s, int threads) : team(t), shape(s), own_threads(threads) {}
   MpiTeam team;
@@ -279,7 +287,14 @@ ItemSpreader::ItemSpreader(const MpiTeam& team, int threads, ItemShape shape)
 
 ItemSpreader::~ItemSpreader() {
   const State& s = *state_;
-  if (s.team.open) return;  // rank 0 releases an open team's members
+  if (s.team.open) {
+    // rank 0 releases an open team's members; the hellos of ranks that came too late are taken
+    // here (one still under way stays unreceived: its rank is released all the same)
+    std::vector<double> hello;
+    while (receive_doubles(s.team, {{MPI_ANY_SOURCE, kHello}}, hello, false).which >= 0) {
+    }
+    return;
+  }
   for (const State::Member& m : s.members) {
     const std::lock_guard guard(s.team.world->lock());
     MPI_Send(nullptr, 0, MPI_DOUBLE, m.rank, s.team.tag_base + kStop, MPI_COMM_WORLD);
@@ -293,7 +308,8 @@ int ItemSpreader::threads() const {
 }
 
 int ItemSpreader::ranks() const {
-  return 1 + int(state_->members.size());
+  return 1 + int(std::count_if(state_->members.begin(), state_->members.end(),
+                               [](const State::Member& m) { return m.computed; }));
 }
 
 // The leader's threads compute items as they claim them (one at a time, from the counter the
@@ -353,6 +369,7 @@ std::vector<double> ItemSpreader::run(std::size_t n,
       done.work += static_cast<long long>(message[message.size() - 2]);
       done.cpu_s += message.back();
       m.sent.clear();
+      m.computed = true;
       --outstanding;
       send_chunk(m);
     };
@@ -370,7 +387,8 @@ std::vector<double> ItemSpreader::run(std::size_t n,
           if (!wrong.empty()) throw Error(ErrorKind::Internal, "mpi: " + wrong);
           send_chunk(s.members.back());
         } else {
-          std::this_thread::sleep_for(std::chrono::microseconds(50));
+          // a member's values come within a rollout; a first hello may take a while
+          std::this_thread::sleep_for(std::chrono::microseconds(outstanding ? 50 : 1000));
         }
       }
     } catch (...) {
@@ -395,7 +413,11 @@ std::vector<double> ItemSpreader::run(std::size_t n,
     std::optional<std::thread> dispatcher;
     if (team.open || !s.members.empty()) dispatcher.emplace(dispatch);
     std::vector<std::thread> pool;
-    for (int t = 1; t < s.own_threads; ++t) pool.emplace_back(own, t);
+    try {
+      for (int t = 1; t < s.own_threads; ++t) pool.emplace_back(own, t);
+    } catch (...) {
+      fail();  // the system refused a thread: the dispatcher still ends its members' chunks
+    }
     own(0);
     for (std::thread& t : pool) t.join();
     if (dispatcher) dispatcher->join();

@@ -316,12 +316,14 @@ if code == 0:
             records[name] = json.load(f)
     shares = {n: r.get("helped", {}).get("evaluations", 0) for n, r in records.items()}
     check(any(shares.values()), f"another rank computed some of a tuning's evaluations: {shares}")
-    for n, r in records.items():
-        # an evaluation is one rollout: NP x (generations + 1) of them in all
-        check(shares[n] <= 8 * 5, f"{n}: {shares[n]} evaluations helped, of 40")
     with open(os.path.join(helped, "study-runs.json")) as f:
-        lent = json.load(f)["runs"][-1].get("ranks_lent", 0)
-    check(lent >= 2, f"the idle ranks were lent to the tunings: {lent}")
+        last = json.load(f)["runs"][-1]
+    check(last.get("ranks_lent", 0) >= 2, f"the idle ranks were lent to the tunings: {last}")
+    # the run's rollout steps are its two parts', each counted once whoever computed it (rank
+    # 0's own thread may have helped the other rank's part)
+    steps = sum(r["rollout_steps"] for r in records.values())
+    check(last["rollout_steps"] == steps,
+          f"the resumed run's rollout steps {last['rollout_steps']} are its parts' {steps}")
     resumed = study_tables(helped)
     for name in one[0]:
         check(one[0][name] == resumed.get(name), f"the helped study's tables/{name} differs")

@@ -1,11 +1,12 @@
 #pragma once
-// Tunings across processes with MPI (mpirun, srun): rank 0 runs the algorithm, its checkpoints
-// and all output; every batch's evaluations — each (candidate, part) of a robust fitness — are
-// handed to the ranks as they become free (a rollout that diverges ends early, so a static split
-// would leave ranks idle), each rank evaluating with its own threads. Every value lands at its
-// item's index and rank 0 aggregates them as ThreadPoolEvaluator does, so a seed gives one result
-// for any number of ranks and threads. In a build without MPI every entry point throws
-// Error(BadInput) "mpi" saying so.
+// Tunings across processes with MPI (mpirun, srun): a team's leader (rank 0 of `tune --mpi`; the
+// rank that runs a study part under `paper --mpi`) runs the algorithm, its checkpoints and all
+// output; every batch's evaluations — each (candidate, part) of a robust fitness — are handed to
+// the team's members as they become free (a rollout that diverges ends early, so a static split
+// would leave ranks idle), each evaluating with its own threads. Every value lands at its item's
+// index and the leader aggregates them as ThreadPoolEvaluator does, so a seed gives one result
+// for any number of ranks and threads, and whichever ranks helped. In a build without MPI every
+// entry point throws Error(BadInput) "mpi" saying so.
 
 #include <cstddef>
 #include <functional>
@@ -32,12 +33,13 @@ class MpiWorld {
   MpiWorld& operator=(const MpiWorld&) = delete;
   int rank() const { return rank_; }
   int size() const { return size_; }
+  int tag_bound() const { return tag_bound_; }  ///< the largest tag (MPI_TAG_UB)
   /// Ends every rank of the job (MPI_Abort) with exit code `code`.
   [[noreturn]] void abort(int code) const;
   std::mutex& lock() const { return lock_; }
 
  private:
-  int rank_ = 0, size_ = 1;
+  int rank_ = 0, size_ = 1, tag_bound_ = 32767;
   mutable std::mutex lock_;
 };
 
@@ -108,8 +110,9 @@ RemoteWork remote_work_on_this_thread();
 
 /// The leader's side of spreading items: the team's members run serve_items() with the same
 /// shape (the world's: made when they all have said hello; destroying it lets them return). run()
-/// hands each member a chunk of as many items as it has threads whenever it is free, computes
-/// chunks of its own in between, and returns every item's values in item order.
+/// computes items on the leader's threads, one at a time as each claims the next, while a
+/// dispatching thread hands each member a chunk of as many items as it has threads whenever it
+/// is free (and takes an open team's new members); it returns every item's values in item order.
 class ItemSpreader {
  public:
   ItemSpreader(const MpiTeam& team, int threads, ItemShape shape);
@@ -117,7 +120,7 @@ class ItemSpreader {
   ItemSpreader(const ItemSpreader&) = delete;
   ItemSpreader& operator=(const ItemSpreader&) = delete;
   int threads() const;  ///< over every member so far, the leader's own included
-  int ranks() const;    ///< the ranks that computed for it so far, the leader included
+  int ranks() const;    ///< the leader and the members that computed some chunk so far
   /// Items 0 … n − 1: `pack(i, payload)` writes item i's payload; `compute` computes the leader's
   /// share. n × shape.values doubles, item by item.
   std::vector<double> run(std::size_t n, const std::function<void(std::size_t, double*)>& pack,
