@@ -13,7 +13,6 @@
 #include <thread>
 
 #include <sys/resource.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "internal.hpp"
@@ -32,6 +31,7 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using paper::Part;
 using paper::PartRun;
+using tune::thread_cpu_seconds;
 
 PaperBudget PaperRequest::budget() const {
   if (budget_override) return *budget_override;
@@ -64,12 +64,6 @@ double cpu_seconds() {
   getrusage(RUSAGE_SELF, &u);
   return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
          1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-double thread_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
 // The floor's bare mj_step: the torques of a rollout of the 2.5 s line replayed through a bare
@@ -191,10 +185,7 @@ json run_part(const Part& p, const PaperRequest& request, PartRun& pr, const fs:
   if (request.resume && fs::exists(progress))
     spent = read_study_file(progress, "an interrupted part's progress");
   json extra = p.run(dir, request.out, pr);
-  const tune::RemoteWork helped_end = tune::remote_work_on_this_thread();
-  const tune::RemoteWork helped{helped_end.items - helped_start.items,
-                                helped_end.work - helped_start.work,
-                                helped_end.cpu_s - helped_start.cpu_s};
+  const tune::RemoteWork helped = tune::remote_work_on_this_thread() - helped_start;
   const auto total = [&](const char* key, auto now) {
     return json(spent.value(key, decltype(now)(0)) + now);
   };
@@ -273,7 +264,7 @@ void help_part(const PaperRequest& request, const std::vector<Part>& parts, cons
     p.run(request.out / "parts" / p.name, request.out, pr);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "urtrace: paper --mpi: rank %d, helping part %s: %s\n", world.rank(),
-                 name.c_str(), e.what());
+                 name.c_str(), printable(e.what()).c_str());
     world.abort(4);
   }
 }
@@ -381,7 +372,7 @@ class Schedule {
   std::exception_ptr failure() const { return failure_; }
   int parts_run() const { return parts_run_; }
   /// How often a rank was lent to another's tuning.
-  int helps() const { return helps_; }
+  int ranks_lent() const { return ranks_lent_; }
   /// The CPU time and rollout steps other ranks spent: the parts they ran, and their share of
   /// this process's parts (this process counts its own).
   double remote_cpu_s() const { return remote_cpu_s_; }
@@ -399,8 +390,7 @@ class Schedule {
     if (!request_.on_progress) return;
     double now = done_cost_;
     for (const auto& [name, f] : running_)
-      for (const Part& p : parts_)
-        if (p.name == name) now += p.cost * std::clamp(f, 0.0, 1.0);
+      now += find_part(parts_, name).cost * std::clamp(f, 0.0, 1.0);
     const double fraction = total_cost_ > 0 ? now / total_cost_ : 1;
     const double elapsed = std::chrono::duration<double>(Clock::now() - t0_).count();
     const double progress_here = now - skipped_cost_;
@@ -453,8 +443,9 @@ class Schedule {
                                ? team_tag_base(*request_.mpi, std::size_t(&p - parts_.data()))
                                : 0;
       if (tag_base) {
-        teams_[p.name] = {remote, tag_base, {}};
-        if (!remote) pr.team = tune::MpiTeam(*request_.mpi, 0, tag_base);
+        const tune::MpiTeam team(*request_.mpi, remote, tag_base);
+        teams_.emplace(p.name, Team{team, {}});
+        if (!remote) pr.team = team;
         changed_.notify_all();  // a waiting worker may help it
       }
       report(p.name);
@@ -506,18 +497,19 @@ class Schedule {
     double most = 0;
     for (const auto& [name, team] : teams_) {
       const Part& p = find_part(parts_, name);
-      if (team.leader == r || team.helpers.count(r) || int(team.helpers.size()) + 1 >= p.batch)
+      if (team.team.leader == r || team.helpers.count(r) || int(team.helpers.size()) + 1 >= p.batch)
         continue;
       const double left =
           p.cost * (1 - std::clamp(running_[name], 0.0, 1.0)) / double(1 + team.helpers.size());
       if (left > most) most = left, best = name;
     }
     if (best.empty()) return false;
-    Team& team = teams_[best];
+    Team& team = teams_.at(best);
     team.helpers.insert(r);
-    const json help = {{"part", best}, {"leader", team.leader}, {"tag_base", team.tag_base}};
+    const tune::MpiTeam lent = team.team;
     lock.unlock();
     if (r) {
+      const json help = {{"part", best}, {"leader", lent.leader}, {"tag_base", lent.tag_base}};
       tune::send_bytes(*request_.mpi, r, kHelpTag, help.dump());
       tune::receive_bytes(*request_.mpi, r, {kHelpedTag});  // once released
       lock.lock();
@@ -525,7 +517,7 @@ class Schedule {
       // this process counts its own rollouts, which the leader's record counts too
       const double cpu_start = thread_cpu_seconds();
       const long long steps_start = rollout_steps_done_on_this_thread();
-      help_part(request_, parts_, best, help["leader"], help["tag_base"]);
+      help_part(request_, parts_, best, lent.leader, lent.tag_base);
       lock.lock();
       // released once the part's fate was known: a failed part's record never came
       if (done_.count(best)) {
@@ -533,7 +525,7 @@ class Schedule {
         remote_steps_ -= rollout_steps_done_on_this_thread() - steps_start;
       }
     }
-    ++helps_;
+    ++ranks_lent_;
     return true;
   }
 
@@ -541,14 +533,13 @@ class Schedule {
   void release_helpers(const std::string& name) {
     const auto it = teams_.find(name);
     if (it == teams_.end()) return;
-    const tune::MpiTeam team(*request_.mpi, it->second.leader, it->second.tag_base);
-    for (const int h : it->second.helpers) tune::release_helper(team, h);
+    for (const int h : it->second.helpers) tune::release_helper(it->second.team, h);
     teams_.erase(it);
   }
 
-  // a running tuning's team under MPI: the rank that leads it, its tags, the ranks lent to it
+  // a running tuning's team under MPI (the rank that leads it, its tags), the ranks lent to it
   struct Team {
-    int leader = 0, tag_base = 0;
+    tune::MpiTeam team;
     std::set<int> helpers;
   };
 
@@ -556,7 +547,7 @@ class Schedule {
   const std::vector<Part>& parts_;
   const BareStepProbe& probe_;
   std::map<std::string, Team> teams_;
-  int helps_ = 0;
+  int ranks_lent_ = 0;
   std::mutex mutex_;
   std::condition_variable changed_;
   std::set<std::string> done_, started_;
@@ -652,7 +643,7 @@ PaperResult run_paper_study(const PaperRequest& request) {
       {"cores", cores + (request.mpi ? request.mpi->size() - 1 : 0)},
       {"parts_run", result.parts_run},
       {"parts_skipped", result.parts_skipped},
-      {"ranks_lent", schedule.helps()},
+      {"ranks_lent", schedule.ranks_lent()},
       {"complete", complete}};
   runs.push_back(this_run);
   write_file_atomic(request.out / "study-runs.json", json{{"runs", runs}}.dump(2) + "\n");

@@ -11,8 +11,6 @@
 #include <string>
 #include <thread>
 
-#include <time.h>
-
 #include "urtrace/error.hpp"
 
 #if URTRACE_HAVE_MPI
@@ -156,12 +154,6 @@ int max_team_tag_base(const MpiWorld& world) {
 namespace {
 
 thread_local RemoteWork remote_work;
-
-double thread_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
 
 // every values message ends with its chunk's work (the problem's units) and CPU seconds
 constexpr std::size_t kAccounting = 2;
@@ -396,35 +388,23 @@ std::vector<double> ItemSpreader::run(std::size_t n,
     }
   };
 
-  // the leader's own threads, the calling one as thread 0
+  // the leader's own threads, the calling one as thread 0, an item at a time
   std::vector<std::vector<double>> local(std::size_t(s.own_threads), std::vector<double>(payload));
-  const auto own = [&](int thread) {
-    try {
-      double* x = local[std::size_t(thread)].data();
-      for (std::size_t i; (i = next.fetch_add(1)) < n;) {
-        pack(i, x);
-        compute(x, values.data() + i * width, thread);
-      }
-    } catch (...) {
-      fail();
-    }
-  };
   {
     std::optional<std::thread> dispatcher;
     if (team.open || !s.members.empty()) dispatcher.emplace(dispatch);
-    std::vector<std::thread> pool;
     try {
-      for (int t = 1; t < s.own_threads; ++t) pool.emplace_back(own, t);
+      parallel_for(next, n, s.own_threads, [&](std::size_t i, int thread) {
+        double* x = local[std::size_t(thread)].data();
+        pack(i, x);
+        compute(x, values.data() + i * width, thread);
+      });
     } catch (...) {
-      fail();  // the system refused a thread: the dispatcher still ends its members' chunks
+      fail();  // the dispatcher still ends its members' chunks
     }
-    own(0);
-    for (std::thread& t : pool) t.join();
     if (dispatcher) dispatcher->join();
   }
-  remote_work.items += done.items;
-  remote_work.work += done.work;
-  remote_work.cpu_s += done.cpu_s;
+  remote_work += done;
   if (failure) std::rethrow_exception(failure);
   return values;
 }

@@ -10,6 +10,8 @@
 #include <system_error>
 #include <thread>
 
+#include <time.h>
+
 #include "urtrace/error.hpp"
 
 namespace urtrace::tune {
@@ -127,22 +129,40 @@ void ThreadPoolEvaluator::evaluate(Problem& problem, const std::vector<Vector>& 
   evaluations_ += long(xs.size());
 }
 
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t, int)>& f) {
   std::atomic<std::size_t> next{0};
+  parallel_for(next, n, threads, f);
+}
+
+void parallel_for(std::atomic<std::size_t>& next, std::size_t n, int threads,
+                  const std::function<void(std::size_t, int)>& f) {
   std::mutex failure_mutex;
   std::exception_ptr failure;
+  const auto fail = [&] {
+    const std::lock_guard lock(failure_mutex);
+    if (!failure) failure = std::current_exception();
+    next = n;  // nobody takes more
+  };
   const auto work = [&](int thread) {
     try {
       for (std::size_t i; (i = next.fetch_add(1)) < n;) f(i, thread);
     } catch (...) {
-      const std::lock_guard lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      next = n;
+      fail();
     }
   };
   std::vector<std::thread> pool;
   const int used = int(std::min<std::size_t>(std::size_t(std::max(threads, 1)), n));
-  for (int t = 1; t < used; ++t) pool.emplace_back(work, t);
+  try {
+    for (int t = 1; t < used; ++t) pool.emplace_back(work, t);
+  } catch (...) {
+    fail();  // the threads started still end
+  }
   work(0);
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);

@@ -137,8 +137,14 @@ TEST_P(EveryAlgorithm, ResumedRunEqualsTheUninterruptedOne) {
     std::filesystem::remove(cp);
     stop = false;
   }
-  // as SIGINT would, mid-run (pso: before its one call)
-  const int stop_at = pso ? 0 : 5;
+  // as SIGINT would, mid-run (pso: before its one call). L-SHADE's population shrinks, so its
+  // budget lasts more generations than `generations`: it stops past them (the checkpoint's
+  // checker once refused every history longer than generations + 1)
+  const bool lshade = GetParam() == std::string("lshade");
+  const int stop_at = pso ? 0 : lshade ? s.generations + 2 : 5;
+  if (lshade) {
+    ASSERT_GT(whole.history.back().generation, stop_at);
+  }
   o.on_generation = [&stop, stop_at](const GenerationRecord& r) {
     if (r.generation == stop_at) stop = true;
   };
@@ -146,36 +152,6 @@ TEST_P(EveryAlgorithm, ResumedRunEqualsTheUninterruptedOne) {
   ASSERT_TRUE(first.interrupted);
   ASSERT_EQ(first.history.back().generation, stop_at);
 
-  RunOptions again;
-  again.checkpoint = cp;
-  again.resume = true;
-  const RunResult resumed = solve(f, s, 1, again);
-  EXPECT_FALSE(resumed.interrupted);
-  EXPECT_TRUE(same_history(whole, resumed));
-}
-
-TEST(LShadeResume, AStopPastItsNominalGenerationsResumesIntoTheWholeRun) {
-  // L-SHADE's population shrinks, so its budget of NP x (generations + 1) evaluations lasts more
-  // generations than `generations`: a checkpoint after one of those must resume (the checker
-  // once refused every history longer than generations + 1)
-  TestFunction f("rastrigin", 3, -5.12, 5.12);
-  const auto s = settings("lshade", 12, 12, 5);
-  const RunResult whole = solve(f, s, 2);
-  const int past = s.generations + 2;
-  ASSERT_GT(whole.history.back().generation, past) << "L-SHADE ran no more than its generations";
-
-  const std::string cp = ::testing::TempDir() + "/resume_lshade_past.json";
-  std::filesystem::remove(cp);
-  std::atomic<bool> stop{false};
-  RunOptions o;
-  o.checkpoint = cp;
-  o.stop = &stop;
-  o.on_generation = [&stop, past](const GenerationRecord& r) {
-    if (r.generation == past) stop = true;
-  };
-  const RunResult first = solve(f, s, 2, o);
-  ASSERT_TRUE(first.interrupted);
-  ASSERT_EQ(first.history.back().generation, past);
   RunOptions again;
   again.checkpoint = cp;
   again.resume = true;

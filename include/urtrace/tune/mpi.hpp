@@ -105,6 +105,14 @@ struct RemoteWork {
   long long items = 0;
   long long work = 0;
   double cpu_s = 0;
+  RemoteWork& operator+=(const RemoteWork& o) {
+    items += o.items, work += o.work, cpu_s += o.cpu_s;
+    return *this;
+  }
+  /// What was done since `start` (an earlier reading).
+  RemoteWork operator-(const RemoteWork& start) const {
+    return {items - start.items, work - start.work, cpu_s - start.cpu_s};
+  }
 };
 RemoteWork remote_work_on_this_thread();
 

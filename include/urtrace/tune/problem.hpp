@@ -4,6 +4,7 @@
 // fitness of many vectors at once (a pool of threads here; MPI can replace it without touching
 // the algorithms).
 
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -102,6 +103,15 @@ class ThreadPoolEvaluator final : public BatchEvaluator {
 /// (the calling thread among them, as thread 0; each takes the next index when it is free). The
 /// first exception any call throws stops the others taking more and is rethrown here.
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t, int)>& f);
+
+/// The same, each thread taking the next index from `next` (indices below n; others may take
+/// from it too, as an MPI team's dispatcher does for its members' chunks). A thread the system
+/// refuses stops the taking too, and its error is rethrown once the started threads end.
+void parallel_for(std::atomic<std::size_t>& next, std::size_t n, int threads,
+                  const std::function<void(std::size_t, int)>& f);
+
+/// The calling thread's CPU time so far [s].
+double thread_cpu_seconds();
 
 /// Replaces NaN and infinities by kWorstFitness.
 inline double sanitize_fitness(double f) {
